@@ -1,0 +1,272 @@
+//! From syntax to the typed shade tree.
+//!
+//! [`check_source`] parses a file and everything it imports (through a
+//! [`Loader`], so that this crate does no I/O of its own), resolves names,
+//! checks types against the one table of built-ins
+//! ([`shade_ir::builtins`]), inlines plain functions and surface calls, and
+//! returns a [`shade_ir::Program`] with one verified [`shade_ir::ShadeTree`]
+//! per surface of the root file, together with every diagnostic found.
+//!
+//! Each function and surface is checked once on its own (its diagnostics are
+//! reported then); calls check the callee's body again with the arguments
+//! bound, with diagnostics muted except constant-folding errors, which only
+//! the arguments can cause.
+
+mod check;
+pub mod codes;
+mod modules;
+mod types_help;
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use shade_diag::{Code, Diagnostic, SourceMap, Span};
+use shade_ir::{Constant, Node, Program, Type};
+use shade_syntax::ast::Item;
+
+use check::{Checker, ItemRef, type_of};
+pub use modules::{FsLoader, Loader, normalize};
+
+/// The result of checking a file.
+pub struct Checked {
+    /// One tree per surface of the root file that checked without errors.
+    pub program: Program,
+    /// Errors and warnings, sorted by file and position.
+    pub diagnostics: Vec<Diagnostic>,
+    /// Every file read, for rendering the diagnostics.
+    pub sources: SourceMap,
+}
+
+impl Checked {
+    pub fn has_errors(&self) -> bool {
+        self.diagnostics.iter().any(|d| d.is_error())
+    }
+}
+
+/// Checks the text of a root file that lives at `path`; its imports are
+/// read through `loader`, relative to the importing file.
+pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Loader) -> Checked {
+    let mut sources = SourceMap::new();
+    let mut diagnostics = Vec::new();
+    let modules = {
+        let mut cx = modules::LoadCx::new(loader, &mut sources, &mut diagnostics);
+        cx.add_root(name, path, text);
+        cx.modules
+    };
+    let scopes = build_scopes(&modules, &mut diagnostics);
+    let mut checker = Checker::new(&modules, scopes);
+    let mut program = Program::default();
+    for (m, module) in modules.iter().enumerate() {
+        for (i, item) in module.ast.items.iter().enumerate() {
+            match item {
+                Item::Import(_) => {}
+                Item::Function(_) => check_function(&mut checker, (m, i)),
+                Item::Surface(_) => {
+                    if let Some(tree) = check_surface(&mut checker, (m, i)) {
+                        if m == 0 {
+                            program.surfaces.push(tree);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    diagnostics.extend(checker.diagnostics);
+    diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
+    diagnostics.dedup();
+    Checked { program, diagnostics, sources }
+}
+
+/// Names that user definitions may not take.
+fn reserved(name: &str) -> Option<&'static str> {
+    if ["float", "int", "bool", "vec2", "vec3", "vec4", "color"].contains(&name) {
+        return Some("a type constructor");
+    }
+    if !shade_ir::builtins::overloads(name).is_empty() {
+        return Some("a built-in function");
+    }
+    None
+}
+
+fn build_scopes(modules: &[modules::Module], diagnostics: &mut Vec<Diagnostic>) -> Vec<HashMap<String, Vec<ItemRef>>> {
+    let own: Vec<HashMap<String, ItemRef>> = modules
+        .iter()
+        .enumerate()
+        .map(|(m, module)| {
+            let mut map: HashMap<String, ItemRef> = HashMap::new();
+            for (i, item) in module.ast.items.iter().enumerate() {
+                let f = match item {
+                    Item::Surface(f) | Item::Function(f) => f,
+                    Item::Import(_) => continue,
+                };
+                if let Some(what) = reserved(&f.name.name) {
+                    diagnostics.push(
+                        Diagnostic::error(codes::RESERVED_NAME, format!("`{}` is {what}", f.name.name))
+                            .with_primary(f.name.span, "cannot be redefined")
+                            .with_help("choose another name"),
+                    );
+                    continue;
+                }
+                if let Some(&(_, first)) = map.get(&f.name.name) {
+                    let first_span = match &module.ast.items[first] {
+                        Item::Surface(g) | Item::Function(g) => g.name.span,
+                        Item::Import(imp) => imp.span,
+                    };
+                    diagnostics.push(
+                        Diagnostic::error(codes::DUPLICATE_DEFINITION, format!("`{}` is defined twice", f.name.name))
+                            .with_primary(f.name.span, "defined again here")
+                            .with_secondary(first_span, "first defined here")
+                            .with_help("rename one of them"),
+                    );
+                    continue;
+                }
+                map.insert(f.name.name.clone(), (m, i));
+            }
+            map
+        })
+        .collect();
+    modules
+        .iter()
+        .enumerate()
+        .map(|(m, module)| {
+            let mut scope: HashMap<String, Vec<ItemRef>> = HashMap::new();
+            for (name, item) in &own[m] {
+                scope.entry(name.clone()).or_default().push(*item);
+            }
+            for &imp in &module.imports {
+                for (name, item) in &own[imp] {
+                    // A file's own definition wins over an imported one of the same name.
+                    if own[m].contains_key(name) {
+                        continue;
+                    }
+                    let entry = scope.entry(name.clone()).or_default();
+                    if !entry.contains(item) {
+                        entry.push(*item);
+                    }
+                }
+            }
+            scope
+        })
+        .collect()
+}
+
+fn zero_of(ty: Type) -> Constant {
+    match ty {
+        Type::Bool => Constant::Bool(false),
+        Type::Int => Constant::Int(0),
+        Type::Float => Constant::Float(0.0),
+        t => Constant::from_components(t, &[0.0; 4]),
+    }
+}
+
+/// Checks a plain function on its own, with opaque parameters.
+fn check_function(checker: &mut Checker<'_>, item: ItemRef) {
+    let Some(f) = checker.function(item) else { return };
+    checker.b = shade_ir::builder::Builder::new();
+    checker.root_item = Some(item);
+    let mut params = Vec::new();
+    for (k, p) in f.params.iter().enumerate() {
+        let ty = type_of(p.ty.name);
+        if let Some(def) = p.default {
+            let _ = checker.default_value_in(item, &f.params[..k], &params, p, def, true);
+        }
+        params.push((Some(placeholder(checker, ty, &p.name.name, p.span, item.0)), ty));
+    }
+    let _ = checker.body(item, params, true);
+    checker.root_item = None;
+}
+
+fn placeholder(checker: &mut Checker<'_>, ty: Type, name: &str, span: Span, module: usize) -> shade_ir::NodeId {
+    match ty {
+        Type::Texture => checker.texture_slot(Some(name), None, module, span),
+        Type::Material => {
+            let black = checker.b.constant_node(zero_of(Type::Color), span);
+            checker.b.add(Node::Call(shade_ir::Op::Emission, vec![black]), Type::Material, span).0
+        }
+        _ => {
+            let id = shade_ir::ParamId(checker.b.params.len() as u32);
+            checker.b.params.push(shade_ir::ParamInfo { name: name.to_string(), ty, default: zero_of(ty), span });
+            checker.b.add(Node::Param(id), ty, span).0
+        }
+    }
+}
+
+/// Checks a surface as an entry point: its numeric parameters become
+/// uniforms, its texture parameters texture slots.
+fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::ShadeTree> {
+    let f = checker.function(item)?;
+    checker.b = shade_ir::builder::Builder::new();
+    checker.root_item = Some(item);
+    let errors_before = checker.diagnostics.iter().filter(|d| d.is_error()).count();
+    let mut entry = true;
+    let mut params = Vec::new();
+    for (k, p) in f.params.iter().enumerate() {
+        let ty = type_of(p.ty.name);
+        let value = match (ty, p.default) {
+            (Type::Texture, Some(def)) => checker.default_value_in(item, &f.params[..k], &params, p, def, true),
+            (Type::Texture, None) => Some(checker.texture_slot(Some(&p.name.name), None, item.0, p.span)),
+            (Type::Material, Some(def)) => checker.default_value_in(item, &f.params[..k], &params, p, def, true),
+            (Type::Material, None) => {
+                entry = false;
+                Some(placeholder(checker, ty, &p.name.name, p.span, item.0))
+            }
+            (_, def) => {
+                let default = match def {
+                    None => Some(zero_of(ty)),
+                    Some(def) => {
+                        let v = checker.default_value_in(item, &f.params[..k], &params, p, def, true);
+                        match v.map(|v| checker.b.constant(v)) {
+                            Some(Some(c)) => Some(c),
+                            Some(None) => {
+                                let span = f.params[k].span;
+                                checker.diagnostics.push(
+                                    Diagnostic::error(
+                                        codes::DEFAULT_NOT_CONSTANT,
+                                        format!("the default of surface parameter `{}` is not a constant", p.name.name),
+                                    )
+                                    .with_primary(span, "depends on the shading point or on other parameters")
+                                    .with_help("give a constant default and compute the rest in the body"),
+                                );
+                                None
+                            }
+                            None => None,
+                        }
+                    }
+                };
+                default.map(|c| {
+                    let id = shade_ir::ParamId(checker.b.params.len() as u32);
+                    checker.b.params.push(shade_ir::ParamInfo { name: p.name.name.clone(), ty, default: c, span: p.name.span });
+                    checker.b.add(Node::Param(id), ty, p.name.span).0
+                })
+            }
+        };
+        if ty == Type::Texture {
+            if let Some(v) = value {
+                if let Some(Constant::Texture(t)) = checker.b.constant(v) {
+                    if let Some(info) = checker.b.textures.get_mut(t.index()) {
+                        info.name = p.name.name.clone();
+                    }
+                }
+            }
+        }
+        params.push((value, ty));
+    }
+    let root = checker.body(item, params, true);
+    checker.root_item = None;
+    let errors_after = checker.diagnostics.iter().filter(|d| d.is_error()).count();
+    let root = root?;
+    if !entry || errors_after > errors_before {
+        return None;
+    }
+    let builder = std::mem::take(&mut checker.b);
+    let tree = builder.finish(f.name.name.clone(), f.name.span, f.docs.clone(), root);
+    if let Err(e) = shade_ir::verify(&tree) {
+        checker.diagnostics.push(
+            Diagnostic::error(Code("E9001"), format!("internal compiler error: {e}"))
+                .with_primary(f.name.span, "while checking this surface")
+                .with_note("this is a bug in shadec, not in your shader; please report it with this file"),
+        );
+        return None;
+    }
+    Some(tree)
+}

@@ -1,0 +1,214 @@
+//! Constant folding of one node whose operands are all constants.
+//!
+//! Folding never produces Inf or NaN: such a result is reported as
+//! [`FoldError`] so that the caller turns it into a diagnostic (a WGSL
+//! constant that is not finite is a shader-creation error).
+
+use crate::builtins::Op;
+use crate::ir::{BinaryOp, Constant, Node, UnaryOp};
+use crate::types::Type;
+
+/// Why a node with constant operands was not folded into a constant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FoldError {
+    /// The result would be infinite or NaN.
+    NonFinite(&'static str),
+    /// Integer overflow or division by zero in a constant expression.
+    IntOverflow(&'static str),
+}
+
+impl FoldError {
+    pub fn message(&self) -> String {
+        match self {
+            FoldError::NonFinite(what) => format!("constant expression {what} is not a finite number"),
+            FoldError::IntOverflow(what) => format!("constant integer expression {what} overflows"),
+        }
+    }
+}
+
+/// Folds `node` of type `ty` given its operands' constants. `Ok(None)` means
+/// the node is not foldable (an operand is not constant, or the operation is
+/// not folded at check time).
+pub fn fold(node: &Node, ty: Type, operand: &dyn Fn(usize) -> Option<Constant>) -> Result<Option<Constant>, FoldError> {
+    let ops = node.operands();
+    let mut cs = Vec::with_capacity(ops.len());
+    for i in 0..ops.len() {
+        match operand(i) {
+            Some(c) => cs.push(c),
+            None => {
+                // A select with a constant condition folds to one side even
+                // when that side is not constant; the builder handles that.
+                return Ok(None);
+            }
+        }
+    }
+    let result = match node {
+        Node::Const(c) => Some(*c),
+        Node::Global(_) | Node::Param(_) => None,
+        Node::Unary(UnaryOp::Not, _) => cs[0].as_bool().map(|b| Constant::Bool(!b)),
+        Node::Unary(UnaryOp::Neg, _) => match cs[0] {
+            Constant::Int(i) => Some(Constant::Int(i.checked_neg().ok_or(FoldError::IntOverflow("-x"))?)),
+            c => map_float(&c, ty, |x| -x),
+        },
+        Node::Binary(op, _, _) => fold_binary(*op, &cs[0], &cs[1], ty)?,
+        Node::Select { .. } => cs[0].as_bool().map(|b| if b { cs[1] } else { cs[2] }),
+        Node::Convert(_) => convert(&cs[0], ty),
+        Node::Splat(_) => cs[0].as_f64().map(|x| Constant::from_components(ty, &[x; 4])),
+        Node::Compose(_) => {
+            let comps: Option<Vec<Vec<f64>>> = cs.iter().map(|c| c.components()).collect();
+            comps.map(|cs| Constant::from_components(ty, &cs.concat()))
+        }
+        Node::Swizzle(_, s) => cs[0].components().and_then(|comps| {
+            let picked: Option<Vec<f64>> = s.indices().iter().map(|&i| comps.get(i as usize).copied()).collect();
+            picked.map(|p| Constant::from_components(ty, &p))
+        }),
+        Node::Call(op, _) => fold_call(*op, &cs, ty),
+    };
+    match result {
+        Some(c) if !c.is_finite() => Err(FoldError::NonFinite(describe(node))),
+        other => Ok(other),
+    }
+}
+
+fn describe(node: &Node) -> &'static str {
+    match node {
+        Node::Binary(BinaryOp::Div, ..) => "(a division)",
+        Node::Binary(BinaryOp::Mul, ..) => "(a product)",
+        Node::Binary(..) => "(an arithmetic operation)",
+        Node::Call(Op::Pow, _) => "(pow)",
+        Node::Call(Op::Exp | Op::Exp2, _) => "(exp)",
+        Node::Call(..) => "(a built-in call)",
+        _ => "",
+    }
+}
+
+fn map_float(c: &Constant, ty: Type, f: impl Fn(f64) -> f64) -> Option<Constant> {
+    let comps: Vec<f64> = c.components()?.into_iter().map(f).collect();
+    Some(Constant::from_components(ty, &comps))
+}
+
+fn zip_float(a: &Constant, b: &Constant, ty: Type, f: impl Fn(f64, f64) -> f64) -> Option<Constant> {
+    let a = a.components()?;
+    let b = b.components()?;
+    let comps: Vec<f64> = a.iter().zip(&b).map(|(x, y)| f(*x, *y)).collect();
+    Some(Constant::from_components(ty, &comps))
+}
+
+fn fold_binary(op: BinaryOp, a: &Constant, b: &Constant, ty: Type) -> Result<Option<Constant>, FoldError> {
+    if let (Constant::Bool(x), Constant::Bool(y)) = (a, b) {
+        return Ok(match op {
+            BinaryOp::And => Some(Constant::Bool(*x && *y)),
+            BinaryOp::Or => Some(Constant::Bool(*x || *y)),
+            BinaryOp::Eq => Some(Constant::Bool(x == y)),
+            BinaryOp::Ne => Some(Constant::Bool(x != y)),
+            _ => None,
+        });
+    }
+    if let (Constant::Int(x), Constant::Int(y)) = (a, b) {
+        let (x, y) = (*x, *y);
+        let int = |r: Option<i32>, what| r.map(Constant::Int).ok_or(FoldError::IntOverflow(what)).map(Some);
+        return match op {
+            BinaryOp::Add => int(x.checked_add(y), "(a sum)"),
+            BinaryOp::Sub => int(x.checked_sub(y), "(a difference)"),
+            BinaryOp::Mul => int(x.checked_mul(y), "(a product)"),
+            BinaryOp::Div if y == 0 => Err(FoldError::IntOverflow("(division by zero)")),
+            BinaryOp::Div => int(x.checked_div(y), "(a division)"),
+            BinaryOp::Rem if y == 0 => Err(FoldError::IntOverflow("(remainder by zero)")),
+            BinaryOp::Rem => int(x.checked_rem(y), "(a remainder)"),
+            BinaryOp::Lt => Ok(Some(Constant::Bool(x < y))),
+            BinaryOp::Le => Ok(Some(Constant::Bool(x <= y))),
+            BinaryOp::Gt => Ok(Some(Constant::Bool(x > y))),
+            BinaryOp::Ge => Ok(Some(Constant::Bool(x >= y))),
+            BinaryOp::Eq => Ok(Some(Constant::Bool(x == y))),
+            BinaryOp::Ne => Ok(Some(Constant::Bool(x != y))),
+            BinaryOp::And | BinaryOp::Or => Ok(None),
+        };
+    }
+    if op.is_comparison() {
+        let (x, y) = match (a.as_f64(), b.as_f64()) {
+            (Some(x), Some(y)) => (x, y),
+            _ => return Ok(None),
+        };
+        let r = match op {
+            BinaryOp::Lt => x < y,
+            BinaryOp::Le => x <= y,
+            BinaryOp::Gt => x > y,
+            BinaryOp::Ge => x >= y,
+            BinaryOp::Eq => x == y,
+            _ => x != y,
+        };
+        return Ok(Some(Constant::Bool(r)));
+    }
+    let f: fn(f64, f64) -> f64 = match op {
+        BinaryOp::Add => |x, y| x + y,
+        BinaryOp::Sub => |x, y| x - y,
+        BinaryOp::Mul => |x, y| x * y,
+        BinaryOp::Div => |x, y| x / y,
+        BinaryOp::Rem => |x, y| x % y,
+        _ => return Ok(None),
+    };
+    Ok(zip_float(a, b, ty, f).map(|c| to_f32_range(c, ty)))
+}
+
+/// Values that overflow f32 are not finite on the GPU.
+fn to_f32_range(c: Constant, ty: Type) -> Constant {
+    match c.components() {
+        Some(cs) => Constant::from_components(
+            ty,
+            &cs.iter().map(|&x| if x.abs() > f32::MAX as f64 { f64::INFINITY } else { x }).collect::<Vec<_>>(),
+        ),
+        None => c,
+    }
+}
+
+fn convert(c: &Constant, ty: Type) -> Option<Constant> {
+    match (c, ty) {
+        (Constant::Int(i), Type::Float) => Some(Constant::Float(*i as f64)),
+        (Constant::Bool(b), Type::Float) => Some(Constant::Float(if *b { 1.0 } else { 0.0 })),
+        (Constant::Bool(b), Type::Int) => Some(Constant::Int(*b as i32)),
+        (Constant::Float(f), Type::Int) => {
+            // Truncation that saturates, as WGSL's i32(f).
+            let t = f.trunc().clamp(i32::MIN as f64, 2147483520.0);
+            Some(Constant::Int(t as i32))
+        }
+        (Constant::Vector { c, .. }, Type::Vec3 | Type::Color) => Some(Constant::Vector { ty, c: *c }),
+        (c, t) if c.ty() == t => Some(*c),
+        _ => None,
+    }
+}
+
+fn fold_call(op: Op, cs: &[Constant], ty: Type) -> Option<Constant> {
+    let unary = |f: fn(f64) -> f64| map_float(&cs[0], ty, f);
+    let binary = |f: fn(f64, f64) -> f64| zip_float(&cs[0], &cs[1], ty, f);
+    let c = match op {
+        Op::Abs => unary(f64::abs),
+        Op::Floor => unary(f64::floor),
+        Op::Ceil => unary(f64::ceil),
+        Op::Fract => unary(|x| x - x.floor()),
+        Op::Sqrt => unary(|x| x.max(0.0).sqrt()),
+        Op::Exp => unary(f64::exp),
+        Op::Exp2 => unary(f64::exp2),
+        Op::Sin => unary(f64::sin),
+        Op::Cos => unary(f64::cos),
+        Op::Sign => unary(|x| if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }),
+        Op::Radians => unary(f64::to_radians),
+        Op::Degrees => unary(f64::to_degrees),
+        Op::Saturate => unary(|x| x.clamp(0.0, 1.0)),
+        Op::Min => binary(f64::min),
+        Op::Max => binary(f64::max),
+        Op::Pow => binary(|x, y| if x < 0.0 { 0.0 } else { x.powf(y) }),
+        Op::Mod => binary(|x, y| if y == 0.0 { 0.0 } else { x - y * (x / y).floor() }),
+        Op::Step => binary(|e, x| if x < e { 0.0 } else { 1.0 }),
+        Op::Clamp => {
+            let lo = zip_float(&cs[0], &cs[1], ty, f64::max)?;
+            zip_float(&lo, &cs[2], ty, f64::min)
+        }
+        Op::Mix => {
+            let (a, b, t) = (cs[0].components()?, cs[1].components()?, cs[2].components()?);
+            let comps: Vec<f64> = (0..a.len()).map(|i| a[i] + (b[i] - a[i]) * t[i]).collect();
+            Some(Constant::from_components(ty, &comps))
+        }
+        _ => None,
+    }?;
+    Some(to_f32_range(c, ty))
+}
