@@ -566,16 +566,30 @@ impl<'m> Checker<'m> {
         };
         let (else_vals, else_done, else_ret) = self.snapshot(before.len());
         let span = cond_span;
-        // Merge the two branches.
+        // Merge the two branches. After a failed condition, a variable the
+        // branches disagree on is poisoned (no follow-up errors).
+        let mut poison = Vec::new();
         let merged: Vec<V> = then_vals
             .iter()
             .zip(&else_vals)
-            .map(|(a, b)| match (c, a, b) {
+            .enumerate()
+            .map(|(i, (a, b))| match (c, a, b) {
                 (_, Some(a), Some(b)) if a == b => Some(*a),
                 (Some(c), Some(a), Some(b)) => Some(self.select(c, *a, *b, span)),
+                (None, a, b) => {
+                    if a != b {
+                        poison.push(i);
+                    }
+                    None
+                }
                 _ => None,
             })
             .collect();
+        if let Some(frame) = self.frames.last_mut() {
+            for i in poison {
+                frame.vars[i].poisoned = true;
+            }
+        }
         let done = match c {
             Some(c) => self.select(c, then_done, else_done, span),
             None => then_done,
@@ -791,12 +805,12 @@ impl<'m> Checker<'m> {
         let bad = |this: &mut Self, help: Option<String>| {
             let sym = ast_symbol(op);
             let mut d = Diagnostic::error(codes::BAD_OPERANDS, format!("cannot apply `{sym}` to `{ta}` and `{tb}`"))
-                .with_primary(span, format!("`{ta}` {sym} `{tb}`"))
-                .with_secondary(sa, format!("`{ta}`"))
+                .with_primary(sa, format!("`{ta}`"))
                 .with_secondary(sb, format!("`{tb}`"));
             if let Some(h) = help {
                 d = d.with_help(h);
             }
+            let _ = span;
             this.emit(d);
             None
         };

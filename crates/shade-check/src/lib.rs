@@ -58,6 +58,7 @@ pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Load
     let mut program = Program::default();
     for (m, module) in modules.iter().enumerate() {
         for (i, item) in module.ast.items.iter().enumerate() {
+            let before = checker.diagnostics.len();
             match item {
                 Item::Import(_) => {}
                 Item::Function(_) => check_function(&mut checker, (m, i)),
@@ -69,9 +70,28 @@ pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Load
                     }
                 }
             }
+            // Unused-name warnings in a body with errors are noise.
+            if checker.diagnostics[before..].iter().any(|d| d.is_error()) {
+                let mut k = before;
+                while k < checker.diagnostics.len() {
+                    let code = checker.diagnostics[k].code;
+                    if code == codes::UNUSED_VARIABLE || code == codes::UNUSED_PARAMETER {
+                        checker.diagnostics.remove(k);
+                    } else {
+                        k += 1;
+                    }
+                }
+            }
         }
     }
+    // A file with syntax errors gets no warnings: recovery makes them noise.
+    let broken_files: Vec<shade_diag::FileId> = diagnostics
+        .iter()
+        .filter(|d| d.is_error() && (d.code.0.starts_with("E00") || d.code.0.starts_with("E01")))
+        .filter_map(|d| d.primary_span().map(|s| s.file))
+        .collect();
     diagnostics.extend(checker.diagnostics);
+    diagnostics.retain(|d| d.is_error() || !d.primary_span().is_some_and(|s| broken_files.contains(&s.file)));
     diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
     diagnostics.dedup();
     Checked { program, diagnostics, sources }

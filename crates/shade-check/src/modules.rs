@@ -25,7 +25,8 @@ impl Loader for FsLoader {
 
 /// One parsed file.
 pub struct Module {
-    pub file: FileId,
+    /// The name diagnostics show: the root's name as given, imports relative to it.
+    pub name: String,
     /// Normalized path (lexically: no `.` or `..` components where avoidable).
     pub path: PathBuf,
     pub ast: Ast,
@@ -77,14 +78,14 @@ impl<'a> LoadCx<'a> {
     pub fn add_root(&mut self, name: &str, path: &Path, text: String) -> usize {
         let path = normalize(path);
         let file = self.sources.add(name, &path, text);
-        self.parse_and_follow(file, path)
+        self.parse_and_follow(file, name.to_string(), path)
     }
 
-    fn parse_and_follow(&mut self, file: FileId, path: PathBuf) -> usize {
+    fn parse_and_follow(&mut self, file: FileId, name: String, path: PathBuf) -> usize {
         let (ast, diags) = shade_syntax::parse(file, self.sources.text(file));
         self.diagnostics.extend(diags);
         let index = self.modules.len();
-        self.modules.push(Module { file, path, ast, imports: Vec::new() });
+        self.modules.push(Module { name, path, ast, imports: Vec::new() });
         self.stack.push(index);
         let imports: Vec<(String, Span)> = self.modules[index]
             .ast
@@ -96,8 +97,9 @@ impl<'a> LoadCx<'a> {
             })
             .collect();
         let dir = self.modules[index].dir();
+        let name_dir = Path::new(&self.modules[index].name).parent().map(Path::to_path_buf).unwrap_or_default();
         for (rel, span) in imports {
-            if let Some(m) = self.import(&dir, &rel, span) {
+            if let Some(m) = self.import(&dir, &name_dir, &rel, span) {
                 if !self.modules[index].imports.contains(&m) {
                     self.modules[index].imports.push(m);
                 }
@@ -107,13 +109,13 @@ impl<'a> LoadCx<'a> {
         index
     }
 
-    fn import(&mut self, dir: &Path, rel: &str, span: Span) -> Option<usize> {
+    fn import(&mut self, dir: &Path, name_dir: &Path, rel: &str, span: Span) -> Option<usize> {
         let path = normalize(&dir.join(rel));
         if let Some(existing) = self.modules.iter().position(|m| m.path == path) {
             if let Some(pos) = self.stack.iter().position(|&s| s == existing) {
                 let mut chain: Vec<String> =
-                    self.stack[pos..].iter().map(|&m| display_name(&self.modules[m].path)).collect();
-                chain.push(display_name(&path));
+                    self.stack[pos..].iter().map(|&m| display_name(Path::new(&self.modules[m].name))).collect();
+                chain.push(display_name(Path::new(&self.modules[existing].name)));
                 self.diagnostics.push(
                     Diagnostic::error(codes::IMPORT_CYCLE, format!("import cycle: {}", chain.join(" -> ")))
                         .with_primary(span, "this import closes the cycle")
@@ -125,14 +127,15 @@ impl<'a> LoadCx<'a> {
         }
         match self.loader.read(&path) {
             Ok(text) => {
-                let name = path.to_string_lossy().into_owned();
-                let file = self.sources.add(name, &path, text);
-                Some(self.parse_and_follow(file, path))
+                let name = normalize(&name_dir.join(rel)).to_string_lossy().into_owned();
+                let file = self.sources.add(name.clone(), &path, text);
+                Some(self.parse_and_follow(file, name, path))
             }
             Err(why) => {
+                let shown = normalize(&name_dir.join(rel));
                 self.diagnostics.push(
                     Diagnostic::error(codes::CANNOT_READ_IMPORT, format!("cannot read imported file `{rel}`"))
-                        .with_primary(span, format!("{why} ({})", path.display()))
+                        .with_primary(span, format!("{why} ({})", shown.display()))
                         .with_note("import paths are relative to the file that imports them"),
                 );
                 None

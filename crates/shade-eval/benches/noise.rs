@@ -1,0 +1,112 @@
+//! Noise kernels against two widely used Rust noise libraries, on the same
+//! 4096 points: Perlin's improved noise in 3-D, and 6-octave fBm
+//! (lacunarity 2, gain 1/2).
+//!
+//! - `noise` 0.9: `Perlin` (improved Perlin noise, f64) and `Fbm<Perlin>`;
+//! - `fastnoise-lite` 1.1: `NoiseType::Perlin` (f32), with `FractalType::FBm`
+//!   for the fractal.
+//!
+//! Run: `cargo bench -p shade-eval --bench noise`. Each iteration evaluates
+//! all 4096 points, so the time per point is the reported time / 4096
+//! (criterion also prints it as a throughput in elements per second).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use fastnoise_lite::{FastNoiseLite, FractalType, NoiseType};
+use noise::{Fbm, MultiFractal, NoiseFn, Perlin};
+use shade_eval::kernels::noise::{fbm3, noise3};
+
+const POINTS: usize = 4096;
+
+/// 4096 points uniform in [-100, 100)^3 from a fixed xorshift64* stream.
+fn points() -> Vec<[f64; 3]> {
+    let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut next = || {
+        s ^= s >> 12;
+        s ^= s << 25;
+        s ^= s >> 27;
+        let bits = s.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11;
+        -100.0 + 200.0 * (bits as f64 / (1u64 << 53) as f64)
+    };
+    (0..POINTS).map(|_| [next(), next(), next()]).collect()
+}
+
+fn bench_noise3(c: &mut Criterion) {
+    let p64 = points();
+    let p32: Vec<[f32; 3]> = p64.iter().map(|p| p.map(|v| v as f32)).collect();
+    let perlin = Perlin::new(0);
+    let mut fnl = FastNoiseLite::new();
+    fnl.set_noise_type(Some(NoiseType::Perlin));
+    fnl.set_frequency(Some(1.0));
+
+    let mut g = c.benchmark_group("noise3");
+    g.throughput(Throughput::Elements(POINTS as u64));
+    g.bench_function("shadec f32", |b| {
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| noise3(x, y, z)).sum::<f32>())
+    });
+    g.bench_function("shadec f64", |b| {
+        b.iter(|| black_box(&p64).iter().map(|&[x, y, z]| noise3(x, y, z)).sum::<f64>())
+    });
+    g.bench_function("noise-rs Perlin f64", |b| {
+        b.iter(|| black_box(&p64).iter().map(|&p| perlin.get(p)).sum::<f64>())
+    });
+    g.bench_function("fastnoise-lite Perlin f32", |b| {
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fnl.get_noise_3d(x, y, z)).sum::<f32>())
+    });
+    g.finish();
+}
+
+fn bench_fbm(c: &mut Criterion) {
+    let p64 = points();
+    let p32: Vec<[f32; 3]> = p64.iter().map(|p| p.map(|v| v as f32)).collect();
+    let fbm = Fbm::<Perlin>::new(0)
+        .set_octaves(6)
+        .set_frequency(1.0)
+        .set_lacunarity(2.0)
+        .set_persistence(0.5);
+    let mut fnl = FastNoiseLite::new();
+    fnl.set_noise_type(Some(NoiseType::Perlin));
+    fnl.set_frequency(Some(1.0));
+    fnl.set_fractal_type(Some(FractalType::FBm));
+    fnl.set_fractal_octaves(Some(6));
+    fnl.set_fractal_lacunarity(Some(2.0));
+    fnl.set_fractal_gain(Some(0.5));
+
+    let mut g = c.benchmark_group("fbm 6 octaves");
+    g.throughput(Throughput::Elements(POINTS as u64));
+    g.bench_function("shadec f32", |b| {
+        b.iter(|| {
+            black_box(&p32)
+                .iter()
+                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None))
+                .sum::<f32>()
+        })
+    });
+    g.bench_function("shadec f64", |b| {
+        b.iter(|| {
+            black_box(&p64)
+                .iter()
+                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None))
+                .sum::<f64>()
+        })
+    });
+    g.bench_function("shadec f32 with footprint", |b| {
+        b.iter(|| {
+            black_box(&p32)
+                .iter()
+                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, Some(1e-6)))
+                .sum::<f32>()
+        })
+    });
+    g.bench_function("noise-rs Fbm<Perlin> f64", |b| {
+        b.iter(|| black_box(&p64).iter().map(|&p| fbm.get(p)).sum::<f64>())
+    });
+    g.bench_function("fastnoise-lite FBm f32", |b| {
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fnl.get_noise_3d(x, y, z)).sum::<f32>())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_noise3, bench_fbm);
+criterion_main!(benches);

@@ -1,0 +1,13 @@
+//! Built-in kernels, one module per family. Every kernel is a plain function
+//! generic over [`Real`], so the same code runs in f64 (the accuracy
+//! reference) and in f32 (the arithmetic the GPU does).
+
+mod real;
+pub use real::Real;
+
+pub mod vec;
+pub mod noise;
+pub mod pattern;
+pub mod shading;
+pub mod texture;
+pub mod mapping;

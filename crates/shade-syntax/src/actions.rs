@@ -1,0 +1,235 @@
+//! Node construction for the grammar's actions (`grammar/shade.lalrpop`).
+//!
+//! Each helper takes the pieces an alternative matched and the byte offsets
+//! `l..r` of the whole alternative, and either returns the node or, for
+//! expressions, pushes it into the arena and returns its [`ExprId`]. Items are
+//! pushed into [`Ast::items`] directly.
+
+#![allow(clippy::too_many_arguments)]
+
+use lalrpop_util::ErrorRecovery;
+use shade_diag::{FileId, Span};
+
+use crate::ast::{
+    Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Param, Stmt,
+    StmtKind, TypeName, TypeRef, UnOp,
+};
+use crate::lexer::{LexError, Token};
+
+/// The errors the parser recovered from.
+pub type Errors<'s> = Vec<ErrorRecovery<usize, Token<'s>, LexError>>;
+
+fn sp(file: FileId, l: usize, r: usize) -> Span {
+    Span::new(file, l..r.max(l))
+}
+
+// ---------------------------------------------------------------- items
+
+pub fn import(ast: &mut Ast, file: FileId, path: String, pl: usize, pr: usize, l: usize, r: usize) {
+    ast.items.push(Item::Import(Import { path, path_span: sp(file, pl, pr), span: sp(file, l, r) }));
+}
+
+/// `import "path"` without its `;`: the import is kept, the error reported.
+pub fn import_without_semicolon<'s>(
+    ast: &mut Ast,
+    file: FileId,
+    errors: &mut Errors<'s>,
+    e: ErrorRecovery<usize, Token<'s>, LexError>,
+    path: String,
+    pl: usize,
+    pr: usize,
+    l: usize,
+) {
+    errors.push(e);
+    import(ast, file, path, pl, pr, l, pr);
+}
+
+/// An item the parser could not read, up to a `;` or a block.
+pub fn error_item<'s>(errors: &mut Errors<'s>, e: ErrorRecovery<usize, Token<'s>, LexError>) {
+    errors.push(e);
+}
+
+pub fn surface(ast: &mut Ast, file: FileId, name: Ident, params: Vec<Param>, body: Block, l: usize, r: usize) {
+    let f = Function { docs: Vec::new(), ret: None, name, params, body, span: sp(file, l, r) };
+    ast.items.push(Item::Surface(f));
+}
+
+pub fn function(
+    ast: &mut Ast,
+    file: FileId,
+    ret: TypeRef,
+    name: Ident,
+    params: Vec<Param>,
+    body: Block,
+    l: usize,
+    r: usize,
+) {
+    let f = Function { docs: Vec::new(), ret: Some(ret), name, params, body, span: sp(file, l, r) };
+    ast.items.push(Item::Function(f));
+}
+
+pub fn param(file: FileId, ty: TypeRef, name: Ident, default: Option<ExprId>, l: usize, r: usize) -> Param {
+    Param { ty, name, default, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- statements
+
+pub fn block(file: FileId, stmts: Vec<Stmt>, l: usize, r: usize) -> Block {
+    Block { stmts, span: sp(file, l, r) }
+}
+
+/// `{ stmts <error> }`: the unreadable tail becomes a [`StmtKind::Error`].
+pub fn block_with_error<'s>(
+    file: FileId,
+    errors: &mut Errors<'s>,
+    mut stmts: Vec<Stmt>,
+    e: ErrorRecovery<usize, Token<'s>, LexError>,
+    el: usize,
+    er: usize,
+    l: usize,
+    r: usize,
+) -> Block {
+    errors.push(e);
+    stmts.push(Stmt { kind: StmtKind::Error, span: sp(file, el, er) });
+    Block { stmts, span: sp(file, l, r) }
+}
+
+pub fn if_stmt(file: FileId, cond: ExprId, then: Stmt, els: Option<Stmt>, l: usize, r: usize) -> Stmt {
+    let kind = StmtKind::If { cond, then_branch: Box::new(then), else_branch: els.map(Box::new) };
+    Stmt { kind, span: sp(file, l, r) }
+}
+
+pub fn decl(file: FileId, ty: TypeRef, name: Ident, init: Option<ExprId>, l: usize, r: usize) -> Stmt {
+    Stmt { kind: StmtKind::Decl { ty, name, init }, span: sp(file, l, r) }
+}
+
+pub fn assign(file: FileId, target: ExprId, op: AssignOp, value: ExprId, l: usize, r: usize) -> Stmt {
+    Stmt { kind: StmtKind::Assign { target, op, value }, span: sp(file, l, r) }
+}
+
+pub fn return_stmt(file: FileId, value: Option<ExprId>, l: usize, r: usize) -> Stmt {
+    Stmt { kind: StmtKind::Return(value), span: sp(file, l, r) }
+}
+
+pub fn block_stmt(b: Block) -> Stmt {
+    Stmt { span: b.span, kind: StmtKind::Block(b) }
+}
+
+/// `e;`; a statement that is nothing but an unreadable expression is a
+/// [`StmtKind::Error`].
+pub fn expr_stmt(ast: &Ast, file: FileId, e: ExprId, l: usize, r: usize) -> Stmt {
+    let kind = match ast.expr(e).kind {
+        ExprKind::Error => StmtKind::Error,
+        _ => StmtKind::Expr(e),
+    };
+    Stmt { kind, span: sp(file, l, r) }
+}
+
+/// `<error> { ... }`: a statement the parser could not read, up to a block.
+pub fn error_stmt<'s>(
+    file: FileId,
+    errors: &mut Errors<'s>,
+    e: ErrorRecovery<usize, Token<'s>, LexError>,
+    l: usize,
+    r: usize,
+) -> Stmt {
+    errors.push(e);
+    Stmt { kind: StmtKind::Error, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- expressions
+
+pub fn ternary(ast: &mut Ast, file: FileId, cond: ExprId, then: ExprId, els: ExprId, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Ternary { cond, then_expr: then, else_expr: els }, sp(file, l, r))
+}
+
+pub fn binary(ast: &mut Ast, file: FileId, op: BinOp, lhs: ExprId, rhs: ExprId, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Binary(op, lhs, rhs), sp(file, l, r))
+}
+
+pub fn unary(ast: &mut Ast, file: FileId, op: UnOp, e: ExprId, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Unary(op, e), sp(file, l, r))
+}
+
+pub fn method(
+    ast: &mut Ast,
+    file: FileId,
+    receiver: ExprId,
+    method: Ident,
+    args: Vec<Arg>,
+    l: usize,
+    r: usize,
+) -> ExprId {
+    ast.push(ExprKind::Method { receiver, method, args }, sp(file, l, r))
+}
+
+pub fn field(ast: &mut Ast, file: FileId, base: ExprId, field: Ident, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Field { base, field }, sp(file, l, r))
+}
+
+pub fn int(ast: &mut Ast, file: FileId, s: &str, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Int(s.to_string()), sp(file, l, r))
+}
+
+pub fn float(ast: &mut Ast, file: FileId, s: &str, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Float(s.to_string()), sp(file, l, r))
+}
+
+pub fn string(ast: &mut Ast, file: FileId, s: String, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Str(s), sp(file, l, r))
+}
+
+pub fn boolean(ast: &mut Ast, file: FileId, b: bool, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Bool(b), sp(file, l, r))
+}
+
+/// An expression whose error is already reported (by the lexer).
+pub fn error_expr(ast: &mut Ast, file: FileId, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Error, sp(file, l, r))
+}
+
+/// An expression the parser recovered from.
+pub fn recovered_expr<'s>(
+    ast: &mut Ast,
+    file: FileId,
+    errors: &mut Errors<'s>,
+    e: ErrorRecovery<usize, Token<'s>, LexError>,
+    l: usize,
+    r: usize,
+) -> ExprId {
+    errors.push(e);
+    ast.push(ExprKind::Error, sp(file, l, r))
+}
+
+pub fn name(ast: &mut Ast, n: Ident) -> ExprId {
+    let span = n.span;
+    ast.push(ExprKind::Name(n), span)
+}
+
+pub fn call(ast: &mut Ast, file: FileId, callee: Ident, args: Vec<Arg>, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Call { callee, args }, sp(file, l, r))
+}
+
+/// `color(1, 0, 0)`: a call whose callee is the type's name.
+pub fn constructor(ast: &mut Ast, file: FileId, ty: TypeRef, args: Vec<Arg>, l: usize, r: usize) -> ExprId {
+    let callee = Ident { name: ty.name.as_str().to_string(), span: ty.span };
+    ast.push(ExprKind::Call { callee, args }, sp(file, l, r))
+}
+
+pub fn paren(ast: &mut Ast, file: FileId, e: ExprId, l: usize, r: usize) -> ExprId {
+    ast.push(ExprKind::Paren(e), sp(file, l, r))
+}
+
+pub fn arg(file: FileId, name: Option<Ident>, value: ExprId, l: usize, r: usize) -> Arg {
+    Arg { name, value, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- pieces
+
+pub fn ident(file: FileId, s: &str, l: usize, r: usize) -> Ident {
+    Ident { name: s.to_string(), span: sp(file, l, r) }
+}
+
+pub fn type_ref(file: FileId, t: TypeName, l: usize, r: usize) -> TypeRef {
+    TypeRef { name: t, span: sp(file, l, r) }
+}

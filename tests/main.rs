@@ -1,0 +1,19 @@
+//! The integration tests of shadec: one binary, data-driven.
+//!
+//! - `bad`: every program under tests/data/bad/ fails to check; its rendered
+//!   diagnostics are snapshotted (tests/snapshots/).
+//! - `examples`: every example under examples/shaders/ checks clean; its typed
+//!   shade tree is snapshotted.
+//! - `fuzz`: random bytes, token streams and mutated examples never panic.
+//! - `deep`: very deep input is checked or rejected without a stack overflow.
+//! - `cli`: exit codes and output formats of the `shadec` binary.
+//!
+//! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
+
+mod common;
+
+mod bad;
+mod cli;
+mod deep;
+mod examples;
+mod fuzz;
