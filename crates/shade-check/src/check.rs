@@ -1423,7 +1423,7 @@ impl<'m> Checker<'m> {
             operands.push(value);
         }
         match o.lowering {
-            Lowering::Direct | Lowering::Variadic => Some(self.add(Node::Call(o.op, operands), o.ret, span)),
+            Lowering::Direct | Lowering::Variadic | Lowering::Internal => Some(self.add(Node::Call(o.op, operands), o.ret, span)),
             Lowering::CheckerMix => {
                 let w = self.add(Node::Call(Op::Checker, vec![operands[0]]), Type::Float, span);
                 self.mix_like(o, operands[1], operands[2], w, span)

@@ -152,6 +152,9 @@ pub enum Lowering {
     Layer,
     /// `spline(t, k0, ...)`: variadic knots of the same type.
     Variadic,
+    /// Not callable from source: the form a filtering built-in takes once
+    /// [`crate::deriv::expand`] has added its footprint operands.
+    Internal,
 }
 
 /// One overload of a built-in function.
@@ -477,6 +480,63 @@ fn build() -> Vec<Overload> {
             doc: "Catmull-Rom spline through k1 .. k(n-2) as t goes from 0 to 1 (t clamped); at least 4 knots",
         });
     }
+    // The filtered forms, after derivative expansion (see crate::deriv).
+    let internal = |name, op, params, ret, doc| Overload { name, op, params, ret, lowering: Lowering::Internal, doc };
+    for ty in [Type::Vec3, Type::Vec4] {
+        for (name, op) in [("fbm", Op::Fbm), ("turbulence", Op::Turbulence)] {
+            let mut params = octave_params(ty);
+            params.push(p("footprint", Type::Float));
+            t.push(internal(name, op, params, Type::Float, "footprint = max(|dp/dx|^2, |dp/dy|^2); 0 clamps nothing"));
+        }
+    }
+    for ty in [Type::Float, Type::Vec2, Type::Vec3] {
+        t.push(internal(
+            "filterwidth",
+            Op::Filterwidth,
+            vec![p("dx", ty), p("dy", ty)],
+            Type::Float,
+            "max over components of |dx| + |dy|, at least 1e-6",
+        ));
+    }
+    for ty in [Type::Vec2, Type::Vec3] {
+        t.push(internal(
+            "checker",
+            Op::Checker,
+            vec![p("p", ty), p("width", ty)],
+            Type::Float,
+            "width = |dp/dx| + |dp/dy| componentwise",
+        ));
+    }
+    t.push(internal(
+        "brick_mortar",
+        Op::BrickMortar,
+        vec![p("st", Type::Vec2), p("width", Type::Float), p("filter", Type::Vec2)],
+        Type::Float,
+        "filter = |dst/dx| + |dst/dy|",
+    ));
+    for (name, op, ret) in [("sample", Op::Sample, Type::Color), ("sample_normal", Op::SampleNormal, Type::Vec3)] {
+        t.push(internal(
+            name,
+            op,
+            vec![p("tex", Type::Texture), p("st", Type::Vec2), p("wrap", Type::Wrap), p("filter", Type::Vec2)],
+            ret,
+            "filter = |dst/dx| + |dst/dy|",
+        ));
+    }
+    t.push(internal(
+        "bump",
+        Op::Bump,
+        vec![
+            p("dh_du", Type::Float),
+            p("dh_dv", Type::Float),
+            p("amount", Type::Float),
+            p("N", Type::Vec3),
+            p("dPdu", Type::Vec3),
+            p("dPdv", Type::Vec3),
+        ],
+        Type::Vec3,
+        "normalize(cross(dPdu + amount dh_du N, dPdv + amount dh_dv N)), turned to N's side",
+    ));
     t
 }
 
@@ -486,14 +546,15 @@ pub fn table() -> &'static [Overload] {
     TABLE.get_or_init(build)
 }
 
-/// The overloads of one name.
+/// The overloads of one name that source code may call.
 pub fn overloads(name: &str) -> Vec<&'static Overload> {
-    table().iter().filter(|o| o.name == name).collect()
+    table().iter().filter(|o| o.name == name && o.lowering != Lowering::Internal).collect()
 }
 
 /// Every built-in function name, sorted and without repeats.
 pub fn names() -> Vec<&'static str> {
-    let mut names: Vec<&'static str> = table().iter().map(|o| o.name).collect();
+    let mut names: Vec<&'static str> =
+        table().iter().filter(|o| o.lowering != Lowering::Internal).map(|o| o.name).collect();
     names.sort_unstable();
     names.dedup();
     names
@@ -505,6 +566,7 @@ pub fn find(op: Op, operand_types: &[Type]) -> Option<&'static Overload> {
         o.op == op
             && o.lowering != Lowering::CheckerMix
             && o.lowering != Lowering::Layer
+            && !(o.op == Op::Filterwidth && o.lowering == Lowering::Direct && operand_types.len() == 2)
             && if o.lowering == Lowering::Variadic {
                 operand_types.len() >= 5
                     && operand_types[0] == Type::Float

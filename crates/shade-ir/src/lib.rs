@@ -18,6 +18,7 @@
 
 pub mod builder;
 pub mod builtins;
+pub mod deriv;
 pub mod fold;
 pub mod ir;
 pub mod print;

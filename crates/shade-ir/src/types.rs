@@ -103,11 +103,15 @@ impl Wrap {
     }
 }
 
-/// The shading point's inputs, supplied by the renderer.
+/// The shading point's inputs, supplied by the renderer. Everything is in
+/// world space except `Po`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Global {
-    /// Object-space hit point.
+    /// World-space hit point (lights are in the same space).
     P,
+    /// Object-space hit point: patterns that must stick to a moving or
+    /// instanced object use this.
+    Po,
     /// Shading normal (unit).
     N,
     /// Geometric normal (unit).
@@ -127,11 +131,16 @@ pub enum Global {
     DPdy,
     DUvdx,
     DUvdy,
+    /// Derivatives of P along the surface parameters (not normalized; may
+    /// be degenerate). T and B are these, normalized.
+    DPdu,
+    DPdv,
 }
 
 impl Global {
-    pub const ALL: [Global; 12] = [
+    pub const ALL: [Global; 15] = [
         Global::P,
+        Global::Po,
         Global::N,
         Global::Ng,
         Global::Uv,
@@ -143,10 +152,13 @@ impl Global {
         Global::DPdy,
         Global::DUvdx,
         Global::DUvdy,
+        Global::DPdu,
+        Global::DPdv,
     ];
     pub fn name(self) -> &'static str {
         match self {
             Global::P => "P",
+            Global::Po => "Po",
             Global::N => "N",
             Global::Ng => "Ng",
             Global::Uv => "uv",
@@ -158,6 +170,8 @@ impl Global {
             Global::DPdy => "dPdy",
             Global::DUvdx => "duvdx",
             Global::DUvdy => "duvdy",
+            Global::DPdu => "dPdu",
+            Global::DPdv => "dPdv",
         }
     }
     pub fn ty(self) -> Type {

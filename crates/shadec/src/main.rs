@@ -64,6 +64,10 @@ enum Command {
         /// Only this surface.
         #[arg(long)]
         surface: Option<String>,
+        /// Show the tree after derivative expansion (the footprints that
+        /// filtering built-ins receive).
+        #[arg(long)]
+        expanded: bool,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -73,7 +77,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Check { files, format, deny_warnings, color } => check(&files, format, deny_warnings, color),
-        Command::Tree { file, surface, color } => tree(&file, surface.as_deref(), color),
+        Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
 }
 
@@ -143,7 +147,7 @@ fn check(files: &[PathBuf], format: Format, deny_warnings: bool, color: ColorCho
     }
 }
 
-fn tree(path: &Path, surface: Option<&str>, color: ColorChoice) -> ExitCode {
+fn tree(path: &Path, surface: Option<&str>, expanded: bool, color: ColorChoice) -> ExitCode {
     let checked = match load(path) {
         Ok(c) => c,
         Err(msg) => {
@@ -171,7 +175,8 @@ fn tree(path: &Path, surface: Option<&str>, color: ColorChoice) -> ExitCode {
     }
     let mut out = std::io::stdout().lock();
     for t in trees {
-        let _ = write!(out, "{}", shade_ir::print::print_tree(t, Some(&checked.sources)));
+        let t = if expanded { shade_ir::deriv::expand(t) } else { t.clone() };
+        let _ = write!(out, "{}", shade_ir::print::print_tree(&t, Some(&checked.sources)));
     }
     ExitCode::SUCCESS
 }
