@@ -15,5 +15,6 @@ mod common;
 mod bad;
 mod cli;
 mod deep;
+mod eval;
 mod examples;
 mod fuzz;

@@ -94,11 +94,14 @@ pub(crate) struct Checker<'m> {
     call_stack: Vec<(ItemRef, Span)>,
     /// The function or surface whose definition is being checked.
     pub root_item: Option<ItemRef>,
+    /// A surface whose return type is inferred (the wrapper `shadec eval`
+    /// puts around an expression).
+    pub infer_return: Option<ItemRef>,
 }
 
 impl<'m> Checker<'m> {
     pub fn new(modules: &'m [Module], scopes: Vec<HashMap<String, Vec<ItemRef>>>) -> Self {
-        Checker { modules, scopes, diagnostics: Vec::new(), b: Builder::new(), frames: Vec::new(), call_stack: Vec::new(), root_item: None }
+        Checker { modules, scopes, diagnostics: Vec::new(), b: Builder::new(), frames: Vec::new(), call_stack: Vec::new(), root_item: None, infer_return: None }
     }
 
     pub fn function(&self, item: ItemRef) -> Option<&'m Function> {
@@ -223,7 +226,11 @@ impl<'m> Checker<'m> {
     /// parameter) and returns the returned value.
     pub fn body(&mut self, item: ItemRef, params: Vec<(V, Type)>, report: bool) -> V {
         let f = self.function(item)?;
-        let ret_ty = f.ret.map(|t| type_of(t.name)).unwrap_or(Type::Material);
+        let ret_ty = if self.infer_return == Some(item) {
+            Type::Str
+        } else {
+            f.ret.map(|t| type_of(t.name)).unwrap_or(Type::Material)
+        };
         let done = self.bool_const(false, f.span);
         let mut frame = Frame {
             module: item.0,
@@ -517,7 +524,18 @@ impl<'m> Checker<'m> {
             Some(e) => {
                 let espan = self.ast().expr(e).span;
                 let v = self.expr(e);
-                v.and_then(|v| self.coerce(v, ret_ty, espan, "as the return value"))
+                if ret_ty == Type::Str {
+                    // Inferred: the first return fixes the type.
+                    if let (Some(v), Some(frame)) = (v, self.frames.last_mut()) {
+                        let ty = self.b.ty(v);
+                        if !ty.is_static() {
+                            frame.ret_ty = ty;
+                        }
+                    }
+                    v
+                } else {
+                    v.and_then(|v| self.coerce(v, ret_ty, espan, "as the return value"))
+                }
             }
         };
         let t = self.bool_const(true, span);

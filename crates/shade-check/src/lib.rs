@@ -97,6 +97,39 @@ pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Load
     Checked { program, diagnostics, sources }
 }
 
+/// Checks a single expression, as `shadec eval` does: `expr` may call the
+/// functions and surfaces of the `imports` (paths as given). The result
+/// has one tree, `__eval`, whose root is the expression's value (of any
+/// non-static type; a material evaluates to its radiance).
+pub fn check_expression(expr: &str, imports: &[String], loader: &mut dyn Loader) -> Checked {
+    let mut text = String::new();
+    for imp in imports {
+        text.push_str(&format!("import {imp:?};\n"));
+    }
+    text.push_str(&format!("surface __eval() {{ return ({expr}); }}\n"));
+    let mut sources = SourceMap::new();
+    let mut diagnostics = Vec::new();
+    let modules = {
+        let mut cx = modules::LoadCx::new(loader, &mut sources, &mut diagnostics);
+        cx.add_root("<expression>", Path::new("<expression>"), text);
+        cx.modules
+    };
+    let scopes = build_scopes(&modules, &mut diagnostics);
+    let mut checker = Checker::new(&modules, scopes);
+    let mut program = Program::default();
+    let item = modules[0].ast.items.iter().position(|i| matches!(i, Item::Surface(f) if f.name.name == "__eval"));
+    if let Some(i) = item {
+        checker.infer_return = Some((0, i));
+        if let Some(tree) = check_surface(&mut checker, (0, i)) {
+            program.surfaces.push(tree);
+        }
+    }
+    diagnostics.extend(checker.diagnostics);
+    diagnostics.retain(|d| d.is_error());
+    diagnostics.dedup();
+    Checked { program, diagnostics, sources }
+}
+
 /// Names that user definitions may not take.
 fn reserved(name: &str) -> Option<&'static str> {
     if ["float", "int", "bool", "vec2", "vec3", "vec4", "color"].contains(&name) {
@@ -280,7 +313,9 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
     }
     let builder = std::mem::take(&mut checker.b);
     let tree = builder.finish(f.name.name.clone(), f.name.span, f.docs.clone(), root);
-    if let Err(e) = shade_ir::verify(&tree) {
+    let verified =
+        if checker.infer_return == Some(item) { shade_ir::verify_any_root(&tree) } else { shade_ir::verify(&tree) };
+    if let Err(e) = verified {
         checker.diagnostics.push(
             Diagnostic::error(Code("E9001"), format!("internal compiler error: {e}"))
                 .with_primary(f.name.span, "while checking this surface")

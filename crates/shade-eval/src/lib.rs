@@ -1,4 +1,8 @@
 //! The CPU side of shadec: the built-in kernels (noise, filtering, textures,
 //! mappings, shading) generic over [`kernels::Real`] (f32 or f64).
 
+pub mod interp;
 pub mod kernels;
+pub mod textures;
+
+pub use interp::{Batch, Col, Env, Light, ShadingPoint, SlotTextures, Surface, Workspace};

@@ -31,4 +31,4 @@ pub use ir::{
     TextureInfo, UnaryOp,
 };
 pub use types::{Global, Type, Wrap};
-pub use verify::{VerifyError, verify};
+pub use verify::{VerifyError, verify, verify_any_root};

@@ -25,6 +25,16 @@ impl std::error::Error for VerifyError {}
 
 /// Checks every invariant of [`ShadeTree`]; see its documentation.
 pub fn verify(tree: &ShadeTree) -> Result<(), VerifyError> {
+    verify_impl(tree, true)
+}
+
+/// [`verify`], except that the root may have any non-static type (for trees
+/// of a single expression, as `shadec eval` builds).
+pub fn verify_any_root(tree: &ShadeTree) -> Result<(), VerifyError> {
+    verify_impl(tree, false)
+}
+
+fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError> {
     let err = |node: Option<usize>, message: String| VerifyError {
         surface: tree.name.clone(),
         node: node.map(|n| n as u32),
@@ -37,7 +47,7 @@ pub fn verify(tree: &ShadeTree) -> Result<(), VerifyError> {
     if tree.root.index() >= n {
         return Err(err(None, "root out of range".into()));
     }
-    if tree.ty(tree.root) != Type::Material {
+    if (material_root && tree.ty(tree.root) != Type::Material) || tree.ty(tree.root).is_static() {
         return Err(err(Some(tree.root.index()), format!("root has type {}", tree.ty(tree.root))));
     }
     for (i, node) in tree.nodes.iter().enumerate() {

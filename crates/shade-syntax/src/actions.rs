@@ -11,8 +11,8 @@ use lalrpop_util::ErrorRecovery;
 use shade_diag::{FileId, Span};
 
 use crate::ast::{
-    Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Param, Stmt,
-    StmtKind, TypeName, TypeRef, UnOp,
+    Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Param, Stmt, StmtKind, TypeName,
+    TypeRef, UnOp,
 };
 use crate::lexer::{LexError, Token};
 

@@ -131,11 +131,23 @@ pub enum AssignOp {
 #[derive(Clone, Debug)]
 pub enum StmtKind {
     /// `float x = e;` or `float x;`
-    Decl { ty: TypeRef, name: Ident, init: Option<ExprId> },
+    Decl {
+        ty: TypeRef,
+        name: Ident,
+        init: Option<ExprId>,
+    },
     /// `x = e;`, `x += e;`, `x.rgb = e;` (target is an expression; the checker
     /// accepts names and swizzles of names).
-    Assign { target: ExprId, op: AssignOp, value: ExprId },
-    If { cond: ExprId, then_branch: Box<Stmt>, else_branch: Option<Box<Stmt>> },
+    Assign {
+        target: ExprId,
+        op: AssignOp,
+        value: ExprId,
+    },
+    If {
+        cond: ExprId,
+        then_branch: Box<Stmt>,
+        else_branch: Option<Box<Stmt>>,
+    },
     Return(Option<ExprId>),
     Block(Block),
     /// An expression evaluated for nothing (the checker warns).
@@ -214,14 +226,28 @@ pub enum ExprKind {
     Name(Ident),
     Unary(UnOp, ExprId),
     Binary(BinOp, ExprId, ExprId),
-    Ternary { cond: ExprId, then_expr: ExprId, else_expr: ExprId },
+    Ternary {
+        cond: ExprId,
+        then_expr: ExprId,
+        else_expr: ExprId,
+    },
     /// `f(args)`; also constructors such as `color(1, 0, 0)` and `vec3(p)`,
     /// whose callee is the type's name.
-    Call { callee: Ident, args: Vec<Arg> },
+    Call {
+        callee: Ident,
+        args: Vec<Arg>,
+    },
     /// `e.name(args)`: a method-style modifier such as `m.normal(n)`.
-    Method { receiver: ExprId, method: Ident, args: Vec<Arg> },
+    Method {
+        receiver: ExprId,
+        method: Ident,
+        args: Vec<Arg>,
+    },
     /// `e.xyz`, `c.rgb`: a swizzle or component.
-    Field { base: ExprId, field: Ident },
+    Field {
+        base: ExprId,
+        field: Ident,
+    },
     /// `(e)`: kept so that spans and pretty-printing stay faithful.
     Paren(ExprId),
     /// An expression the parser could not read; its error is already reported.

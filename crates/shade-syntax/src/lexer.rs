@@ -176,13 +176,9 @@ impl Token<'_> {
             Token::BadNumber(_) => "malformed number literal".to_string(),
             Token::Str(_) => "string literal".to_string(),
             Token::OuterDoc(_) | Token::InnerDoc(_) => "doc comment".to_string(),
-            Token::Surface
-            | Token::Import
-            | Token::If
-            | Token::Else
-            | Token::Return
-            | Token::True
-            | Token::False => format!("keyword `{}`", self.text()),
+            Token::Surface | Token::Import | Token::If | Token::Else | Token::Return | Token::True | Token::False => {
+                format!("keyword `{}`", self.text())
+            }
             _ => format!("`{}`", self.text()),
         }
     }
@@ -339,20 +335,14 @@ fn malformed_number<'s>(lex: &mut Lexer<'s, Token<'s>>) -> &'s str {
 /// The message for a character that starts no token.
 fn unknown_character(file: FileId, text: &str, range: std::ops::Range<usize>) -> Diagnostic {
     let c = text[range.start..].chars().next().unwrap_or('\u{fffd}');
-    let shown = if c.is_control() || c.is_whitespace() {
-        c.escape_unicode().to_string()
-    } else {
-        c.to_string()
-    };
+    let shown = if c.is_control() || c.is_whitespace() { c.escape_unicode().to_string() } else { c.to_string() };
     let mut d = Diagnostic::error(UNKNOWN_CHARACTER, format!("unknown character `{shown}`"))
         .with_primary(Span::new(file, range), "not part of any token");
     match c {
         '\u{201c}' | '\u{201d}' => d = d.with_help("to write a string, use the ASCII quote `\"`"),
         '&' => d = d.with_help("the logical and is written `&&`"),
         '|' => d = d.with_help("the logical or is written `||`"),
-        _ if !c.is_ascii() => {
-            d = d.with_note("outside strings and comments, only ASCII characters are allowed")
-        }
+        _ if !c.is_ascii() => d = d.with_note("outside strings and comments, only ASCII characters are allowed"),
         _ => {}
     }
     d

@@ -81,8 +81,12 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
     let stream = repaired.tokens;
     let positions: Vec<(usize, usize)> = stream.iter().map(|&(l, _, r)| (l, r)).collect();
     let mut errors = Vec::new();
-    let result =
-        grammar::FileParser::new().parse(file, &mut ast, &mut errors, stream.iter().cloned().map(Ok::<_, lexer::LexError>));
+    let result = grammar::FileParser::new().parse(
+        file,
+        &mut ast,
+        &mut errors,
+        stream.iter().cloned().map(Ok::<_, lexer::LexError>),
+    );
     let mut parse_diagnostics: Vec<Diagnostic> =
         errors.into_iter().map(|e| parse_errors::to_diagnostic(file, text, &positions, e.error)).collect();
     if let Err(e) = result {
@@ -94,9 +98,11 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
         }
         parse_diagnostics.push(d);
     }
-    let parse_diagnostics =
+    let mut parse_diagnostics =
         recovery::suppress_cascades(parse_diagnostics, &diagnostics, &repaired.synthetic, &stream, text.len());
+    let strays = recovery::stray_braces(&repaired.strays, &ast, text, &diagnostics, &mut parse_diagnostics);
     diagnostics.extend(repaired.diagnostics);
+    diagnostics.extend(strays);
     diagnostics.extend(parse_diagnostics);
     limit_nesting(&mut ast, &mut diagnostics);
     diagnostics.sort_by_key(|d| d.primary_span().map_or(0, |s| s.start));
@@ -150,7 +156,7 @@ fn limit_nesting(ast: &mut Ast, diagnostics: &mut Vec<Diagnostic>) {
                 .with_secondary(f.name.span, "in this function")
                 .with_help("split the function, or join conditions with `&&`"),
         );
-        let body = std::mem::replace(&mut f.body.stmts, Vec::new());
+        let body = std::mem::take(&mut f.body.stmts);
         dismantle(Block { stmts: body, span: f.body.span });
     }
 }

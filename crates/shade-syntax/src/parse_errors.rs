@@ -65,7 +65,8 @@ pub fn to_diagnostic(
         }
         ParseError::InvalidToken { location } => {
             let end = (location + 1).min(text.len()).max(location);
-            Diagnostic::error(INVALID_TOKEN, "invalid token").with_primary(Span::new(file, location..end), "invalid token")
+            Diagnostic::error(INVALID_TOKEN, "invalid token")
+                .with_primary(Span::new(file, location..end), "invalid token")
         }
         ParseError::User { error: LexError } => {
             // The token stream handed to the parser carries no errors.

@@ -8,9 +8,10 @@
 //! - A missing `}` makes every following item part of the block, and a stray
 //!   `}` at the top level swallows the next item's header. Items cannot start
 //!   inside a block, so before parsing, the start of an item inside a block
-//!   (`surface`, `import`, or `TYPE NAME (`, which no statement starts with)
-//!   closes the open blocks, with one diagnostic; and a `}` that closes
-//!   nothing is dropped, with one diagnostic.
+//!   (`import "..."`, or `surface NAME (...) {` or `TYPE NAME (...) {`, which
+//!   no statement looks like) closes the open blocks, with one diagnostic; a `}` that closes nothing
+//!   is dropped, with one diagnostic; and a function header whose `)` is
+//!   followed by a statement instead of `{` gets one, with one diagnostic.
 //! - An error inside parentheses often gives a second error later in the same
 //!   statement. After parsing, only the first parse error between two `;`,
 //!   `{` or `}` tokens is kept; an `else` found after an earlier error in the
@@ -21,6 +22,7 @@
 
 use shade_diag::{Diagnostic, FileId, Span};
 
+use crate::ast::{Ast, Item};
 use crate::lexer::{Token, UNKNOWN_CHARACTER, UNTERMINATED_BLOCK_COMMENT, UNTERMINATED_STRING};
 use crate::parse_errors::{UNEXPECTED_EOF, UNEXPECTED_TOKEN};
 
@@ -31,40 +33,80 @@ pub struct Repaired<'s> {
     pub tokens: Vec<Triple<'s>>,
     /// One per repair.
     pub diagnostics: Vec<Diagnostic>,
-    /// Offsets where `}` tokens were inserted (zero-width, before an item).
+    /// Offsets where `}` (before an item) or `{` (after a function header)
+    /// tokens were inserted, zero-width.
     pub synthetic: Vec<usize>,
     /// Spans of the `{` still open at the end of the file.
     pub unclosed: Vec<Span>,
+    /// Spans of the `}` that closed nothing, dropped (see [`stray_braces`]).
+    pub strays: Vec<Span>,
 }
 
 pub fn repair_braces<'s>(file: FileId, tokens: Vec<Triple<'s>>) -> Repaired<'s> {
-    let mut out = Vec::with_capacity(tokens.len());
-    let mut diagnostics = Vec::new();
-    let mut synthetic = Vec::new();
-    let mut open: Vec<Span> = Vec::new();
-    let starts_function = |i: usize| {
-        matches!(tokens[i].1, Token::Type(_))
+    // `surface NAME (` and `TYPE NAME (` start function headers.
+    let header = |i: usize| {
+        matches!(tokens[i].1, Token::Type(_) | Token::Surface)
             && matches!(tokens.get(i + 1), Some((_, Token::Ident(_), _)))
             && matches!(tokens.get(i + 2), Some((_, Token::LParen, _)))
     };
-    let mut is_item = vec![false; tokens.len()];
-    for (i, flag) in is_item.iter_mut().enumerate() {
-        *flag = matches!(tokens[i].1, Token::Surface | Token::Import) || starts_function(i);
-    }
-    for ((l, token, r), item) in tokens.into_iter().zip(is_item) {
+    // The index of the token after the `)` that closes the parameters of the
+    // header at `i`, if the header is well formed (no `{`, `}` or `;` before
+    // its `)`).
+    let after_params = |i: usize| {
+        let mut depth = 0usize;
+        for (j, t) in tokens.iter().enumerate().skip(i + 2) {
+            match t.1 {
+                Token::LParen => depth += 1,
+                Token::RParen if depth == 1 => return Some(j + 1),
+                Token::RParen => depth -= 1,
+                Token::LBrace | Token::RBrace | Token::Semi => return None,
+                _ => {}
+            }
+        }
+        None
+    };
+    // What surely starts an item: `import "..."`, or a header followed by
+    // `{`. (`vec3 p(1, 2, 3);` is a broken declaration, not an item.)
+    let item_start: Vec<bool> = (0..tokens.len())
+        .map(|i| match tokens[i].1 {
+            Token::Import => matches!(tokens.get(i + 1), Some((_, Token::Str(_), _))),
+            _ => header(i) && after_params(i).and_then(|j| tokens.get(j)).is_some_and(|t| matches!(t.1, Token::LBrace)),
+        })
+        .collect();
+
+    let mut out = Vec::with_capacity(tokens.len());
+    let mut diagnostics = Vec::new();
+    let mut synthetic = Vec::new();
+    let mut strays = Vec::new();
+    let mut open: Vec<Span> = Vec::new();
+    // Where a function body should start with `{`, and the function's name.
+    let mut body_start: Option<(usize, Span)> = None;
+    for (i, (l, token, r)) in tokens.iter().cloned().enumerate() {
+        if body_start.is_some_and(|(at, _)| at == i) {
+            let (_, name) = body_start.take().unwrap_or((i, Span::new(file, l..r)));
+            // Only where a statement clearly starts: `(f(x), y) z` is no
+            // header's end.
+            if matches!(token, Token::Type(_) | Token::Ident(_) | Token::If | Token::Return | Token::RBrace) {
+                diagnostics.push(
+                    Diagnostic::error(UNEXPECTED_TOKEN, format!("expected `{{`, found {}", token.describe()))
+                        .with_primary(Span::new(file, l..r), "expected `{`")
+                        .with_secondary(name, "the body of this function starts with `{`"),
+                );
+                out.push((l, Token::LBrace, l));
+                open.push(Span::new(file, l..l));
+                synthetic.push(l);
+            }
+        }
         match token {
             Token::LBrace => open.push(Span::new(file, l..r)),
             Token::RBrace if open.is_empty() => {
-                diagnostics.push(
-                    Diagnostic::error(UNEXPECTED_TOKEN, "unexpected closing `}`")
-                        .with_primary(Span::new(file, l..r), "no `{` to close"),
-                );
+                strays.push(Span::new(file, l..r));
                 continue;
             }
             Token::RBrace => {
                 open.pop();
             }
-            _ if item && !open.is_empty() => {
+            _ if item_start[i] && !open.is_empty() => {
                 let mut d = Diagnostic::error(UNEXPECTED_TOKEN, format!("expected `}}`, found {}", token.describe()))
                     .with_primary(Span::new(file, l..r), "an item cannot start inside a block");
                 for &brace in open.iter().rev().take(3) {
@@ -78,9 +120,13 @@ pub fn repair_braces<'s>(file: FileId, tokens: Vec<Triple<'s>>) -> Repaired<'s> 
             }
             _ => {}
         }
+        if open.is_empty() && header(i) {
+            let name = Span::new(file, tokens[i + 1].0..tokens[i + 1].2);
+            body_start = after_params(i).filter(|&j| j < tokens.len()).map(|j| (j, name));
+        }
         out.push((l, token, r));
     }
-    Repaired { tokens: out, diagnostics, synthetic, unclosed: open }
+    Repaired { tokens: out, diagnostics, synthetic, unclosed: open, strays }
 }
 
 /// Keeps the parse errors that are not consequences of earlier errors.
@@ -106,11 +152,8 @@ pub fn suppress_cascades(
         .collect();
     consequences.extend_from_slice(synthetic);
 
-    let delimiters: Vec<usize> = tokens
-        .iter()
-        .filter(|t| matches!(t.1, Token::Semi | Token::LBrace | Token::RBrace))
-        .map(|t| t.0)
-        .collect();
+    let delimiters: Vec<usize> =
+        tokens.iter().filter(|t| matches!(t.1, Token::Semi | Token::LBrace | Token::RBrace)).map(|t| t.0).collect();
     let delimiters_before = |offset: usize| delimiters.partition_point(|&d| d < offset);
     // Each `else` with the start of the block around it (0 at the top level).
     let mut elses: Vec<(usize, usize)> = Vec::new();
@@ -138,7 +181,8 @@ pub fn suppress_cascades(
         // An `else` that lost its `if` to an earlier error in the same block.
         let orphan_else = block_of_else(at).is_some_and(|block| last.is_some_and(|p| p >= block));
         let consequence = consequences.contains(&at) || orphan_else;
-        if !consequence && !(same_statement && !eof) {
+        let follow_on = same_statement && !eof;
+        if !consequence && !follow_on {
             kept.push(d);
         }
         if !eof {
@@ -146,4 +190,60 @@ pub fn suppress_cascades(
         }
     }
     kept
+}
+
+/// The diagnostics of the `}` that closed nothing. A `}` too many inside a
+/// function ends it early and leaves its remaining statements at the top
+/// level, up to the stray `}`: the errors there (`parse`, those between the
+/// last item before the `}` and the `}`) are left out for one diagnostic
+/// that points at where the function ended. A `}` left without its `{` by an
+/// unterminated string that swallowed the `{` gets no diagnostic of its own.
+pub fn stray_braces(
+    strays: &[Span],
+    ast: &Ast,
+    text: &str,
+    lexer: &[Diagnostic],
+    parse: &mut Vec<Diagnostic>,
+) -> Vec<Diagnostic> {
+    // `{` swallowed by unterminated strings, with where the string ends.
+    let mut swallowed: Vec<(usize, usize)> = lexer
+        .iter()
+        .filter(|d| d.code == UNTERMINATED_STRING)
+        .filter_map(|d| d.primary_span())
+        .filter_map(|s| {
+            let inside = text.get(s.range())?;
+            let open = inside.matches('{').count().saturating_sub(inside.matches('}').count());
+            (open > 0).then_some((s.end as usize, open))
+        })
+        .collect();
+    let mut out = Vec::new();
+    for &stray in strays {
+        let at = stray.start;
+        let before = ast.items.iter().rev().find(|item| item_span(item).end <= at);
+        let end = before.map_or(0, |item| item_span(item).end);
+        let leaked = |d: &Diagnostic| d.primary_span().is_some_and(|s| s.start >= end && s.start < at);
+        let any_leaked = parse.iter().any(leaked);
+        parse.retain(|d| !leaked(d));
+        if let Some(credit) = swallowed.iter_mut().find(|(pos, n)| *pos <= at as usize && *n > 0) {
+            credit.1 -= 1;
+            continue;
+        }
+        let mut d =
+            Diagnostic::error(UNEXPECTED_TOKEN, "unexpected closing `}`").with_primary(stray, "no `{` to close");
+        if any_leaked && let Some(Item::Surface(f) | Item::Function(f)) = before {
+            let close = Span { start: f.span.end.saturating_sub(1), ..f.span };
+            d = d.with_secondary(close, format!("`{}` already ends here", f.name.name)).with_note(
+                "the code between the two is outside any function; is there a `}` too many before this one?",
+            );
+        }
+        out.push(d);
+    }
+    out
+}
+
+fn item_span(item: &Item) -> Span {
+    match item {
+        Item::Import(i) => i.span,
+        Item::Surface(f) | Item::Function(f) => f.span,
+    }
 }

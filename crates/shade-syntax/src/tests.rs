@@ -422,7 +422,10 @@ fn unterminated_string_is_reported() {
 #[test]
 fn comments_are_skipped() {
     use Token::*;
-    assert_eq!(tokens("a // comment\nb /* block\n still */ c /**/ d"), vec![Ident("a"), Ident("b"), Ident("c"), Ident("d")]);
+    assert_eq!(
+        tokens("a // comment\nb /* block\n still */ c /**/ d"),
+        vec![Ident("a"), Ident("b"), Ident("c"), Ident("d")]
+    );
     // Block comments do not nest.
     assert_eq!(tokens("a /* x /* y */ b"), vec![Ident("a"), Ident("b")]);
     assert_eq!(tokens("a / b"), vec![Ident("a"), Slash, Ident("b")]);
@@ -444,7 +447,14 @@ fn lexes_doc_comments() {
     use Token::*;
     assert_eq!(
         tokens("/// outer\n//! inner\n///no space\n///\n////plain\n//// plain\n///  two spaces\n//!"),
-        vec![OuterDoc("outer"), InnerDoc("inner"), OuterDoc("no space"), OuterDoc(""), OuterDoc(" two spaces"), InnerDoc("")]
+        vec![
+            OuterDoc("outer"),
+            InnerDoc("inner"),
+            OuterDoc("no space"),
+            OuterDoc(""),
+            OuterDoc(" two spaces"),
+            InnerDoc("")
+        ]
     );
     assert_eq!(spans("x /// d\ny"), vec![(0, 1), (2, 7), (8, 9)]);
     assert_eq!(tokens("/// doc\r\nx"), vec![OuterDoc("doc"), Ident("x")]);
@@ -490,7 +500,10 @@ fn parses_items() {
     assert_eq!(items_of(""), "");
     assert_eq!(items_of("import \"a.shade\";"), "(import \"a.shade\")");
     assert_eq!(items_of("surface s() {}"), "(surface s () {})");
-    assert_eq!(items_of("float f(float a, int b = 2,) { return a; }"), "(fn float f ((float a) (int b 2)) {(return a)})");
+    assert_eq!(
+        items_of("float f(float a, int b = 2,) { return a; }"),
+        "(fn float f ((float a) (int b 2)) {(return a)})"
+    );
     assert_eq!(items_of("material m(color c,) {}"), "(fn material m ((color c)) {})");
     assert_eq!(
         items_of("import \"x\"; surface a(float f = 1.0) { } vec3 g() { }"),
@@ -529,10 +542,7 @@ fn parses_statements() {
     check_stmts("if (a) x = 1;", "(if a (= x 1))");
     check_stmts("if (a) x = 1; else { x = 2; }", "(if a (= x 1) {(= x 2)})");
     check_stmts("if (a) if (b) x = 1; else x = 2;", "(if a (if b (= x 1) (= x 2)))");
-    check_stmts(
-        "if (a) if (b) x = 1; else x = 2; else x = 3;",
-        "(if a (if b (= x 1) (= x 2)) (= x 3))",
-    );
+    check_stmts("if (a) if (b) x = 1; else x = 2; else x = 3;", "(if a (if b (= x 1) (= x 2)) (= x 3))");
     check_stmts("if (a) x = 1; else if (b) x = 2; else x = 3;", "(if a (= x 1) (if b (= x 2) (= x 3)))");
     check_stmts("if (a) { if (b) x = 1; } else x = 2;", "(if a {(if b (= x 1))} (= x 2))");
     check_stmts("if (a) if (b) if (c) x = 1; else x = 2;", "(if a (if b (if c (= x 1) (= x 2))))");
@@ -619,7 +629,9 @@ fn expression_spans() {
     let (ast, diags) = parse(F, text);
     assert!(diags.is_empty());
     let shown: Vec<&str> = ast.exprs.iter().map(|e| &text[e.span.range()]).collect();
-    for want in ["a", "b", "b.x", "a + b.x", "(a + b.x)", "-(a + b.x)", "g(c, k: d)", "-(a + b.x) * g(c, k: d)", "c", "d"] {
+    for want in
+        ["a", "b", "b.x", "a + b.x", "(a + b.x)", "-(a + b.x)", "g(c, k: d)", "-(a + b.x) * g(c, k: d)", "c", "d"]
+    {
         assert!(shown.contains(&want), "no expression spans {want:?}: {shown:?}");
     }
     let Some(Expr { kind: ExprKind::Call { callee, args }, .. }) =
@@ -660,7 +672,10 @@ fn doc_comments_attach_to_items() {
             Item::Import(_) => None,
         })
         .collect();
-    assert_eq!(docs, vec![vec!["A surface.".to_string(), " Indented.".to_string()], vec!["A function.".to_string()], vec![]]);
+    assert_eq!(
+        docs,
+        vec![vec!["A surface.".to_string(), " Indented.".to_string()], vec!["A function.".to_string()], vec![]]
+    );
 }
 
 // ---------------------------------------------------------------- errors
@@ -786,6 +801,98 @@ float ridge(float h) { return 1 - abs(h) }
         diags.iter().map(|d| text[..d.primary_span().unwrap().start as usize].matches('\n').count() + 1).collect();
     assert_eq!(lines, [2, 3, 4, 7, 8]);
     assert_eq!(ast.items.len(), 2);
+}
+
+#[test]
+fn a_stray_brace_is_one_diagnostic() {
+    // At the top level: the next item is kept.
+    let (ast, diags) = diags_of("float f() { return 1; }\n}\nfloat g() { return 2; }");
+    assert_eq!(show_diags(&diags), "E0101 unexpected closing `}` @Some(24..25)");
+    assert_eq!(ast.items.len(), 2);
+    // A `}` too many inside a function: the statements after it are outside
+    // any function, up to the function's own `}`; one diagnostic says so.
+    let text = "float f() {\n    if (a) { x = 1; } }\n    float y = 2;\n    return y;\n}\nfloat g() { return 1; }";
+    let (ast, diags) = diags_of(text);
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    assert_eq!(diags[0].message, "unexpected closing `}`");
+    assert_eq!(diags[0].labels[1].message, "`f` already ends here");
+    assert_eq!(diags[0].labels[1].span.range(), 34..35);
+    assert_eq!(Sexp::new(&ast).items(), "(fn float f () {(if a {(= x 1)})})\n(fn float g () {(return 1)})");
+}
+
+#[test]
+fn a_missing_closing_brace_is_one_diagnostic() {
+    let text = "surface s() {\n    float x = 1;\n\nsurface t() { return 1; }\nfloat g() { return 2; }";
+    let (ast, diags) = diags_of(text);
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    assert_eq!(diags[0].message, "expected `}`, found keyword `surface`");
+    assert_eq!(diags[0].labels[1].message, "this `{` is not closed");
+    assert_eq!(diags[0].labels[1].span.range(), 12..13);
+    assert_eq!(
+        Sexp::new(&ast).items(),
+        "(surface s () {(decl float x 1)})\n(surface t () {(return 1)})\n(fn float g () {(return 2)})"
+    );
+    // Before a function.
+    let (ast, diags) = diags_of("float f() { if (a) { x = 1; }\nfloat g() { return 2; }");
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    assert_eq!(ast.items.len(), 2);
+    // A C++-style declaration is not taken for a function.
+    let (ast, diags) = diags_of("float f() { vec3 p(1, 2, 3); return 1; }");
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    assert_eq!(Sexp::new(&ast).items(), "(fn float f () {<error> (return 1)})");
+    // At the end of the file, the open braces are labelled.
+    let (_, diags) = diags_of("surface s() {\n    if (a) {\n        x = 1;\n");
+    assert_eq!(codes(&diags), ["E0102"]);
+    let unclosed: Vec<_> = diags[0].labels.iter().filter(|l| !l.primary).map(|l| l.span.range()).collect();
+    assert_eq!(unclosed, [25..26, 12..13]);
+}
+
+#[test]
+fn a_missing_opening_brace_is_one_diagnostic() {
+    let (ast, diags) = diags_of("float f(float x)\n    float y = x;\n    return y;\n}\nfloat g() { return 2; }");
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    assert_eq!(diags[0].message, "expected `{`, found type `float`");
+    assert_eq!(
+        Sexp::new(&ast).items(),
+        "(fn float f ((float x)) {(decl float y x) (return y)})\n(fn float g () {(return 2)})"
+    );
+}
+
+#[test]
+fn one_error_per_statement() {
+    // The second error of a statement follows from the first.
+    let (_, diags) = diags_of("float f() { x = g(1 2, 3 4); y = ; }");
+    assert_eq!(codes(&diags), ["E0101", "E0101"], "{}", show_diags(&diags));
+    assert_eq!(diags[0].primary_span().unwrap().range(), 20..21);
+    assert_eq!(diags[1].primary_span().unwrap().range(), 33..34);
+    // An `else` whose `if` an earlier error broke.
+    let (_, diags) = diags_of("float f() { float x\n if (a) x = 1; else x = 2; return x; }");
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    // But an `else` without any `if` is reported.
+    let (_, diags) = diags_of("float f() { x = 1; else x = 2; }");
+    assert_eq!(diags[0].message, "expected a statement or `}`, found keyword `else`");
+}
+
+#[test]
+fn lexing_errors_are_not_reported_twice() {
+    // The parser does not report the token after a dropped character...
+    let (_, diags) = diags_of("float f() { float x = 1 @ 2; return x; }");
+    assert_eq!(codes(&diags), ["E0001"], "{}", show_diags(&diags));
+    let (_, diags) = diags_of("float f() { float \u{e9} = 1.0; return 1; }");
+    assert_eq!(codes(&diags), ["E0001"], "{}", show_diags(&diags));
+    // ...nor the end of a file an unterminated string or comment ate...
+    let (_, diags) = diags_of("float f() { return \"abc; }");
+    assert_eq!(codes(&diags), ["E0002"], "{}", show_diags(&diags));
+    let (_, diags) = diags_of("float f() { return 1; /* }");
+    assert_eq!(codes(&diags), ["E0003"], "{}", show_diags(&diags));
+    // ...nor the `}` whose `{` a string swallowed.
+    let text = "surface s(texture t = \"a.png) {\n    return phong(kd: sample(t, uv));\n}\nfloat g() { return 1; }";
+    let (ast, diags) = diags_of(text);
+    assert_eq!(codes(&diags), ["E0002"], "{}", show_diags(&diags));
+    assert_eq!(Sexp::new(&ast).items(), "(fn float g () {(return 1)})");
+    // A later error is still reported.
+    let (_, diags) = diags_of("float f() { float x = 1 @ 2; x = ; return x; }");
+    assert_eq!(codes(&diags), ["E0001", "E0101"], "{}", show_diags(&diags));
 }
 
 #[test]
@@ -1051,21 +1158,22 @@ fn deeply_nested_statements_are_an_error_not_an_overflow() {
     });
 }
 
+/// One slip gives one diagnostic, or two where the recovery cannot tell
+/// (never the cascade of an item's statements parsed as items).
 #[test]
-fn zz_hist() {
+fn one_missing_or_doubled_token_gives_at_most_two_diagnostics() {
     let (toks, _) = tokenize(F, EXAMPLE);
-    let mut hist = std::collections::BTreeMap::new();
-    let mut worst = Vec::new();
-    for (l, _, r) in &toks {
-        let text = format!("{}{}", &EXAMPLE[..*l], &EXAMPLE[*r..]);
-        let (_, diags) = parse(F, &text);
-        *hist.entry(diags.len()).or_insert(0) += 1;
-        if diags.len() > 1 || diags.is_empty() {
-            worst.push((diags.len(), EXAMPLE[*l..*r].to_string(), *l, show_diags(&diags)));
+    let mut counts = [0usize; 3];
+    for &(l, ref token, r) in &toks {
+        if matches!(token, Token::OuterDoc(_) | Token::InnerDoc(_)) {
+            continue;
+        }
+        for text in [format!("{}{}", &EXAMPLE[..l], &EXAMPLE[r..]), format!("{} {}", &EXAMPLE[..r], &EXAMPLE[l..])] {
+            let (_, diags) = parse(F, &text);
+            assert!(diags.len() <= 2, "{text}\n{}", show_diags(&diags));
+            counts[diags.len()] += 1;
         }
     }
-    println!("{hist:?}");
-    for w in worst.iter().take(40) {
-        println!("{w:?}");
-    }
+    // Most slips give exactly one.
+    assert!(counts[1] > 10 * counts[2], "{counts:?}");
 }

@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
+
+mod eval;
 use shade_check::{Checked, FsLoader};
 use shade_diag::Severity;
 
@@ -43,6 +45,36 @@ enum ColorChoice {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Evaluate an expression at points read from standard input, one line
+    /// per point, and print one result per line (shortest round-trip form).
+    ///
+    /// Each input line holds the numbers of the --columns, in order (by
+    /// default `x y z` of P). Globals not given take the values of a point
+    /// on a plane facing +z seen from +z, with no footprint.
+    #[command(after_help = "Examples:\n  echo '0.5 0.5 0.5' | shadec eval 'noise(P)' --precision f64\n  shadec eval 'marble()' --import examples/shaders/marble.shade --columns P,N < points.txt")]
+    Eval {
+        /// The expression, e.g. 'noise(P * 4.0)' or 'marble(scale: 2.0)'.
+        expr: String,
+        /// f64 (the accuracy reference) or f32 (what the GPU computes).
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// A .shade file whose functions and surfaces the expression may call.
+        #[arg(long = "import")]
+        imports: Vec<String>,
+        /// The globals each input line sets, in order: P Po N Ng uv T B I
+        /// time dPdx dPdy duvdx duvdy (vectors take 3 numbers, uv 2, time 1).
+        #[arg(long, value_delimiter = ',', default_value = "P")]
+        columns: Vec<String>,
+        /// A point light `x,y,z,r,g,b` (radiant intensity); repeatable.
+        /// Without one, a white light of intensity 1 sits at (0, 0, 10).
+        #[arg(long = "light", value_delimiter = ',', num_args = 1, action = clap::ArgAction::Append)]
+        lights: Vec<f64>,
+        /// Ambient radiance `r,g,b`, multiplied by each material's ka.
+        #[arg(long, value_delimiter = ',', default_value = "0,0,0")]
+        ambient: Vec<f64>,
+        #[arg(long, value_enum, default_value = "auto")]
+        color: ColorChoice,
+    },
     /// Check .shade files and report every error and warning.
     Check {
         /// Files to check.
@@ -76,9 +108,61 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Eval { expr, precision, imports, columns, lights, ambient, color } => {
+            eval_command(expr, precision, imports, columns, lights, ambient, color)
+        }
         Command::Check { files, format, deny_warnings, color } => check(&files, format, deny_warnings, color),
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq)]
+enum Precision {
+    F32,
+    F64,
+}
+
+fn eval_command(
+    expr: String,
+    precision: Precision,
+    imports: Vec<String>,
+    columns: Vec<String>,
+    lights: Vec<f64>,
+    ambient: Vec<f64>,
+    color: ColorChoice,
+) -> ExitCode {
+    let mut cols = Vec::new();
+    for c in &columns {
+        match eval::Column::parse(c.trim()) {
+            Some(col) => cols.push(col),
+            None => {
+                eprintln!("error: unknown column `{c}` (known: P Po N Ng uv T B I time dPdx dPdy duvdx duvdy)");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    if lights.len() % 6 != 0 {
+        eprintln!("error: --light takes six numbers `x,y,z,r,g,b`");
+        return ExitCode::from(2);
+    }
+    let mut lights: Vec<[f64; 6]> = lights.chunks(6).map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]]).collect();
+    if lights.is_empty() {
+        lights.push([0.0, 0.0, 10.0, 1.0, 1.0, 1.0]);
+    }
+    if ambient.len() != 3 {
+        eprintln!("error: --ambient takes three numbers `r,g,b`");
+        return ExitCode::from(2);
+    }
+    let args = eval::EvalArgs {
+        expr,
+        f64: precision == Precision::F64,
+        imports,
+        columns: cols,
+        lights,
+        ambient: [ambient[0], ambient[1], ambient[2]],
+        color: use_color(color),
+    };
+    eval::run(&args)
 }
 
 fn use_color(choice: ColorChoice) -> bool {

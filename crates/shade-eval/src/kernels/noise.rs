@@ -83,12 +83,17 @@ pub const NOISE1_SCALE: f64 = 0.25;
 /// bound is 1, at the cell centre when all four gradients point at it.
 pub const NOISE2_SCALE: f64 = 1.0;
 
-/// `2 / 3`: scale of [`noise4`]. With the 32 edge gradients of the 4-cube
-/// (one coordinate 0, the others ±1) a corner contributes at most the sum
-/// of its three largest `|d_i|`; the fade-weighted bound over the cell
-/// peaks at the centre at 3/2 (a dense search over the cell finds nothing
-/// larger), hence the scale.
-pub const NOISE4_SCALE: f64 = 2.0 / 3.0;
+/// `0.719`: scale of [`noise4`], measured. With the 32 edge gradients of
+/// the 4-cube (one coordinate 0, the others ±1) a corner contributes at
+/// most the sum of its three largest `|d_i|`; the fade-weighted best case
+/// over a cell peaks at 1.5366 (off-centre, at (0.492, 0.5, 0.482, 0.356)
+/// and its mirror images), but no cell of Perlin's table comes near it: the
+/// unscaled noise at the centre of each of the 2^32 cells of the period,
+/// followed by a grid and hill-climbing search in the 1893 cells whose
+/// centre exceeds 1.05, peaks at 1.3908. `0.719 * 1.3908 = 0.99999`, so
+/// the range is [-1, 1] and reached; the final clamp covers the theoretical
+/// excess of any cell the search missed.
+pub const NOISE4_SCALE: f64 = 0.719;
 
 /// Bound on each partial derivative of [`noise3`] (`|dn/dx_i| <= L`),
 /// used for the f32 error bound `L * sum_i |x_i - f32(x_i)|`. The fade
@@ -151,58 +156,140 @@ fn smoothstep<R: Real>(e0: R, e1: R, x: R) -> R {
     t * t * (R::from_f64(3.0) - R::TWO * t)
 }
 
-#[inline(always)]
-fn signed<R: Real>(negate: bool, v: R) -> R {
-    if negate { -v } else { v }
+/// The gradient tables, one row per hash value, padded to 4 lanes. They are
+/// built at compile time from the branchy definitions (Perlin's Java `grad`
+/// for 3-D), so a gradient is three loads and a dot product, with no
+/// unpredictable branch. A dot product with entries in {-1, 0, 1} rounds
+/// exactly like Java's `±u ± v`.
+struct Gradients<T> {
+    /// 1-D: `±(1 + (h & 7))`, negative when `h & 8`.
+    g1: [T; 16],
+    /// 2-D: (±1, ±1), (±1, 0), (0, ±1).
+    g2: [[T; 2]; 8],
+    /// 3-D: Perlin's 12 edge gradients of the cube, 4 repeated.
+    g3: [[T; 4]; 16],
+    /// 4-D: the 32 edge gradients of the 4-cube; `h >> 3` is the zero
+    /// coordinate, bits 0..2 the signs of the other three, in order.
+    g4: [[T; 4]; 32],
 }
 
-/// 1-D gradient: `g x` with `g` = ±(1 + (h & 7)).
+const fn sign(negative: bool) -> f64 {
+    if negative { -1.0 } else { 1.0 }
+}
+
+macro_rules! gradients {
+    ($t:ty) => {{
+        let mut g = Gradients::<$t> {
+            g1: [0.0; 16],
+            g2: [[0.0; 2]; 8],
+            g3: [[0.0; 4]; 16],
+            g4: [[0.0; 4]; 32],
+        };
+        let mut h = 0;
+        while h < 16 {
+            g.g1[h] = (sign(h & 8 != 0) * (1 + (h & 7)) as f64) as $t;
+            // Java: u = h < 8 ? x : y; v = h < 4 ? y : h == 12 || h == 14 ? x : z;
+            // ((h & 1) == 0 ? u : -u) + ((h & 2) == 0 ? v : -v).
+            let u = if h < 8 { 0 } else { 1 };
+            let v = if h < 4 {
+                1
+            } else if h == 12 || h == 14 {
+                0
+            } else {
+                2
+            };
+            g.g3[h][u] += sign(h & 1 != 0) as $t;
+            g.g3[h][v] += sign(h & 2 != 0) as $t;
+            h += 1;
+        }
+        let mut h = 0;
+        while h < 8 {
+            if h < 4 {
+                g.g2[h] = [sign(h & 1 != 0) as $t, sign(h & 2 != 0) as $t];
+            } else {
+                g.g2[h][if h < 6 { 0 } else { 1 }] = sign(h & 1 != 0) as $t;
+            }
+            h += 1;
+        }
+        let mut h = 0;
+        while h < 32 {
+            let zero = h >> 3;
+            let (mut axis, mut bit) = (0, 0);
+            while axis < 4 {
+                if axis != zero {
+                    g.g4[h][axis] = sign(h & (1 << bit) != 0) as $t;
+                    bit += 1;
+                }
+                axis += 1;
+            }
+            h += 1;
+        }
+        g
+    }};
+}
+
+static GRADIENTS_F32: Gradients<f32> = gradients!(f32);
+static GRADIENTS_F64: Gradients<f64> = gradients!(f64);
+
+/// The table in R's own precision, when R is f32 or f64 (always, in this
+/// crate). The type test is resolved at compile time.
+#[inline(always)]
+fn native<R: Real>() -> Option<&'static Gradients<R>> {
+    use std::any::Any;
+    let t64: &'static dyn Any = &GRADIENTS_F64;
+    let t32: &'static dyn Any = &GRADIENTS_F32;
+    t64.downcast_ref().or_else(|| t32.downcast_ref())
+}
+
 #[inline(always)]
 fn grad1<R: Real>(hash: usize, x: R) -> R {
     let h = hash & 15;
-    let g = R::from_i32(1 + (h & 7) as i32);
-    signed(h & 8 != 0, g * x)
-}
-
-/// 2-D gradient: one of (±1, ±1), (±1, 0), (0, ±1).
-#[inline(always)]
-fn grad2<R: Real>(hash: usize, x: R, y: R) -> R {
-    let h = hash & 7;
-    if h < 4 {
-        signed(h & 1 != 0, x) + signed(h & 2 != 0, y)
-    } else {
-        signed(h & 1 != 0, if h < 6 { x } else { y })
+    match native::<R>() {
+        Some(g) => g.g1[h] * x,
+        None => R::from_f64(GRADIENTS_F64.g1[h]) * x,
     }
 }
 
-/// Perlin's 3-D gradient (Java reference `grad`): the 12 edge gradients of
-/// the cube, four of them repeated to fill 16 entries.
+#[inline(always)]
+fn grad2<R: Real>(hash: usize, x: R, y: R) -> R {
+    let h = hash & 7;
+    match native::<R>() {
+        Some(g) => g.g2[h][0] * x + g.g2[h][1] * y,
+        None => {
+            let g = &GRADIENTS_F64.g2[h];
+            R::from_f64(g[0]) * x + R::from_f64(g[1]) * y
+        }
+    }
+}
+
 #[inline(always)]
 fn grad3<R: Real>(hash: usize, x: R, y: R, z: R) -> R {
     let h = hash & 15;
-    let u = if h < 8 { x } else { y };
-    let v = if h < 4 {
-        y
-    } else if h == 12 || h == 14 {
-        x
-    } else {
-        z
-    };
-    signed(h & 1 != 0, u) + signed(h & 2 != 0, v)
+    match native::<R>() {
+        Some(g) => g.g3[h][0] * x + g.g3[h][1] * y + g.g3[h][2] * z,
+        None => {
+            let g = &GRADIENTS_F64.g3[h];
+            R::from_f64(g[0]) * x + R::from_f64(g[1]) * y + R::from_f64(g[2]) * z
+        }
+    }
 }
 
-/// 4-D gradient: the 32 edge gradients of the 4-cube; `h >> 3` picks the
-/// zero coordinate, the low three bits the signs of the others.
 #[inline(always)]
 fn grad4<R: Real>(hash: usize, x: R, y: R, z: R, w: R) -> R {
     let h = hash & 31;
-    let (a, b, c) = match h >> 3 {
-        0 => (y, z, w),
-        1 => (x, z, w),
-        2 => (x, y, w),
-        _ => (x, y, z),
-    };
-    signed(h & 1 != 0, a) + signed(h & 2 != 0, b) + signed(h & 4 != 0, c)
+    match native::<R>() {
+        Some(g) => {
+            let g = &g.g4[h];
+            g[0] * x + g[1] * y + g[2] * z + g[3] * w
+        }
+        None => {
+            let g = &GRADIENTS_F64.g4[h];
+            R::from_f64(g[0]) * x
+                + R::from_f64(g[1]) * y
+                + R::from_f64(g[2]) * z
+                + R::from_f64(g[3]) * w
+        }
+    }
 }
 
 /// One-dimensional improved gradient noise.
@@ -261,9 +348,18 @@ pub fn noise2<R: Real>(x: R, y: R) -> R {
 /// `h_c = P[P[P[cx] + cy] + cz]` and `grad` picks one of the 12 edge
 /// gradients (±1, ±1, 0), (±1, 0, ±1), (0, ±1, ±1) by `h_c & 15`.
 ///
-/// Range: [-1, 1] (clamped against rounding; the bound 1 is reached only at
-/// a cell centre whose eight gradients all point at it). 0 at every lattice
-/// point; period 256 in each axis. A non-finite coordinate gives 0.
+/// Range: [-1, 1]. 0 at every lattice point; period 256 in each axis. A
+/// non-finite coordinate gives 0.
+///
+/// The result is clamped to [-1, 1], and that clamp is not only a guard
+/// against rounding: Perlin's formula itself can exceed 1. The best case of
+/// the fade-weighted corner terms peaks at 1.03635 off-centre (at fractions
+/// (0.5, 0.4815, 0.3553) and their mirror images), and Perlin's table
+/// realises it: a grid search refined by hill climbing in each of the 2^24
+/// cells of the period finds 1.0363538 near (19.3553, 95.5185, 5.5), and
+/// about 2.5e-8 of space (5 of 2e8 random points) where |Java| > 1. There
+/// this function returns ±1 where the Java reference does not; everywhere
+/// else it is the Java value.
 #[inline]
 pub fn noise3<R: Real>(x: R, y: R, z: R) -> R {
     if !(x.is_finite() && y.is_finite() && z.is_finite()) {
@@ -302,8 +398,8 @@ pub fn noise3<R: Real>(x: R, y: R, z: R) -> R {
 /// The quadrilinear blend, by the quintic fade of the fractions, of
 /// `g_c . (p - c)` over the 16 corners of the lattice cell, with `g_c` one
 /// of the 32 edge gradients of the 4-cube (one coordinate 0, the others
-/// ±1) chosen by `P[P[P[P[cx] + cy] + cz] + cw] & 31`, times 2/3
-/// ([`NOISE4_SCALE`]).
+/// ±1) chosen by `P[P[P[P[cx] + cy] + cz] + cw] & 31`, times 0.719
+/// ([`NOISE4_SCALE`], the measured maximum 1.3908 normalised to 1).
 ///
 /// Range: [-1, 1]; 0 at lattice points; period 256 in each axis. A
 /// non-finite coordinate gives 0.
@@ -597,6 +693,69 @@ mod tests {
         }
     }
 
+    /// The branchy definitions the tables are built from (Java's `grad` for
+    /// 3-D); the tables must give the same values, bit for bit.
+    fn signed<R: Real>(negate: bool, v: R) -> R {
+        if negate { -v } else { v }
+    }
+
+    fn definitions<R: Real>(h: usize, x: R, y: R, z: R, w: R) -> [R; 4] {
+        let h1 = h & 15;
+        let g1 = signed(h1 & 8 != 0, R::from_i32(1 + (h1 & 7) as i32) * x);
+        let h2 = h & 7;
+        let g2 = if h2 < 4 {
+            signed(h2 & 1 != 0, x) + signed(h2 & 2 != 0, y)
+        } else {
+            signed(h2 & 1 != 0, if h2 < 6 { x } else { y })
+        };
+        let h3 = h & 15;
+        let u = if h3 < 8 { x } else { y };
+        let v = if h3 < 4 {
+            y
+        } else if h3 == 12 || h3 == 14 {
+            x
+        } else {
+            z
+        };
+        let g3 = signed(h3 & 1 != 0, u) + signed(h3 & 2 != 0, v);
+        let h4 = h & 31;
+        let (a, b, c) = match h4 >> 3 {
+            0 => (y, z, w),
+            1 => (x, z, w),
+            2 => (x, y, w),
+            _ => (x, y, z),
+        };
+        let g4 = signed(h4 & 1 != 0, a) + signed(h4 & 2 != 0, b) + signed(h4 & 4 != 0, c);
+        [g1, g2, g3, g4]
+    }
+
+    fn tables_match<R: Real>() {
+        let mut rng = Rng(17);
+        for _ in 0..200 {
+            let [x, y, z, w] = [0; 4].map(|_| R::from_f64(rng.next(-1.0, 1.0)));
+            for h in 0..256usize {
+                let want = definitions(h, x, y, z, w);
+                let got = [grad1(h, x), grad2(h, x, y), grad3(h, x, y, z), grad4(h, x, y, z, w)];
+                assert_eq!(got, want, "hash {h}");
+            }
+        }
+    }
+
+    #[test]
+    fn gradient_tables_match_the_definitions() {
+        tables_match::<f32>();
+        tables_match::<f64>();
+        // Both precisions have their own table (no conversion at run time).
+        assert!(native::<f32>().is_some() && native::<f64>().is_some());
+        // The 4-D table holds each edge gradient once.
+        let mut rows: Vec<[i32; 4]> =
+            GRADIENTS_F64.g4.iter().map(|r| r.map(|v| v as i32)).collect();
+        rows.sort();
+        rows.dedup();
+        assert_eq!(rows.len(), 32);
+        assert!(rows.iter().all(|r| r.iter().filter(|&&v| v == 0).count() == 1));
+    }
+
     #[test]
     fn permutation_is_a_permutation() {
         let mut seen = [false; 256];
@@ -859,7 +1018,7 @@ mod tests {
             let v32 = noise4(p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32) as f64;
             assert!((v32 - v).abs() <= 1e-4, "{p:?}: {v32} vs {v}");
             let h = 1e-4;
-            // Each partial is at most 2/3 (15/8 * 6 + 1) < 9.
+            // Each partial is at most 0.719 (15/8 * 6 + 1) < 9.
             assert!((noise4(p[0] + h, p[1], p[2], p[3]) - v).abs() <= 9.0 * h);
             assert!((noise4(p[0], p[1], p[2], p[3] + h) - v).abs() <= 9.0 * h);
         }
@@ -867,6 +1026,18 @@ mod tests {
         assert!(peak >= 0.6);
         let (a, b) = (noise4(0.2, 0.4, 9.0 - 1e-9, 0.5), noise4(0.2, 0.4, 9.0 + 1e-9, 0.5));
         assert!((a - b).abs() <= 1e-7);
+    }
+
+    #[test]
+    fn noise3_is_clamped_where_java_exceeds_one() {
+        // Near the largest value of Perlin's formula (1.0363538 unclamped).
+        assert_eq!(noise3(19.355256692568467f64, 95.51850778659184, 5.5), 1.0);
+        assert_eq!(noise3(19.355256692568467f32, 95.51850778659184, 5.5), 1.0);
+        // A cell centre whose eight gradients all point at it: exactly 1.
+        assert_eq!(noise3(96.5f64, 207.5, 93.5), 1.0);
+        // The measured maxima of the scaled noises.
+        let n4 = noise4(120.55076661109922f64, 97.58464185595516, 76.59121180772782, 182.51283823251723);
+        assert!(n4 <= -0.9999 && n4 >= -1.0, "{n4}");
     }
 
     #[test]

@@ -647,3 +647,23 @@ mod tests {
         eprintln!("phong f32 vs f64 worst abs error over q <= 1e7: {worst:e}");
     }
 }
+
+/// Bump mapping from the height's derivatives along the surface
+/// parameters (pbrt-v4's `BumpMap`): the displaced tangents are
+/// `dPdu + amount dh_du N` and `dPdv + amount dh_dv N`, and the new normal
+/// is their normalized cross product, turned to the side of `n`.
+///
+/// Degenerate tangents (zero, parallel, non-finite) fall back to the
+/// orthonormal basis of `n` ([`onb`]); a degenerate result gives `n`.
+pub fn bump_uv<R: Real>(n: V3<R>, dpdu: V3<R>, dpdv: V3<R>, dh_du: R, dh_dv: R, amount: R) -> V3<R> {
+    let n = normalize_or(n, V3::new(R::ZERO, R::ZERO, R::ONE));
+    let cross = dpdu.cross(dpdv);
+    let degenerate = !(cross.max_abs_component() > R::from_f64(TINY)) || !cross.is_finite();
+    let (dpdu, dpdv) = if degenerate { onb(n) } else { (dpdu, dpdv) };
+    let safe = |x: R| if x.is_finite() { x } else { R::ZERO };
+    let a = safe(amount);
+    let du = dpdu + n * (a * safe(dh_du));
+    let dv = dpdv + n * (a * safe(dh_dv));
+    let m = normalize_or(du.cross(dv), n);
+    if m.dot(n) < R::ZERO { -m } else { m }
+}

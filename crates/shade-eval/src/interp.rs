@@ -1,0 +1,862 @@
+//! The interpreter: evaluates an expanded shade tree over a batch of
+//! shading points, node by node.
+//!
+//! Each node's value over the batch is a column ([`Col`]): `width`
+//! components, stored component-major, or a single value when the node is
+//! uniform over the batch (constants, parameters and what only depends on
+//! them). The loop over nodes runs once per batch, so the cost of
+//! interpretation is spread over the batch's points. Evaluation returns
+//! values, never errors: everything that can fail was found when the tree
+//! was checked, verified and its textures loaded.
+
+use std::sync::Arc;
+
+use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp};
+
+use crate::kernels::mapping::{self, Mat4};
+use crate::kernels::texture::{self, Texture};
+use crate::kernels::vec::{V2, V3, V4};
+use crate::kernels::{Real, noise, pattern, shading};
+
+/// Inputs of a batch of shading points, one array per global.
+#[derive(Clone, Debug, Default)]
+pub struct Batch<R> {
+    pub p: Vec<V3<R>>,
+    pub po: Vec<V3<R>>,
+    pub n: Vec<V3<R>>,
+    pub ng: Vec<V3<R>>,
+    pub uv: Vec<V2<R>>,
+    pub t: Vec<V3<R>>,
+    pub b: Vec<V3<R>>,
+    pub i: Vec<V3<R>>,
+    pub time: Vec<R>,
+    pub dpdx: Vec<V3<R>>,
+    pub dpdy: Vec<V3<R>>,
+    pub duvdx: Vec<V2<R>>,
+    pub duvdy: Vec<V2<R>>,
+    pub dpdu: Vec<V3<R>>,
+    pub dpdv: Vec<V3<R>>,
+}
+
+/// One shading point, for the one-point convenience call and for filling a
+/// [`Batch`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingPoint<R> {
+    pub p: V3<R>,
+    pub po: V3<R>,
+    pub n: V3<R>,
+    pub ng: V3<R>,
+    pub uv: V2<R>,
+    pub t: V3<R>,
+    pub b: V3<R>,
+    pub i: V3<R>,
+    pub time: R,
+    pub dpdx: V3<R>,
+    pub dpdy: V3<R>,
+    pub duvdx: V2<R>,
+    pub duvdy: V2<R>,
+    pub dpdu: V3<R>,
+    pub dpdv: V3<R>,
+}
+
+impl<R: Real> Default for ShadingPoint<R> {
+    /// A point at the origin of a plane facing +z, seen from +z, with no
+    /// footprint.
+    fn default() -> Self {
+        let z = R::ZERO;
+        let o = R::ONE;
+        ShadingPoint {
+            p: V3::splat(z),
+            po: V3::splat(z),
+            n: V3::new(z, z, o),
+            ng: V3::new(z, z, o),
+            uv: V2::splat(z),
+            t: V3::new(o, z, z),
+            b: V3::new(z, o, z),
+            i: V3::new(z, z, -o),
+            time: z,
+            dpdx: V3::splat(z),
+            dpdy: V3::splat(z),
+            duvdx: V2::splat(z),
+            duvdy: V2::splat(z),
+            dpdu: V3::new(o, z, z),
+            dpdv: V3::new(z, o, z),
+        }
+    }
+}
+
+impl<R: Real> Batch<R> {
+    pub fn new() -> Self {
+        Batch {
+            p: Vec::new(),
+            po: Vec::new(),
+            n: Vec::new(),
+            ng: Vec::new(),
+            uv: Vec::new(),
+            t: Vec::new(),
+            b: Vec::new(),
+            i: Vec::new(),
+            time: Vec::new(),
+            dpdx: Vec::new(),
+            dpdy: Vec::new(),
+            duvdx: Vec::new(),
+            duvdy: Vec::new(),
+            dpdu: Vec::new(),
+            dpdv: Vec::new(),
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.p.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.p.is_empty()
+    }
+    pub fn clear(&mut self) {
+        self.p.clear();
+        self.po.clear();
+        self.n.clear();
+        self.ng.clear();
+        self.uv.clear();
+        self.t.clear();
+        self.b.clear();
+        self.i.clear();
+        self.time.clear();
+        self.dpdx.clear();
+        self.dpdy.clear();
+        self.duvdx.clear();
+        self.duvdy.clear();
+        self.dpdu.clear();
+        self.dpdv.clear();
+    }
+    pub fn push(&mut self, s: &ShadingPoint<R>) {
+        self.p.push(s.p);
+        self.po.push(s.po);
+        self.n.push(s.n);
+        self.ng.push(s.ng);
+        self.uv.push(s.uv);
+        self.t.push(s.t);
+        self.b.push(s.b);
+        self.i.push(s.i);
+        self.time.push(s.time);
+        self.dpdx.push(s.dpdx);
+        self.dpdy.push(s.dpdy);
+        self.duvdx.push(s.duvdx);
+        self.duvdy.push(s.duvdy);
+        self.dpdu.push(s.dpdu);
+        self.dpdv.push(s.dpdv);
+    }
+}
+
+/// A point light: position (world space) and radiant intensity (colour
+/// times intensity); its contribution falls off as 1 / r^2.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light<R> {
+    pub position: V3<R>,
+    pub color: V3<R>,
+}
+
+/// A texture slot's images: decoded from sRGB (for `sample`) and/or read as
+/// linear data (for `sample_normal`), as the surface uses it.
+#[derive(Clone, Debug, Default)]
+pub struct SlotTextures {
+    pub srgb: Option<Arc<Texture>>,
+    pub linear: Option<Arc<Texture>>,
+}
+
+/// Everything a surface reads besides the shading points.
+#[derive(Clone, Debug)]
+pub struct Env<R> {
+    /// One value per uniform parameter (`ShadeTree::params`).
+    pub params: Vec<Constant>,
+    /// One entry per texture slot (`ShadeTree::textures`).
+    pub textures: Vec<SlotTextures>,
+    /// One matrix per projector (`ShadeTree::projectors`).
+    pub projectors: Vec<Mat4<R>>,
+    pub lights: Vec<Light<R>>,
+    /// Ambient radiance, multiplied by `ka`.
+    pub ambient: V3<R>,
+}
+
+impl<R: Real> Env<R> {
+    /// Parameter defaults, no textures or projectors, no lights.
+    pub fn defaults(tree: &ShadeTree) -> Env<R> {
+        Env {
+            params: tree.params.iter().map(|p| p.default).collect(),
+            textures: vec![SlotTextures::default(); tree.textures.len()],
+            projectors: vec![identity(); tree.projectors.len()],
+            lights: Vec::new(),
+            ambient: V3::splat(R::ZERO),
+        }
+    }
+}
+
+fn identity<R: Real>() -> Mat4<R> {
+    let mut m = [[R::ZERO; 4]; 4];
+    for (k, row) in m.iter_mut().enumerate() {
+        row[k] = R::ONE;
+    }
+    m
+}
+
+/// How each texture slot is read by a tree: (by `sample`, by `sample_normal`).
+pub fn texture_usage(tree: &ShadeTree) -> Vec<(bool, bool)> {
+    let mut usage = vec![(false, false); tree.textures.len()];
+    for node in &tree.nodes {
+        if let Node::Call(op @ (Op::Sample | Op::SampleNormal), args) = node {
+            if let Some(Constant::Texture(t)) = args.first().and_then(|a| tree.constant(*a)) {
+                if let Some(u) = usage.get_mut(t.index()) {
+                    if *op == Op::Sample {
+                        u.0 = true;
+                    } else {
+                        u.1 = true;
+                    }
+                }
+            }
+        }
+    }
+    usage
+}
+
+/// The values of one node over a batch.
+#[derive(Clone, Debug, Default)]
+pub struct Col<R> {
+    pub width: usize,
+    /// One value for the whole batch.
+    pub uniform: bool,
+    /// Component-major: component `c` of point `i` is `data[c * len + i]`
+    /// (or `data[c]` when uniform).
+    pub data: Vec<R>,
+}
+
+impl<R: Real> Col<R> {
+    #[inline(always)]
+    pub fn get(&self, c: usize, i: usize, len: usize) -> R {
+        if self.uniform { self.data[c] } else { self.data[c * len + i] }
+    }
+    #[inline(always)]
+    fn v2(&self, i: usize, len: usize) -> V2<R> {
+        V2::new(self.get(0, i, len), self.get(1, i, len))
+    }
+    #[inline(always)]
+    fn v3(&self, i: usize, len: usize) -> V3<R> {
+        V3::new(self.get(0, i, len), self.get(1, i, len), self.get(2, i, len))
+    }
+    #[inline(always)]
+    fn comps(&self, i: usize, len: usize) -> [R; 4] {
+        let mut out = [R::ZERO; 4];
+        for (c, o) in out.iter_mut().enumerate().take(self.width) {
+            *o = self.get(c, i, len);
+        }
+        out
+    }
+}
+
+/// Reusable storage for evaluation (one per thread).
+#[derive(Default)]
+pub struct Workspace<R> {
+    cols: Vec<Col<R>>,
+}
+
+impl<R: Real> Workspace<R> {
+    pub fn new() -> Self {
+        Workspace { cols: Vec::new() }
+    }
+}
+
+/// A surface ready to evaluate: expanded and verified.
+#[derive(Clone, Debug)]
+pub struct Surface {
+    tree: ShadeTree,
+}
+
+impl Surface {
+    /// Expands the derivatives of `tree` and verifies the result. A tree
+    /// from the checker always passes; an error here is a compiler bug.
+    pub fn new(tree: &ShadeTree) -> Result<Surface, shade_ir::VerifyError> {
+        let tree = shade_ir::deriv::expand(tree);
+        shade_ir::verify_any_root(&tree)?;
+        Ok(Surface { tree })
+    }
+
+    pub fn tree(&self) -> &ShadeTree {
+        &self.tree
+    }
+
+    /// Evaluates the tree over `batch`; returns the root's column (for a
+    /// surface: reflected radiance, width 3).
+    pub fn eval<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {
+        let len = batch.len();
+        let tree = &self.tree;
+        ws.cols.resize_with(tree.nodes.len(), Col::default);
+        for (k, node) in tree.nodes.iter().enumerate() {
+            let ty = tree.types[k];
+            let (before, rest) = ws.cols.split_at_mut(k);
+            let out = &mut rest[0];
+            eval_node(node, ty, before, out, env, batch, len, tree);
+        }
+        &ws.cols[tree.root.index()]
+    }
+
+    /// Radiance of one point (a convenience over [`Surface::eval`]).
+    pub fn shade_point<R: Real>(&self, env: &Env<R>, point: &ShadingPoint<R>) -> [R; 4] {
+        let mut batch = Batch::new();
+        batch.push(point);
+        let mut ws = Workspace::new();
+        let col = self.eval(env, &batch, &mut ws);
+        col.comps(0, 1)
+    }
+}
+
+fn set_len<R: Real>(out: &mut Col<R>, width: usize, uniform: bool, len: usize) -> usize {
+    let n = if uniform { 1 } else { len };
+    out.width = width;
+    out.uniform = uniform;
+    out.data.clear();
+    out.data.resize(width * n, R::ZERO);
+    n
+}
+
+fn from_vec<R: Real>(out: &mut Col<R>, width: usize, len: usize, f: impl Fn(usize) -> [R; 4]) {
+    let n = set_len(out, width, false, len);
+    for i in 0..n {
+        let v = f(i);
+        for (c, x) in v.iter().enumerate().take(width) {
+            out.data[c * n + i] = *x;
+        }
+    }
+}
+
+fn constant_comps<R: Real>(c: &Constant) -> Vec<R> {
+    match c {
+        Constant::Texture(_) | Constant::Wrap(_) | Constant::Projector(_) => vec![R::ZERO],
+        c => c.components().unwrap_or_default().into_iter().map(R::from_f64).collect(),
+    }
+}
+
+/// Evaluates `f` at every point (or once, when all operands are uniform).
+fn pointwise<R: Real>(
+    out: &mut Col<R>,
+    width: usize,
+    ops: &[&Col<R>],
+    len: usize,
+    f: impl Fn(usize, usize) -> [R; 4],
+) {
+    let uniform = ops.iter().all(|c| c.uniform);
+    let n = set_len(out, width, uniform, len);
+    for i in 0..n {
+        let v = f(i, n);
+        for (c, x) in v.iter().enumerate().take(width) {
+            out.data[c * n + i] = *x;
+        }
+    }
+}
+
+/// Componentwise map over operands of the result's width.
+fn componentwise<R: Real, const K: usize>(out: &mut Col<R>, width: usize, ops: [&Col<R>; K], len: usize, f: impl Fn([R; K]) -> R) {
+    let uniform = ops.iter().all(|c| c.uniform);
+    let n = set_len(out, width, uniform, len);
+    for c in 0..width {
+        for i in 0..n {
+            let args = std::array::from_fn(|k| ops[k].get(c, i, n));
+            out.data[c * n + i] = f(args);
+        }
+    }
+}
+
+fn wrap_of(c: Option<&Constant>) -> texture::Wrap {
+    match c {
+        Some(Constant::Wrap(shade_ir::Wrap::Clamp)) => texture::Wrap::Clamp,
+        Some(Constant::Wrap(shade_ir::Wrap::Mirror)) => texture::Wrap::Mirror,
+        _ => texture::Wrap::Repeat,
+    }
+}
+
+fn finite_or<R: Real>(x: R, fallback: R) -> R {
+    if x.is_finite() { x } else { fallback }
+}
+
+/// Saturates to the largest finite value (the language never yields Inf).
+fn sat<R: Real>(x: R) -> R {
+    if x.is_nan() {
+        R::ZERO
+    } else {
+        x.clamp(-R::MAX, R::MAX)
+    }
+}
+
+fn sin_reduced<R: Real>(x: R) -> R {
+    if !x.is_finite() {
+        return R::ZERO;
+    }
+    // Reduce to [-pi, pi] first (exact for the f64 reference, as the GPU
+    // needs for its accuracy guarantee).
+    let r = x - R::TAU * (x / R::TAU).round();
+    r.sin()
+}
+
+fn cos_reduced<R: Real>(x: R) -> R {
+    if !x.is_finite() {
+        return R::ONE;
+    }
+    let r = x - R::TAU * (x / R::TAU).round();
+    r.cos()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn eval_node<R: Real>(
+    node: &Node,
+    ty: Type,
+    cols: &[Col<R>],
+    out: &mut Col<R>,
+    env: &Env<R>,
+    batch: &Batch<R>,
+    len: usize,
+    tree: &ShadeTree,
+) {
+    let w = ty.width().max(if ty == Type::Material { 3 } else { 1 });
+    let col = |id: shade_ir::NodeId| &cols[id.index()];
+    match node {
+        Node::Const(c) => {
+            let comps = constant_comps::<R>(c);
+            set_len(out, comps.len().max(1), true, len);
+            out.data.copy_from_slice(&comps);
+            if out.data.is_empty() {
+                out.data.push(R::ZERO);
+            }
+        }
+        Node::Param(p) => {
+            let c = env.params.get(p.index()).copied().unwrap_or_else(|| tree.params[p.index()].default);
+            let comps = constant_comps::<R>(&c);
+            set_len(out, w, true, len);
+            for (k, x) in comps.iter().enumerate().take(w) {
+                out.data[k] = *x;
+            }
+        }
+        Node::Global(g) => {
+            fn v3<R: Real>(v: &[V3<R>]) -> impl Fn(usize) -> [R; 4] + '_ {
+                move |i| [v[i].x, v[i].y, v[i].z, R::ZERO]
+            }
+            fn v2<R: Real>(v: &[V2<R>]) -> impl Fn(usize) -> [R; 4] + '_ {
+                move |i| [v[i].x, v[i].y, R::ZERO, R::ZERO]
+            }
+            match g {
+                Global::P => from_vec(out, 3, len, v3(&batch.p)),
+                Global::Po => from_vec(out, 3, len, v3(&batch.po)),
+                Global::N => from_vec(out, 3, len, v3(&batch.n)),
+                Global::Ng => from_vec(out, 3, len, v3(&batch.ng)),
+                Global::T => from_vec(out, 3, len, v3(&batch.t)),
+                Global::B => from_vec(out, 3, len, v3(&batch.b)),
+                Global::I => from_vec(out, 3, len, v3(&batch.i)),
+                Global::DPdx => from_vec(out, 3, len, v3(&batch.dpdx)),
+                Global::DPdy => from_vec(out, 3, len, v3(&batch.dpdy)),
+                Global::DPdu => from_vec(out, 3, len, v3(&batch.dpdu)),
+                Global::DPdv => from_vec(out, 3, len, v3(&batch.dpdv)),
+                Global::Uv => from_vec(out, 2, len, v2(&batch.uv)),
+                Global::DUvdx => from_vec(out, 2, len, v2(&batch.duvdx)),
+                Global::DUvdy => from_vec(out, 2, len, v2(&batch.duvdy)),
+                Global::Time => from_vec(out, 1, len, |i| [batch.time[i], R::ZERO, R::ZERO, R::ZERO]),
+            }
+        }
+        Node::Unary(UnaryOp::Neg, a) => componentwise(out, w, [col(*a)], len, |[x]| -x),
+        Node::Unary(UnaryOp::Not, a) => componentwise(out, 1, [col(*a)], len, |[x]| if x != R::ZERO { R::ZERO } else { R::ONE }),
+        Node::Binary(op, a, b) => {
+            let operand_ty = tree.types[a.index()];
+            let int = operand_ty == Type::Int;
+            let (a, b) = (col(*a), col(*b));
+            let bool_of = |x: bool| if x { R::ONE } else { R::ZERO };
+            match op {
+                BinaryOp::Add if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_add(q))),
+                BinaryOp::Sub if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_sub(q))),
+                BinaryOp::Mul if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_mul(q))),
+                BinaryOp::Div if int => {
+                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| if q == 0 { p } else { p.wrapping_div(q) }))
+                }
+                BinaryOp::Rem if int => {
+                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| if q == 0 { 0 } else { p.wrapping_rem(q) }))
+                }
+                BinaryOp::Add => componentwise(out, w, [a, b], len, |[x, y]| sat(x + y)),
+                BinaryOp::Sub => componentwise(out, w, [a, b], len, |[x, y]| sat(x - y)),
+                BinaryOp::Mul => componentwise(out, w, [a, b], len, |[x, y]| sat(x * y)),
+                BinaryOp::Div => componentwise(out, w, [a, b], len, |[x, y]| safe_div(x, y)),
+                BinaryOp::Rem => componentwise(out, w, [a, b], len, |[x, y]| if y == R::ZERO { R::ZERO } else { sat(x % y) }),
+                BinaryOp::Lt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x < y)),
+                BinaryOp::Le => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x <= y)),
+                BinaryOp::Gt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x > y)),
+                BinaryOp::Ge => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x >= y)),
+                BinaryOp::Eq => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x == y)),
+                BinaryOp::Ne => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != y)),
+                BinaryOp::And => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != R::ZERO && y != R::ZERO)),
+                BinaryOp::Or => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != R::ZERO || y != R::ZERO)),
+            }
+        }
+        Node::Select { cond, accept, reject } => {
+            let (c, a, b) = (col(*cond), col(*accept), col(*reject));
+            let uniform = c.uniform && a.uniform && b.uniform;
+            let n = set_len(out, w, uniform, len);
+            for k in 0..w {
+                for i in 0..n {
+                    let pick = c.get(0, i, n) != R::ZERO;
+                    out.data[k * n + i] = if pick { a.get(k, i, n) } else { b.get(k, i, n) };
+                }
+            }
+        }
+        Node::Convert(a) => {
+            let from = tree.types[a.index()];
+            let a = col(*a);
+            match (from, ty) {
+                (Type::Float, Type::Int) => componentwise(out, 1, [a], len, |[x]| {
+                    if x.is_nan() { R::ZERO } else { x.trunc().clamp(R::from_f64(-2147483648.0), R::from_f64(2147483520.0)) }
+                }),
+                _ => componentwise(out, w, [a], len, |[x]| x),
+            }
+        }
+        Node::Splat(a) => {
+            let a = col(*a);
+            let n = set_len(out, w, a.uniform, len);
+            for k in 0..w {
+                for i in 0..n {
+                    out.data[k * n + i] = a.get(0, i, n);
+                }
+            }
+        }
+        Node::Compose(parts) => {
+            let cs: Vec<&Col<R>> = parts.iter().map(|p| col(*p)).collect();
+            let uniform = cs.iter().all(|c| c.uniform);
+            let n = set_len(out, w, uniform, len);
+            let mut k = 0;
+            for c in cs {
+                for j in 0..c.width {
+                    for i in 0..n {
+                        out.data[k * n + i] = c.get(j, i, n);
+                    }
+                    k += 1;
+                }
+            }
+        }
+        Node::Swizzle(a, s) => {
+            let a = col(*a);
+            let n = set_len(out, w, a.uniform, len);
+            for (k, &src) in s.indices().iter().enumerate() {
+                for i in 0..n {
+                    out.data[k * n + i] = a.get(src as usize, i, n);
+                }
+            }
+        }
+        Node::Call(op, args) => {
+            let a: Vec<&Col<R>> = args.iter().map(|x| col(*x)).collect();
+            let arg_ty: Vec<Type> = args.iter().map(|x| tree.types[x.index()]).collect();
+            call(*op, ty, w, &a, &arg_ty, args, out, env, batch, len, tree);
+        }
+    }
+}
+
+fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
+    let to_i = |v: R| v.to_f64().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
+    R::from_f64(f(to_i(x), to_i(y)) as f64)
+}
+
+/// Division that saturates instead of producing Inf, and gives 0 for 0/0.
+fn safe_div<R: Real>(x: R, y: R) -> R {
+    let q = x / y;
+    if q.is_nan() {
+        R::ZERO
+    } else {
+        sat(q)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn call<R: Real>(
+    op: Op,
+    ty: Type,
+    w: usize,
+    a: &[&Col<R>],
+    arg_ty: &[Type],
+    args: &[shade_ir::NodeId],
+    out: &mut Col<R>,
+    env: &Env<R>,
+    batch: &Batch<R>,
+    len: usize,
+    tree: &ShadeTree,
+) {
+    let _ = batch;
+    macro_rules! cw1 {
+        ($f:expr) => {
+            componentwise(out, w, [a[0]], len, |[x]| $f(x))
+        };
+    }
+    macro_rules! cw2 {
+        ($f:expr) => {
+            componentwise(out, w, [a[0], a[1]], len, |[x, y]| $f(x, y))
+        };
+    }
+    macro_rules! cw3 {
+        ($f:expr) => {
+            componentwise(out, w, [a[0], a[1], a[2]], len, |[x, y, z]| $f(x, y, z))
+        };
+    }
+    let r = R::from_f64;
+    match op {
+        Op::Abs => cw1!(|x: R| x.abs()),
+        Op::Floor => cw1!(|x: R| x.floor()),
+        Op::Ceil => cw1!(|x: R| x.ceil()),
+        Op::Fract => cw1!(|x: R| if x.is_finite() { pattern::fract(x) } else { R::ZERO }),
+        Op::Sqrt => cw1!(|x: R| x.max(R::ZERO).sqrt()),
+        Op::InverseSqrt => cw1!(|x: R| if x > R::ZERO { sat(R::ONE / x.sqrt()) } else { R::MAX }),
+        Op::Exp => cw1!(|x: R| sat(x.exp())),
+        Op::Exp2 => cw1!(|x: R| sat(x.exp2())),
+        Op::Log => cw1!(|x: R| x.max(R::MIN_POSITIVE).ln()),
+        Op::Log2 => cw1!(|x: R| x.max(R::MIN_POSITIVE).log2()),
+        Op::Sin => cw1!(sin_reduced),
+        Op::Cos => cw1!(cos_reduced),
+        Op::Tan => cw1!(|x: R| sat(finite_or(sin_reduced(x) / cos_reduced(x), R::ZERO))),
+        Op::Asin => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).asin()),
+        Op::Acos => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).acos()),
+        Op::Atan => cw1!(|x: R| x.atan()),
+        Op::Sign => cw1!(|x: R| if x > R::ZERO { R::ONE } else if x < R::ZERO { -R::ONE } else { R::ZERO }),
+        Op::Radians => cw1!(|x: R| x * r(std::f64::consts::PI / 180.0)),
+        Op::Degrees => cw1!(|x: R| sat(x * r(180.0 / std::f64::consts::PI))),
+        Op::Saturate => cw1!(|x: R| x.clamp(R::ZERO, R::ONE)),
+        Op::Min => cw2!(|x: R, y: R| x.min(y)),
+        Op::Max => cw2!(|x: R, y: R| x.max(y)),
+        Op::Pow => cw2!(|x: R, y: R| if x < R::ZERO || x.is_nan() { R::ZERO } else { sat(finite_or(x.powf(y), R::ZERO)) }),
+        Op::Mod => cw2!(|x: R, y: R| if y == R::ZERO || !x.is_finite() { R::ZERO } else { pattern::fmod_floored(x, y) }),
+        Op::Step => cw2!(|e: R, x: R| pattern::step(e, x)),
+        Op::Atan2 => cw2!(|y: R, x: R| if x == R::ZERO && y == R::ZERO { R::ZERO } else { y.atan2(x) }),
+        Op::Clamp => cw3!(|x: R, lo: R, hi: R| x.max(lo).min(hi)),
+        Op::Mix => cw3!(|x: R, y: R, t: R| sat(pattern::mix(x, y, t))),
+        Op::Smoothstep => cw3!(|e0: R, e1: R, x: R| pattern::smoothstep(e0, e1, x)),
+        Op::Length | Op::Distance | Op::Dot => {
+            let wa = a[0].width;
+            pointwise(out, 1, a, len, |i, n| {
+                let x = a[0].comps(i, n);
+                let y = if a.len() > 1 { a[1].comps(i, n) } else { [R::ZERO; 4] };
+                let v = match op {
+                    Op::Dot => (0..wa).fold(R::ZERO, |s, k| s + x[k] * y[k]),
+                    Op::Distance => length(&std::array::from_fn::<R, 4, _>(|k| x[k] - y[k])[..wa]),
+                    _ => length(&x[..wa]),
+                };
+                [sat(v), R::ZERO, R::ZERO, R::ZERO]
+            })
+        }
+        Op::Normalize => {
+            let wa = a[0].width;
+            pointwise(out, w, a, len, |i, n| {
+                let x = a[0].comps(i, n);
+                let l = length(&x[..wa]);
+                let m = x[..wa].iter().fold(R::ZERO, |m, v| m.max(v.abs()));
+                if !(m > r(shading::TINY)) || !l.is_finite() {
+                    return [R::ZERO; 4];
+                }
+                let s: [R; 4] = std::array::from_fn(|k| x[k] / m);
+                let ls = length(&s[..wa]);
+                std::array::from_fn(|k| s[k] / ls)
+            })
+        }
+        Op::Cross => pointwise(out, 3, a, len, |i, n| {
+            let c = a[0].v3(i, n).cross(a[1].v3(i, n));
+            [sat(c.x), sat(c.y), sat(c.z), R::ZERO]
+        }),
+        Op::Reflect => pointwise(out, 3, a, len, |i, n| {
+            let v = shading::reflect_unit(a[0].v3(i, n), a[1].v3(i, n));
+            [v.x, v.y, v.z, R::ZERO]
+        }),
+        Op::Luminance => pointwise(out, 1, a, len, |i, n| [shading::luminance(a[0].v3(i, n)), R::ZERO, R::ZERO, R::ZERO]),
+        Op::Noise | Op::UNoise => {
+            let dim = arg_ty[0].width();
+            let signed = op == Op::Noise;
+            pointwise(out, 1, a, len, |i, n| {
+                let p = a[0].comps(i, n);
+                let v = match dim {
+                    1 => noise::noise1(p[0]),
+                    2 => noise::noise2(p[0], p[1]),
+                    3 => noise::noise3(p[0], p[1], p[2]),
+                    _ => noise::noise4(p[0], p[1], p[2], p[3]),
+                };
+                [if signed { v } else { R::HALF + R::HALF * v }, R::ZERO, R::ZERO, R::ZERO]
+            })
+        }
+        Op::VNoise => pointwise(out, 3, a, len, |i, n| {
+            let p = a[0].v3(i, n);
+            let v = noise::vnoise3(p.x, p.y, p.z);
+            [v[0], v[1], v[2], R::ZERO]
+        }),
+        Op::Fbm | Op::Turbulence => {
+            let dim = arg_ty[0].width();
+            pointwise(out, 1, a, len, |i, n| {
+                let p = a[0].comps(i, n);
+                let oct = a[1].get(0, i, n).to_f64().clamp(0.0, 64.0) as i32;
+                let (lac, gain) = (a[2].get(0, i, n), a[3].get(0, i, n));
+                let fp = a.get(4).map(|c| c.get(0, i, n));
+                let v = match (dim, op) {
+                    (3, Op::Fbm) => noise::fbm3(p[0], p[1], p[2], oct, lac, gain, fp),
+                    (3, _) => noise::turbulence3(p[0], p[1], p[2], oct, lac, gain, fp),
+                    (_, Op::Fbm) => noise::fbm4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
+                    _ => noise::turbulence4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
+                };
+                [v, R::ZERO, R::ZERO, R::ZERO]
+            })
+        }
+        Op::Filterwidth => {
+            let wa = a[0].width;
+            pointwise(out, 1, a, len, |i, n| {
+                let (dx, dy) = (a[0].comps(i, n), a.get(1).map(|c| c.comps(i, n)).unwrap_or([R::ZERO; 4]));
+                let m = (0..wa).fold(R::ZERO, |m, k| m.max(dx[k].abs() + dy[k].abs()));
+                [sat(m.max(r(1e-6))), R::ZERO, R::ZERO, R::ZERO]
+            })
+        }
+        Op::Checker => {
+            let dim = arg_ty[0].width();
+            pointwise(out, 1, a, len, |i, n| {
+                let p = a[0].comps(i, n);
+                let fw = a.get(1).map(|c| c.comps(i, n)).unwrap_or([R::ZERO; 4]);
+                let v = if dim == 2 {
+                    pattern::checker2(p[0], p[1], fw[0], fw[1])
+                } else {
+                    pattern::checker3(V3::new(p[0], p[1], p[2]), V3::new(fw[0], fw[1], fw[2]))
+                };
+                [v, R::ZERO, R::ZERO, R::ZERO]
+            })
+        }
+        Op::BrickMortar => pointwise(out, 1, a, len, |i, n| {
+            let st = a[0].v2(i, n);
+            let fw = a.get(2).map(|c| c.v2(i, n)).unwrap_or(V2::splat(R::ZERO));
+            [pattern::brick_mortar(st.x, st.y, a[1].get(0, i, n), fw.x, fw.y), R::ZERO, R::ZERO, R::ZERO]
+        }),
+        Op::BrickId => pointwise(out, 2, a, len, |i, n| {
+            let st = a[0].v2(i, n);
+            let (x, y) = pattern::brick_id(st.x, st.y);
+            [x, y, R::ZERO, R::ZERO]
+        }),
+        Op::Spline => {
+            let knots = a.len() - 1;
+            if ty == Type::Float {
+                pointwise(out, 1, a, len, |i, n| {
+                    let ks: Vec<R> = (0..knots).map(|k| a[k + 1].get(0, i, n)).collect();
+                    [pattern::spline(a[0].get(0, i, n), &ks), R::ZERO, R::ZERO, R::ZERO]
+                })
+            } else {
+                pointwise(out, 3, a, len, |i, n| {
+                    let ks: Vec<V3<R>> = (0..knots).map(|k| a[k + 1].v3(i, n)).collect();
+                    let v = pattern::spline3(a[0].get(0, i, n), &ks);
+                    [v.x, v.y, v.z, R::ZERO]
+                })
+            }
+        }
+        Op::Sample | Op::SampleNormal => {
+            let slot = match tree.constant(args[0]) {
+                Some(Constant::Texture(t)) => env.textures.get(t.index()),
+                _ => None,
+            };
+            let tex = slot.and_then(|s| if op == Op::Sample { s.srgb.as_ref() } else { s.linear.as_ref() });
+            let wrap = wrap_of(tree.constant(args[2]));
+            let normal = op == Op::SampleNormal;
+            pointwise(out, 3, &a[1..], len, |i, n| {
+                let st = a[1].v2(i, n);
+                let fw = a.get(3).map(|c| c.v2(i, n)).unwrap_or(V2::splat(R::ZERO));
+                let c = match tex {
+                    Some(t) => t.sample(st.x, st.y, fw.x, fw.y, wrap),
+                    // No image bound (a caller that skipped loading): mid grey, flat normal.
+                    None if normal => V4::new(R::HALF, R::HALF, R::ONE, R::ONE),
+                    None => V4::new(R::HALF, R::HALF, R::HALF, R::ONE),
+                };
+                if normal {
+                    let d = texture::decode_normal(V3::new(c.x, c.y, c.z));
+                    [d.x, d.y, d.z, R::ZERO]
+                } else {
+                    [c.x, c.y, c.z, R::ZERO]
+                }
+            })
+        }
+        Op::Planar => pointwise(out, 2, a, len, |i, n| {
+            let v = mapping::planar(a[0].v3(i, n), a[1].v3(i, n), a[2].v3(i, n));
+            [v.x, v.y, R::ZERO, R::ZERO]
+        }),
+        Op::Cylindrical | Op::Spherical => pointwise(out, 2, a, len, |i, n| {
+            let p = a[0].v3(i, n);
+            let v = if op == Op::Cylindrical { mapping::cylindrical(p) } else { mapping::spherical(p) };
+            [v.x, v.y, R::ZERO, R::ZERO]
+        }),
+        Op::Project => {
+            let m = match tree.constant(args[1]) {
+                Some(Constant::Projector(p)) => env.projectors.get(p.index()).copied(),
+                _ => None,
+            };
+            pointwise(out, 3, &a[..1], len, |i, n| match &m {
+                Some(m) => {
+                    let v = mapping::project(m, a[0].v3(i, n));
+                    [v.x, v.y, v.z, R::ZERO]
+                }
+                None => [R::ZERO; 4],
+            })
+        }
+        Op::TangentSpace => pointwise(out, 3, a, len, |i, n| {
+            let v = shading::tangent_space_normal(a[0].v3(i, n), a[1].v3(i, n), a[2].v3(i, n), a[3].v3(i, n));
+            [v.x, v.y, v.z, R::ZERO]
+        }),
+        Op::ObjectSpace => pointwise(out, 3, a, len, |i, n| {
+            let v = shading::object_space_normal(a[0].v3(i, n), a[1].v3(i, n));
+            [v.x, v.y, v.z, R::ZERO]
+        }),
+        Op::Bump => pointwise(out, 3, a, len, |i, n| {
+            if a.len() < 6 {
+                let v = a[2].v3(i, n);
+                return [v.x, v.y, v.z, R::ZERO];
+            }
+            let v = shading::bump_uv(
+                a[3].v3(i, n),
+                a[4].v3(i, n),
+                a[5].v3(i, n),
+                a[0].get(0, i, n),
+                a[1].get(0, i, n),
+                a[2].get(0, i, n),
+            );
+            [v.x, v.y, v.z, R::ZERO]
+        }),
+        Op::Phong => {
+            // Depends on the point (P, I) even when its inputs are uniform.
+            let n_pts = set_len(out, 3, false, len);
+            for i in 0..n_pts {
+                let (ka, kd, ks) = (a[0].v3(i, n_pts), a[1].v3(i, n_pts), a[2].v3(i, n_pts));
+                let q = a[3].get(0, i, n_pts);
+                let normal = a[4].v3(i, n_pts);
+                let p = batch.p[i];
+                let v = -batch.i[i];
+                let mut sum = ka * env.ambient;
+                for light in &env.lights {
+                    let d = light.position - p;
+                    let r2 = d.dot(d);
+                    sum = sum + shading::phong_light(normal, v, d, ka, kd, ks, q, light.color, r2);
+                }
+                for (k, x) in [sum.x, sum.y, sum.z].into_iter().enumerate() {
+                    out.data[k * n_pts + i] = sat(x);
+                }
+            }
+        }
+        Op::Emission => componentwise(out, 3, [a[0]], len, |[x]| x),
+        Op::MixMaterial => {
+            let uniform = a.iter().all(|c| c.uniform);
+            let n = set_len(out, 3, uniform, len);
+            for k in 0..3 {
+                for i in 0..n {
+                    let t = a[2].get(0, i, n);
+                    let (x, y) = (a[0].get(k, i, n), a[1].get(k, i, n));
+                    out.data[k * n + i] = sat(x + (y - x) * t);
+                }
+            }
+        }
+    }
+}
+
+/// Euclidean length without overflow: scaled by the largest component.
+fn length<R: Real>(v: &[R]) -> R {
+    let m = v.iter().fold(R::ZERO, |m, x| m.max(x.abs()));
+    if !(m > R::ZERO) || !m.is_finite() {
+        return if m.is_finite() { R::ZERO } else { R::MAX };
+    }
+    let s = v.iter().fold(R::ZERO, |s, x| {
+        let y = *x / m;
+        s + y * y
+    });
+    sat(m * s.sqrt())
+}

@@ -1,0 +1,223 @@
+//! `shadec eval`: evaluate an expression or a surface at points read from
+//! standard input.
+
+use std::io::{BufRead, Write};
+use std::process::ExitCode;
+
+use shade_check::FsLoader;
+use shade_diag::{Code, Diagnostic, Span};
+use shade_eval::kernels::Real;
+use shade_eval::kernels::vec::{V2, V3};
+use shade_eval::textures::{TextureCache, default_paths};
+use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
+
+/// Which global a group of input columns sets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Column {
+    P,
+    Po,
+    N,
+    Ng,
+    Uv,
+    T,
+    B,
+    I,
+    Time,
+    DPdx,
+    DPdy,
+    DUvdx,
+    DUvdy,
+}
+
+impl Column {
+    pub fn parse(name: &str) -> Option<Column> {
+        Some(match name {
+            "P" => Column::P,
+            "Po" => Column::Po,
+            "N" => Column::N,
+            "Ng" => Column::Ng,
+            "uv" => Column::Uv,
+            "T" => Column::T,
+            "B" => Column::B,
+            "I" => Column::I,
+            "time" => Column::Time,
+            "dPdx" => Column::DPdx,
+            "dPdy" => Column::DPdy,
+            "duvdx" => Column::DUvdx,
+            "duvdy" => Column::DUvdy,
+            _ => return None,
+        })
+    }
+    fn width(self) -> usize {
+        match self {
+            Column::Uv | Column::DUvdx | Column::DUvdy => 2,
+            Column::Time => 1,
+            _ => 3,
+        }
+    }
+}
+
+pub struct EvalArgs {
+    pub expr: String,
+    pub f64: bool,
+    pub imports: Vec<String>,
+    pub columns: Vec<Column>,
+    pub lights: Vec<[f64; 6]>,
+    pub ambient: [f64; 3],
+    pub color: bool,
+}
+
+fn set<R: Real>(p: &mut ShadingPoint<R>, col: Column, v: &[f64]) {
+    let r = |k: usize| R::from_f64(v[k]);
+    let v3 = || V3::new(r(0), r(1), r(2));
+    let v2 = || V2::new(r(0), r(1));
+    match col {
+        Column::P => {
+            p.p = v3();
+            p.po = v3();
+        }
+        Column::Po => p.po = v3(),
+        Column::N => p.n = v3(),
+        Column::Ng => p.ng = v3(),
+        Column::Uv => p.uv = v2(),
+        Column::T => p.t = v3(),
+        Column::B => p.b = v3(),
+        Column::I => p.i = v3(),
+        Column::Time => p.time = r(0),
+        Column::DPdx => p.dpdx = v3(),
+        Column::DPdy => p.dpdy = v3(),
+        Column::DUvdx => p.duvdx = v2(),
+        Column::DUvdy => p.duvdy = v2(),
+    }
+}
+
+pub fn run(args: &EvalArgs) -> ExitCode {
+    let checked = shade_check::check_expression(&args.expr, &args.imports, &mut FsLoader);
+    if checked.has_errors() {
+        eprint!("{}", shade_diag::render(&checked.diagnostics, &checked.sources, args.color));
+        return ExitCode::from(1);
+    }
+    let Some(tree) = checked.program.surfaces.first() else {
+        eprintln!("error: the expression did not give a value");
+        return ExitCode::from(1);
+    };
+    let surface = match Surface::new(tree) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: internal compiler error: {e}; please report it with the expression");
+            return ExitCode::from(2);
+        }
+    };
+    let mut cache = TextureCache::new();
+    let textures = match cache.load_for(surface.tree(), &default_paths(surface.tree())) {
+        Ok(t) => t,
+        Err(errors) => {
+            let diags: Vec<Diagnostic> = errors.iter().map(texture_diagnostic).collect();
+            eprint!("{}", shade_diag::render(&diags, &checked.sources, args.color));
+            return ExitCode::from(1);
+        }
+    };
+    if args.f64 {
+        evaluate::<f64>(args, &surface, textures)
+    } else {
+        evaluate::<f32>(args, &surface, textures)
+    }
+}
+
+/// A texture that could not be loaded, as a diagnostic at the `.shade`
+/// location that named it.
+pub fn texture_diagnostic(e: &shade_eval::textures::TextureLoadError) -> Diagnostic {
+    let span: Span = e.span;
+    match (&e.path, &e.error) {
+        (Some(path), Some(err)) => Diagnostic::error(Code("E0501"), format!("cannot load texture `{}`", path.display()))
+            .with_primary(span, err.to_string())
+            .with_note("texture paths are relative to the .shade file that names them"),
+        _ => Diagnostic::error(Code("E0502"), "texture has no file")
+            .with_primary(span, "sampled here, but no file was given")
+            .with_help("give the parameter a default (`texture t = \"file.png\"`) or set it in the scene"),
+    }
+}
+
+fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eval::SlotTextures>) -> ExitCode {
+    let mut env: Env<R> = Env::defaults(surface.tree());
+    env.textures = textures;
+    env.lights = args
+        .lights
+        .iter()
+        .map(|l| Light {
+            position: V3::new(R::from_f64(l[0]), R::from_f64(l[1]), R::from_f64(l[2])),
+            color: V3::new(R::from_f64(l[3]), R::from_f64(l[4]), R::from_f64(l[5])),
+        })
+        .collect();
+    env.ambient = V3::new(R::from_f64(args.ambient[0]), R::from_f64(args.ambient[1]), R::from_f64(args.ambient[2]));
+    let width: usize = args.columns.iter().map(|c| c.width()).sum();
+    let names: Vec<String> = args.columns.iter().map(|c| format!("{c:?}")).collect();
+    let stdin = std::io::stdin();
+    let stdout = std::io::stdout();
+    let mut out = std::io::BufWriter::new(stdout.lock());
+    let mut batch: Batch<R> = Batch::new();
+    let mut ws = Workspace::new();
+    let flush = |batch: &mut Batch<R>, ws: &mut Workspace<R>, out: &mut dyn Write| -> std::io::Result<()> {
+        if batch.is_empty() {
+            return Ok(());
+        }
+        let col = surface.eval(&env, batch, ws);
+        for i in 0..batch.len() {
+            let comps: Vec<String> = (0..col.width).map(|c| format!("{}", col.get(c, i, batch.len()))).collect();
+            writeln!(out, "{}", comps.join(" "))?;
+        }
+        batch.clear();
+        Ok(())
+    };
+    for (lineno, line) in stdin.lock().lines().enumerate() {
+        let line = match line {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("error: cannot read standard input: {e}");
+                return ExitCode::from(2);
+            }
+        };
+        let trimmed = line.trim();
+        if trimmed.is_empty() || trimmed.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = trimmed.split_whitespace().collect();
+        let mut values = Vec::with_capacity(fields.len());
+        for f in &fields {
+            match f.parse::<f64>() {
+                Ok(v) => values.push(v),
+                Err(_) => {
+                    let _ = flush(&mut batch, &mut ws, &mut out);
+                    let _ = out.flush();
+                    eprintln!("error: line {}: `{f}` is not a number", lineno + 1);
+                    return ExitCode::from(1);
+                }
+            }
+        }
+        if values.len() != width {
+            let _ = flush(&mut batch, &mut ws, &mut out);
+            let _ = out.flush();
+            eprintln!(
+                "error: line {}: expected {width} numbers ({}), found {}",
+                lineno + 1,
+                names.join(" "),
+                values.len()
+            );
+            return ExitCode::from(1);
+        }
+        let mut point = ShadingPoint::default();
+        let mut k = 0;
+        for c in &args.columns {
+            set(&mut point, *c, &values[k..k + c.width()]);
+            k += c.width();
+        }
+        batch.push(&point);
+        if batch.len() >= 256 && flush(&mut batch, &mut ws, &mut out).is_err() {
+            return ExitCode::from(2);
+        }
+    }
+    if flush(&mut batch, &mut ws, &mut out).is_err() || out.flush().is_err() {
+        return ExitCode::from(2);
+    }
+    ExitCode::SUCCESS
+}
