@@ -150,6 +150,7 @@ fn grid<R: Real>(n: usize) -> Vec<ShadingPoint<R>> {
             duvdy: V2::new(r(0.0), r(h / 3.1)),
             dpdu: t * r(6.28),
             dpdv: b3 * r(3.14),
+            visible: u64::MAX,
         });
     }
     out

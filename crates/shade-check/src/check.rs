@@ -241,6 +241,26 @@ impl<'m> Checker<'m> {
             ret_ty,
             report,
         };
+        for (k, p) in f.params.iter().enumerate() {
+            if !report {
+                break;
+            }
+            if let Some(first) = f.params[..k].iter().find(|q| q.name.name == p.name.name) {
+                self.diagnostics.push(
+                    Diagnostic::error(codes::DUPLICATE_VARIABLE, format!("parameter `{}` is declared twice", p.name.name))
+                        .with_primary(p.name.span, "declared again here")
+                        .with_secondary(first.name.span, "first declared here")
+                        .with_help("rename one of them"),
+                );
+            }
+            if Global::from_name(&p.name.name).is_some() || p.name.name == "PI" {
+                self.diagnostics.push(
+                    Diagnostic::error(codes::REDECLARED_GLOBAL, format!("`{}` is a global and cannot be a parameter", p.name.name))
+                        .with_primary(p.name.span, "this name is taken by the shading point's globals")
+                        .with_help("choose another name"),
+                );
+            }
+        }
         for (p, (value, ty)) in f.params.iter().zip(params) {
             frame.scopes[0].push((p.name.name.clone(), frame.vars.len()));
             frame.vars.push(Var {
@@ -593,6 +613,18 @@ impl<'m> Checker<'m> {
             .enumerate()
             .map(|(i, (a, b))| match (c, a, b) {
                 (_, Some(a), Some(b)) if a == b => Some(*a),
+                (Some(c), Some(a), Some(b)) if self.b.ty(*a).is_static() => {
+                    if let Some(Constant::Bool(k)) = self.b.constant(c) {
+                        return Some(if k { *a } else { *b });
+                    }
+                    let ty = self.b.ty(*a);
+                    let d = Diagnostic::error(codes::NOT_STATIC, format!("a `{ty}` cannot be chosen while shading"))
+                        .with_primary(span, "this condition is only known at run time")
+                        .with_help("assign the variable once, and choose between sampled values instead");
+                    self.emit(d);
+                    poison.push(i);
+                    None
+                }
                 (Some(c), Some(a), Some(b)) => Some(self.select(c, *a, *b, span)),
                 (None, a, b) => {
                     if a != b {

@@ -293,7 +293,10 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
                 })
             }
         };
-        if ty == Type::Texture {
+        let own_slot = p.default.is_none_or(|d| {
+            matches!(checker.modules[item.0].ast.expr(d).kind, shade_syntax::ast::ExprKind::Str(_))
+        });
+        if ty == Type::Texture && own_slot {
             if let Some(v) = value {
                 if let Some(Constant::Texture(t)) = checker.b.constant(v) {
                     if let Some(info) = checker.b.textures.get_mut(t.index()) {

@@ -48,9 +48,7 @@ fn bench_noise3(c: &mut Criterion) {
     g.bench_function("shadec f64", |b| {
         b.iter(|| black_box(&p64).iter().map(|&[x, y, z]| noise3(x, y, z)).sum::<f64>())
     });
-    g.bench_function("noise-rs Perlin f64", |b| {
-        b.iter(|| black_box(&p64).iter().map(|&p| perlin.get(p)).sum::<f64>())
-    });
+    g.bench_function("noise-rs Perlin f64", |b| b.iter(|| black_box(&p64).iter().map(|&p| perlin.get(p)).sum::<f64>()));
     g.bench_function("fastnoise-lite Perlin f32", |b| {
         b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fnl.get_noise_3d(x, y, z)).sum::<f32>())
     });
@@ -60,11 +58,7 @@ fn bench_noise3(c: &mut Criterion) {
 fn bench_fbm(c: &mut Criterion) {
     let p64 = points();
     let p32: Vec<[f32; 3]> = p64.iter().map(|p| p.map(|v| v as f32)).collect();
-    let fbm = Fbm::<Perlin>::new(0)
-        .set_octaves(6)
-        .set_frequency(1.0)
-        .set_lacunarity(2.0)
-        .set_persistence(0.5);
+    let fbm = Fbm::<Perlin>::new(0).set_octaves(6).set_frequency(1.0).set_lacunarity(2.0).set_persistence(0.5);
     let mut fnl = FastNoiseLite::new();
     fnl.set_noise_type(Some(NoiseType::Perlin));
     fnl.set_frequency(Some(1.0));
@@ -76,28 +70,13 @@ fn bench_fbm(c: &mut Criterion) {
     let mut g = c.benchmark_group("fbm 6 octaves");
     g.throughput(Throughput::Elements(POINTS as u64));
     g.bench_function("shadec f32", |b| {
-        b.iter(|| {
-            black_box(&p32)
-                .iter()
-                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None))
-                .sum::<f32>()
-        })
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None)).sum::<f32>())
     });
     g.bench_function("shadec f64", |b| {
-        b.iter(|| {
-            black_box(&p64)
-                .iter()
-                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None))
-                .sum::<f64>()
-        })
+        b.iter(|| black_box(&p64).iter().map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, None)).sum::<f64>())
     });
     g.bench_function("shadec f32 with footprint", |b| {
-        b.iter(|| {
-            black_box(&p32)
-                .iter()
-                .map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, Some(1e-6)))
-                .sum::<f32>()
-        })
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, Some(1e-6))).sum::<f32>())
     });
     g.bench_function("noise-rs Fbm<Perlin> f64", |b| {
         b.iter(|| black_box(&p64).iter().map(|&p| fbm.get(p)).sum::<f64>())

@@ -36,6 +36,9 @@ pub struct Batch<R> {
     pub duvdy: Vec<V2<R>>,
     pub dpdu: Vec<V3<R>>,
     pub dpdv: Vec<V3<R>>,
+    /// Bit k set: light k reaches the point (shadow rays are the
+    /// renderer's job); lights past the 64th are always visible.
+    pub visible: Vec<u64>,
 }
 
 /// One shading point, for the one-point convenience call and for filling a
@@ -57,6 +60,8 @@ pub struct ShadingPoint<R> {
     pub duvdy: V2<R>,
     pub dpdu: V3<R>,
     pub dpdv: V3<R>,
+    /// Bit k set: light k reaches the point.
+    pub visible: u64,
 }
 
 impl<R: Real> Default for ShadingPoint<R> {
@@ -81,6 +86,7 @@ impl<R: Real> Default for ShadingPoint<R> {
             duvdy: V2::splat(z),
             dpdu: V3::new(o, z, z),
             dpdv: V3::new(z, o, z),
+            visible: u64::MAX,
         }
     }
 }
@@ -103,6 +109,7 @@ impl<R: Real> Batch<R> {
             duvdy: Vec::new(),
             dpdu: Vec::new(),
             dpdv: Vec::new(),
+            visible: Vec::new(),
         }
     }
     pub fn len(&self) -> usize {
@@ -127,6 +134,7 @@ impl<R: Real> Batch<R> {
         self.duvdy.clear();
         self.dpdu.clear();
         self.dpdv.clear();
+        self.visible.clear();
     }
     pub fn push(&mut self, s: &ShadingPoint<R>) {
         self.p.push(s.p);
@@ -144,6 +152,7 @@ impl<R: Real> Batch<R> {
         self.duvdy.push(s.duvdy);
         self.dpdu.push(s.dpdu);
         self.dpdv.push(s.dpdv);
+        self.visible.push(s.visible);
     }
 }
 
@@ -823,7 +832,11 @@ fn call<R: Real>(
                 let p = batch.p[i];
                 let v = -batch.i[i];
                 let mut sum = ka * env.ambient;
-                for light in &env.lights {
+                let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
+                for (k, light) in env.lights.iter().enumerate() {
+                    if k < 64 && mask & (1u64 << k) == 0 {
+                        continue;
+                    }
                     let d = light.position - p;
                     let r2 = d.dot(d);
                     sum = sum + shading::phong_light(normal, v, d, ka, kd, ks, q, light.color, r2);

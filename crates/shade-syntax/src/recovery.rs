@@ -49,22 +49,24 @@ pub fn repair_braces<'s>(file: FileId, tokens: Vec<Triple<'s>>) -> Repaired<'s> 
             && matches!(tokens.get(i + 1), Some((_, Token::Ident(_), _)))
             && matches!(tokens.get(i + 2), Some((_, Token::LParen, _)))
     };
-    // The index of the token after the `)` that closes the parameters of the
-    // header at `i`, if the header is well formed (no `{`, `}` or `;` before
-    // its `)`).
-    let after_params = |i: usize| {
-        let mut depth = 0usize;
-        for (j, t) in tokens.iter().enumerate().skip(i + 2) {
-            match t.1 {
-                Token::LParen => depth += 1,
-                Token::RParen if depth == 1 => return Some(j + 1),
-                Token::RParen => depth -= 1,
-                Token::LBrace | Token::RBrace | Token::Semi => return None,
-                _ => {}
+    // For each `(`, the index of its `)`, unless a `{`, `}` or `;` comes
+    // first (then the parentheses are broken, and no header ends there).
+    let mut closing: Vec<Option<usize>> = vec![None; tokens.len()];
+    let mut parens = Vec::new();
+    for (j, t) in tokens.iter().enumerate() {
+        match t.1 {
+            Token::LParen => parens.push(j),
+            Token::RParen => {
+                if let Some(open) = parens.pop() {
+                    closing[open] = Some(j);
+                }
             }
+            Token::LBrace | Token::RBrace | Token::Semi => parens.clear(),
+            _ => {}
         }
-        None
-    };
+    }
+    // The index of the token after the parameters of the header at `i`.
+    let after_params = |i: usize| closing[i + 2].map(|j| j + 1);
     // What surely starts an item: `import "..."`, or a header followed by
     // `{`. (`vec3 p(1, 2, 3);` is a broken declaration, not an item.)
     let item_start: Vec<bool> = (0..tokens.len())
@@ -151,6 +153,7 @@ pub fn suppress_cascades(
         .map(|s| next_token(s.end as usize))
         .collect();
     consequences.extend_from_slice(synthetic);
+    consequences.sort_unstable();
 
     let delimiters: Vec<usize> =
         tokens.iter().filter(|t| matches!(t.1, Token::Semi | Token::LBrace | Token::RBrace)).map(|t| t.0).collect();
@@ -180,7 +183,7 @@ pub fn suppress_cascades(
         let eof = d.code == UNEXPECTED_EOF;
         // An `else` that lost its `if` to an earlier error in the same block.
         let orphan_else = block_of_else(at).is_some_and(|block| last.is_some_and(|p| p >= block));
-        let consequence = consequences.contains(&at) || orphan_else;
+        let consequence = consequences.binary_search(&at).is_ok() || orphan_else;
         let follow_on = same_statement && !eof;
         if !consequence && !follow_on {
             kept.push(d);
@@ -206,7 +209,7 @@ pub fn stray_braces(
     parse: &mut Vec<Diagnostic>,
 ) -> Vec<Diagnostic> {
     // `{` swallowed by unterminated strings, with where the string ends.
-    let mut swallowed: Vec<(usize, usize)> = lexer
+    let swallowed: Vec<(usize, usize)> = lexer
         .iter()
         .filter(|d| d.code == UNTERMINATED_STRING)
         .filter_map(|d| d.primary_span())
@@ -216,16 +219,32 @@ pub fn stray_braces(
             (open > 0).then_some((s.end as usize, open))
         })
         .collect();
+    let mut swallowed = swallowed.into_iter().peekable();
+    let mut credit = 0;
+
+    // Items, strays and (once sorted) parse errors are in source order.
+    let start_of = |d: &Diagnostic| d.primary_span().map_or(0, |s| s.start);
+    parse.sort_by_key(start_of);
+    let mut leaked = vec![false; parse.len()];
     let mut out = Vec::new();
     for &stray in strays {
         let at = stray.start;
-        let before = ast.items.iter().rev().find(|item| item_span(item).end <= at);
+        let i = ast.items.partition_point(|item| item_span(item).end <= at);
+        let before = i.checked_sub(1).map(|i| &ast.items[i]);
         let end = before.map_or(0, |item| item_span(item).end);
-        let leaked = |d: &Diagnostic| d.primary_span().is_some_and(|s| s.start >= end && s.start < at);
-        let any_leaked = parse.iter().any(leaked);
-        parse.retain(|d| !leaked(d));
-        if let Some(credit) = swallowed.iter_mut().find(|(pos, n)| *pos <= at as usize && *n > 0) {
-            credit.1 -= 1;
+        let range = parse.partition_point(|d| start_of(d) < end)..parse.partition_point(|d| start_of(d) < at);
+        let any_leaked = !range.is_empty();
+        leaked[range].iter_mut().for_each(|l| *l = true);
+
+        while let Some(&(pos, n)) = swallowed.peek() {
+            if pos > at as usize {
+                break;
+            }
+            credit += n;
+            swallowed.next();
+        }
+        if credit > 0 {
+            credit -= 1;
             continue;
         }
         let mut d =
@@ -238,6 +257,8 @@ pub fn stray_braces(
         }
         out.push(d);
     }
+    let mut leaked = leaked.into_iter();
+    parse.retain(|_| !leaked.next().unwrap_or(false));
     out
 }
 

@@ -1177,3 +1177,26 @@ fn one_missing_or_doubled_token_gives_at_most_two_diagnostics() {
     // Most slips give exactly one.
     assert!(counts[1] > 10 * counts[2], "{counts:?}");
 }
+
+/// Inputs that defeat the recovery heuristics must not make them quadratic.
+#[test]
+fn pathological_inputs_parse_in_linear_time() {
+    let n = 20_000;
+    let inputs = [
+        "float a ( ".repeat(n),
+        "@ x ; ".repeat(n),
+        "} float f() { } } ".repeat(n),
+        "\"{\n} ".repeat(n),
+        "float f() { x = (1 2) ; else ; }".repeat(n / 4),
+        "if ( ".repeat(n),
+        "{ ".repeat(n),
+    ];
+    for text in &inputs {
+        let start = std::time::Instant::now();
+        let (_, diags) = parse(F, text);
+        let took = start.elapsed();
+        assert!(!diags.is_empty());
+        assert!(took.as_secs_f64() < 10.0, "{:?} took {took:?}", &text[..20]);
+        eprintln!("{:?}: {} diagnostics in {took:?}", &text[..12], diags.len());
+    }
+}

@@ -1,1 +1,388 @@
-//! placeholder
+//! The WGSL back end: shade trees to one validated `naga::Module`, written
+//! as WGSL (or, through naga's other back ends, SPIR-V, GLSL, MSL, HLSL).
+//!
+//! # How a module is put together
+//! 1. Each surface's tree is expanded ([`shade_ir::deriv::expand`]) and
+//!    verified; the built-in calls it makes are mapped to items of the WGSL
+//!    library in `src/builtins/*.wgsl` (see [`library`]).
+//! 2. The closure of those items (only what the surfaces use) is parsed with
+//!    naga's WGSL front end into the module.
+//! 3. Each surface is then added as naga IR built directly: its uniform
+//!    block type and variable, its texture variables, one function
+//!    `shade_<surface>(input: ShadeInput) -> vec4<f32>` whose expressions are
+//!    the tree's nodes in order, and the requested entry points.
+//! 4. The module is validated; a failure is an internal compiler error.
+//!
+//! The interface (struct layouts, groups and bindings) is documented in
+//! `docs/wgsl-interface.md`. This is the only crate that names naga.
+
+pub mod library;
+mod lower;
+
+use std::collections::BTreeSet;
+use std::fmt;
+
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use shade_ir::{Program, ShadeTree};
+
+pub use lower::{GROUP_ENTRY, GROUP_SCENE, GROUP_SURFACE};
+
+/// What to write.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Target {
+    #[default]
+    Wgsl,
+    /// SPIR-V binary (little-endian words).
+    SpirV,
+    /// GLSL 4.50 core for the one entry point of the module.
+    Glsl,
+    /// Metal Shading Language.
+    Msl,
+    /// HLSL (shader model 5.1).
+    Hlsl,
+}
+
+impl Target {
+    pub const ALL: [Target; 5] = [Target::Wgsl, Target::SpirV, Target::Glsl, Target::Msl, Target::Hlsl];
+    pub fn name(self) -> &'static str {
+        match self {
+            Target::Wgsl => "wgsl",
+            Target::SpirV => "spirv",
+            Target::Glsl => "glsl",
+            Target::Msl => "msl",
+            Target::Hlsl => "hlsl",
+        }
+    }
+}
+
+/// Which entry points to add besides the surface functions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Entry {
+    /// Only the functions `shade_<surface>`.
+    #[default]
+    None,
+    /// `@compute @workgroup_size(64) fn cs_<surface>`: shades an array of
+    /// `ShadeInput` into an array of `vec4<f32>`.
+    Compute,
+    /// `@fragment fn fs_<surface>(in: FragmentInput) -> @location(0) vec4<f32>`.
+    Fragment,
+}
+
+impl Entry {
+    pub fn name(self) -> &'static str {
+        match self {
+            Entry::None => "none",
+            Entry::Compute => "compute",
+            Entry::Fragment => "fragment",
+        }
+    }
+}
+
+/// Options of [`compile`].
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// Surfaces to compile, by name, in this order; `None` compiles every
+    /// surface of the program in program order.
+    pub surfaces: Option<Vec<String>>,
+    pub target: Target,
+    pub entry: Entry,
+}
+
+/// The compiled module.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Code {
+    Text(String),
+    Binary(Vec<u8>),
+}
+
+impl Code {
+    pub fn as_bytes(&self) -> &[u8] {
+        match self {
+            Code::Text(t) => t.as_bytes(),
+            Code::Binary(b) => b,
+        }
+    }
+    pub fn text(&self) -> Option<&str> {
+        match self {
+            Code::Text(t) => Some(t),
+            Code::Binary(_) => None,
+        }
+    }
+}
+
+/// What a binding holds.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Resource {
+    /// `var<uniform> sh_scene: Scene` (ambient, light count, eye, time).
+    Scene,
+    /// `var<storage, read> sh_lights: array<Light>`.
+    Lights,
+    /// `var<uniform> sh_projectors: array<mat4x4<f32>, N>`, one matrix per
+    /// name, in this order.
+    Projectors(Vec<String>),
+    /// A surface's uniform parameters (`Params_<surface>`), `size` bytes.
+    Params { surface: String, size: u32 },
+    /// A texture slot of a surface. `linear` is false for a texture read by
+    /// `sample` (colour: the host decodes sRGB files to linear on upload) and
+    /// true for one read by `sample_normal` (data, uploaded as stored).
+    Texture { surface: String, slot: usize, param: String, linear: bool },
+    /// Compute entry input: `var<storage, read> sh_inputs: array<ShadeInput>`.
+    Inputs,
+    /// Compute entry output: `var<storage, read_write> sh_outputs: array<vec4<f32>>`.
+    Outputs,
+}
+
+/// One `@group(g) @binding(b)` of the module.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Binding {
+    pub group: u32,
+    pub binding: u32,
+    /// The variable's name in the WGSL.
+    pub name: String,
+    pub resource: Resource,
+}
+
+/// One member of a surface's uniform block.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParamLayout {
+    pub name: String,
+    /// WGSL type of the member (`bool` parameters are `u32`, 0 or 1).
+    pub wgsl_type: &'static str,
+    pub offset: u32,
+    pub size: u32,
+}
+
+/// Per-surface facts about the module.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SurfaceStats {
+    pub name: String,
+    /// The surface function's name in the WGSL (`shade_<surface>`; naga
+    /// appends `_` to a name that ends in a digit).
+    pub function: String,
+    /// Its entry point, if one was asked for.
+    pub entry_point: Option<String>,
+    /// Nodes of the expanded tree.
+    pub nodes: usize,
+    /// Built-in library functions the surface needs (its closure).
+    pub functions: usize,
+    /// The bindings the surface reads.
+    pub bindings: Vec<Binding>,
+    /// The uniform block's members and size (0 when it has no parameters).
+    pub params: Vec<ParamLayout>,
+    pub params_size: u32,
+    /// Bytes of WGSL of a module holding this surface alone.
+    pub bytes: usize,
+}
+
+/// The result of [`compile`].
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub code: Code,
+    pub surfaces: Vec<SurfaceStats>,
+    /// Every binding of the module, by group and binding.
+    pub bindings: Vec<Binding>,
+}
+
+/// Why nothing was compiled.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// `Options::surfaces` names a surface the program does not have.
+    UnknownSurface { name: String, available: Vec<String> },
+    /// The options do not fit the target (GLSL needs one entry point).
+    Unsupported(String),
+    /// A bug in the compiler: a tree that does not verify, a built-in form
+    /// the back end does not know, or a module naga rejects.
+    Internal { surface: Option<String>, message: String },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::UnknownSurface { name, available } => {
+                write!(f, "no surface `{name}`")?;
+                if available.is_empty() {
+                    write!(f, " (the program defines no surface that can be shaded on its own)")
+                } else {
+                    write!(f, " (it has: {})", available.join(", "))
+                }
+            }
+            Error::Unsupported(m) => f.write_str(m),
+            Error::Internal { surface, message } => {
+                write!(f, "internal compiler error")?;
+                if let Some(s) = surface {
+                    write!(f, " in surface `{s}`")?;
+                }
+                write!(f, ": {message}\nnote: this is a bug in shadec, not in your program; please report it")
+            }
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+fn internal(surface: Option<&str>, message: impl Into<String>) -> Error {
+    Error::Internal { surface: surface.map(str::to_string), message: message.into() }
+}
+
+/// The name naga's writers give an identifier `base` (it appends `_` to a
+/// name ending in a digit and collapses `__`).
+pub fn written_name(base: &str) -> String {
+    let mut s = String::new();
+    for c in base.chars() {
+        if !(c == '_' && s.ends_with('_')) {
+            s.push(c);
+        }
+    }
+    while s.ends_with('_') {
+        s.pop();
+    }
+    if s.ends_with(|c: char| c.is_ascii_digit()) {
+        s.push('_');
+    }
+    s
+}
+
+/// Compiles the chosen surfaces of `program` into one module.
+pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
+    let trees = select(program, options)?;
+    if options.target == Target::Glsl && trees.len() != 1 {
+        return Err(Error::Unsupported(format!(
+            "GLSL holds one entry point per shader: choose one surface (there are {})",
+            trees.len()
+        )));
+    }
+    let entry = match (options.target, options.entry) {
+        (Target::Glsl, Entry::None) => Entry::Compute,
+        (_, e) => e,
+    };
+    let expanded = expand_all(&trees)?;
+    let built = lower::build(&expanded, entry)?;
+    let code = write(&built, options.target)?;
+    let mut surfaces = built.stats.clone();
+    if expanded.len() == 1 {
+        surfaces[0].bytes = wgsl_bytes(&built, options.target, &code)?;
+    } else {
+        for (k, tree) in expanded.iter().enumerate() {
+            let alone = lower::build(std::slice::from_ref(tree), entry)?;
+            let text = write(&alone, Target::Wgsl)?;
+            surfaces[k].bytes = text.as_bytes().len();
+        }
+    }
+    Ok(Output { code, surfaces, bindings: built.bindings.clone() })
+}
+
+fn wgsl_bytes(built: &lower::Built, target: Target, code: &Code) -> Result<usize, Error> {
+    if target == Target::Wgsl {
+        Ok(code.as_bytes().len())
+    } else {
+        Ok(write(built, Target::Wgsl)?.as_bytes().len())
+    }
+}
+
+fn select<'p>(program: &'p Program, options: &Options) -> Result<Vec<&'p ShadeTree>, Error> {
+    match &options.surfaces {
+        None => Ok(program.surfaces.iter().collect()),
+        Some(names) => {
+            let mut seen = BTreeSet::new();
+            let mut out = Vec::new();
+            for name in names {
+                let tree = program.surface(name).ok_or_else(|| Error::UnknownSurface {
+                    name: name.clone(),
+                    available: program.surfaces.iter().map(|s| s.name.clone()).collect(),
+                })?;
+                if seen.insert(name.clone()) {
+                    out.push(tree);
+                }
+            }
+            Ok(out)
+        }
+    }
+}
+
+fn expand_all(trees: &[&ShadeTree]) -> Result<Vec<ShadeTree>, Error> {
+    trees
+        .iter()
+        .map(|t| {
+            let e = shade_ir::deriv::expand(t);
+            shade_ir::verify(&e).map_err(|err| internal(Some(&t.name), format!("expanded tree fails to verify: {err}")))?;
+            if !shade_ir::deriv::is_expanded(&e) {
+                return Err(internal(Some(&t.name), "derivative expansion left a filtering call without its footprint"));
+            }
+            Ok(e)
+        })
+        .collect()
+}
+
+/// The error and its causes, one line each.
+fn chain(err: &dyn std::error::Error) -> String {
+    let mut s = err.to_string();
+    let mut cur = err.source();
+    while let Some(e) = cur {
+        s.push_str(": ");
+        s.push_str(&e.to_string());
+        cur = e.source();
+    }
+    s
+}
+
+fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
+    let module = &built.module;
+    let info = Validator::new(ValidationFlags::all(), Capabilities::default())
+        .validate(module)
+        .map_err(|e| internal(None, format!("naga rejects the generated module: {}", chain(e.as_inner()))))?;
+    let backend = |e: &dyn std::error::Error| internal(None, format!("naga's {} writer failed: {}", target.name(), chain(e)));
+    match target {
+        Target::Wgsl => {
+            let text = naga::back::wgsl::write_string(module, &info, naga::back::wgsl::WriterFlags::empty())
+                .map_err(|e| backend(&e))?;
+            Ok(Code::Text(format!("{}{text}", built.header)))
+        }
+        Target::SpirV => {
+            let words = naga::back::spv::write_vec(module, &info, &naga::back::spv::Options::default(), None)
+                .map_err(|e| backend(&e))?;
+            Ok(Code::Binary(words.iter().flat_map(|w| w.to_le_bytes()).collect()))
+        }
+        Target::Glsl => {
+            let ep = module
+                .entry_points
+                .first()
+                .ok_or_else(|| Error::Unsupported("GLSL needs an entry point: use --entry compute or fragment".into()))?;
+            let options = naga::back::glsl::Options {
+                version: naga::back::glsl::Version::Desktop(450),
+                ..Default::default()
+            };
+            let pipeline = naga::back::glsl::PipelineOptions {
+                shader_stage: ep.stage,
+                entry_point: ep.name.clone(),
+                multiview: None,
+            };
+            let mut text = String::new();
+            let mut w = naga::back::glsl::Writer::new(
+                &mut text,
+                module,
+                &info,
+                &options,
+                &pipeline,
+                naga::proc::BoundsCheckPolicies::default(),
+            )
+            .map_err(|e| backend(&e))?;
+            w.write().map_err(|e| backend(&e))?;
+            Ok(Code::Text(text))
+        }
+        Target::Msl => {
+            let options = naga::back::msl::Options::default();
+            let pipeline = naga::back::msl::PipelineOptions::default();
+            let (text, _) =
+                naga::back::msl::write_string(module, &info, &options, &pipeline).map_err(|e| backend(&e))?;
+            Ok(Code::Text(text))
+        }
+        Target::Hlsl => {
+            let options = naga::back::hlsl::Options::default();
+            let pipeline = naga::back::hlsl::PipelineOptions::default();
+            let mut text = String::new();
+            let mut w = naga::back::hlsl::Writer::new(&mut text, &options, &pipeline);
+            w.write(module, &info, None).map_err(|e| backend(&e))?;
+            Ok(Code::Text(text))
+        }
+    }
+}

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand, ValueEnum};
 
 mod eval;
+mod render;
 use shade_check::{Checked, FsLoader};
 use shade_diag::Severity;
 
@@ -45,6 +46,43 @@ enum ColorChoice {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Render a scene with the reference ray caster (the built-in default
+    /// scene when none is given).
+    #[command(after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png")]
+    Render {
+        /// The scene file (TOML, see docs/scenes.md).
+        scene: Option<PathBuf>,
+        /// Output image: .png (8-bit sRGB) or .hdr (linear).
+        #[arg(short, long, default_value = "out.png")]
+        output: PathBuf,
+        /// Samples per pixel (stratified; rounded up to a square number).
+        #[arg(long, default_value_t = 1)]
+        spp: u32,
+        /// Image size WIDTHxHEIGHT (default: the scene's).
+        #[arg(long, value_parser = render::parse_size)]
+        size: Option<(u32, u32)>,
+        /// Shading precision.
+        #[arg(long, value_enum, default_value = "f32")]
+        precision: Precision,
+        /// Scene time in seconds (the shaders' `time`).
+        #[arg(long, default_value_t = 0.0)]
+        time: f64,
+        /// Render frames A..B (inclusive); `time` advances by 1/fps a frame
+        /// and `-o` takes a pattern such as frame_%04d.png.
+        #[arg(long, value_parser = render::parse_frames)]
+        frames: Option<(u32, u32)>,
+        #[arg(long, default_value_t = 24.0)]
+        fps: f64,
+        /// Directory assets may be read from (default: the scene's directory,
+        /// or its `root` key).
+        #[arg(long)]
+        root: Option<PathBuf>,
+        /// No progress bar or summary.
+        #[arg(long, short)]
+        quiet: bool,
+        #[arg(long, value_enum, default_value = "auto")]
+        color: ColorChoice,
+    },
     /// Evaluate an expression at points read from standard input, one line
     /// per point, and print one result per line (shortest round-trip form).
     ///
@@ -108,6 +146,21 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
+        Command::Render { scene, output, spp, size, precision, time, frames, fps, root, quiet, color } => {
+            render::run(&render::RenderArgs {
+                scene,
+                output,
+                spp,
+                size,
+                f64: precision == Precision::F64,
+                time,
+                frames,
+                fps,
+                root,
+                quiet,
+                color: use_color(color),
+            })
+        }
         Command::Eval { expr, precision, imports, columns, lights, ambient, color } => {
             eval_command(expr, precision, imports, columns, lights, ambient, color)
         }

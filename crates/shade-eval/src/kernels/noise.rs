@@ -14,21 +14,23 @@
 //! `(int)Math.floor(x) & 255` wherever that is defined (`|x| < 2^31`) and stays
 //! defined beyond it (1e10, 3e38), where an integer conversion would
 //! saturate or overflow. The fraction inside the cell is `x - xi`, also
-//! exact. Past 2^24 (f32) or 2^53 (f64) every representable coordinate is an
-//! integer, so the fraction is 0 and the noise there is 0: large coordinates
-//! lose detail, never definedness.
+//! exact. From 2^23 (f32) or 2^52 (f64) on, every representable coordinate
+//! is an integer, so the fraction is 0 and the noise there is 0: large
+//! coordinates lose detail, never definedness.
 //!
 //! For `|x| < 2^31` the cell is found with an integer conversion instead of
 //! a second `floor` (same result, bit for bit; it only saves the library
 //! calls that `floor` costs on x86-64 without SSE4.1).
 //!
 //! # Accuracy
-//! In f64, [`noise3`] reproduces Perlin's Java reference to rounding (the
-//! tests check the stored reference values to 1e-12; the observed error is
-//! below 1e-15). In f32 the error is dominated by the rounding of the
-//! *inputs*: about `L * |x - f32(x)|` summed over the coordinates, with `L`
-//! the largest partial derivative of the noise (see [`NOISE3_LIPSCHITZ`]),
-//! plus a few 1e-7 of arithmetic.
+//! In f64, [`noise3`] reproduces Perlin's Java reference (the tests require
+//! 1e-12 on the stored reference points; it matches them bit for bit). In
+//! f32 the error is dominated by the rounding of the *inputs*: at most
+//! `L * sum_i |x_i - f32(x_i)|` with `L` a bound on the partial derivatives
+//! ([`NOISE3_LIPSCHITZ`]), plus at most 134 u (u = 2^-24) of arithmetic.
+//! Measured: 8.7e-7 on the reference points in [-10, 10], 6.1e-5 on those
+//! in [-1000, 1000]; about 1.2 ulp(|p|) in general (1.2e-3 at 1e4, 1.2e-2
+//! at 1e5).
 
 use super::Real;
 
@@ -36,19 +38,17 @@ use super::Real;
 /// implementation of improved noise (2002). It is the only source of
 /// randomness of every noise here.
 pub const PERMUTATION: [u8; 256] = [
-    151, 160, 137, 91, 90, 15, 131, 13, 201, 95, 96, 53, 194, 233, 7, 225, 140, 36, 103, 30, 69,
-    142, 8, 99, 37, 240, 21, 10, 23, 190, 6, 148, 247, 120, 234, 75, 0, 26, 197, 62, 94, 252, 219,
-    203, 117, 35, 11, 32, 57, 177, 33, 88, 237, 149, 56, 87, 174, 20, 125, 136, 171, 168, 68, 175,
-    74, 165, 71, 134, 139, 48, 27, 166, 77, 146, 158, 231, 83, 111, 229, 122, 60, 211, 133, 230,
-    220, 105, 92, 41, 55, 46, 245, 40, 244, 102, 143, 54, 65, 25, 63, 161, 1, 216, 80, 73, 209, 76,
-    132, 187, 208, 89, 18, 169, 200, 196, 135, 130, 116, 188, 159, 86, 164, 100, 109, 198, 173,
-    186, 3, 64, 52, 217, 226, 250, 124, 123, 5, 202, 38, 147, 118, 126, 255, 82, 85, 212, 207, 206,
-    59, 227, 47, 16, 58, 17, 182, 189, 28, 42, 223, 183, 170, 213, 119, 248, 152, 2, 44, 154, 163,
-    70, 221, 153, 101, 155, 167, 43, 172, 9, 129, 22, 39, 253, 19, 98, 108, 110, 79, 113, 224, 232,
-    178, 185, 112, 104, 218, 246, 97, 228, 251, 34, 242, 193, 238, 210, 144, 12, 191, 179, 162,
-    241, 81, 51, 145, 235, 249, 14, 239, 107, 49, 192, 214, 31, 181, 199, 106, 157, 184, 84, 204,
-    176, 115, 121, 50, 45, 127, 4, 150, 254, 138, 236, 205, 93, 222, 114, 67, 29, 24, 72, 243, 141,
-    128, 195, 78, 66, 215, 61, 156, 180,
+    151, 160, 137, 91, 90, 15, 131, 13, 201, 95, 96, 53, 194, 233, 7, 225, 140, 36, 103, 30, 69, 142, 8, 99, 37, 240,
+    21, 10, 23, 190, 6, 148, 247, 120, 234, 75, 0, 26, 197, 62, 94, 252, 219, 203, 117, 35, 11, 32, 57, 177, 33, 88,
+    237, 149, 56, 87, 174, 20, 125, 136, 171, 168, 68, 175, 74, 165, 71, 134, 139, 48, 27, 166, 77, 146, 158, 231, 83,
+    111, 229, 122, 60, 211, 133, 230, 220, 105, 92, 41, 55, 46, 245, 40, 244, 102, 143, 54, 65, 25, 63, 161, 1, 216,
+    80, 73, 209, 76, 132, 187, 208, 89, 18, 169, 200, 196, 135, 130, 116, 188, 159, 86, 164, 100, 109, 198, 173, 186,
+    3, 64, 52, 217, 226, 250, 124, 123, 5, 202, 38, 147, 118, 126, 255, 82, 85, 212, 207, 206, 59, 227, 47, 16, 58, 17,
+    182, 189, 28, 42, 223, 183, 170, 213, 119, 248, 152, 2, 44, 154, 163, 70, 221, 153, 101, 155, 167, 43, 172, 9, 129,
+    22, 39, 253, 19, 98, 108, 110, 79, 113, 224, 232, 178, 185, 112, 104, 218, 246, 97, 228, 251, 34, 242, 193, 238,
+    210, 144, 12, 191, 179, 162, 241, 81, 51, 145, 235, 249, 14, 239, 107, 49, 192, 214, 31, 181, 199, 106, 157, 184,
+    84, 204, 176, 115, 121, 50, 45, 127, 4, 150, 254, 138, 236, 205, 93, 222, 114, 67, 29, 24, 72, 243, 141, 128, 195,
+    78, 66, 215, 61, 156, 180,
 ];
 
 /// The permutation repeated twice (`P[i] = PERMUTATION[i & 255]`, as in the
@@ -87,7 +87,7 @@ pub const NOISE2_SCALE: f64 = 1.0;
 /// the 4-cube (one coordinate 0, the others ±1) a corner contributes at
 /// most the sum of its three largest `|d_i|`; the fade-weighted best case
 /// over a cell peaks at 1.5366 (off-centre, at (0.492, 0.5, 0.482, 0.356)
-/// and its mirror images), but no cell of Perlin's table comes near it: the
+/// and its permutations and mirror images), but no cell of Perlin's table comes near it: the
 /// unscaled noise at the centre of each of the 2^32 cells of the period,
 /// followed by a grid and hill-climbing search in the 1893 cells whose
 /// centre exceeds 1.05, peaks at 1.3908. `0.719 * 1.3908 = 0.99999`, so
@@ -99,7 +99,8 @@ pub const NOISE4_SCALE: f64 = 0.719;
 /// used for the f32 error bound `L * sum_i |x_i - f32(x_i)|`. The fade
 /// derivative is at most 15/8 and the difference of two corner values at
 /// most 4, plus 1 for the gradient itself: `15/8 * 4 + 1 = 8.5` is a proof
-/// bound; a dense search finds about 3, so this is loose by design.
+/// bound. Central differences at 2e7 random points find at most 3.34, so
+/// the bound is loose by a factor of about 2.5.
 pub const NOISE3_LIPSCHITZ: f64 = 8.5;
 
 /// Offsets added to `p` for the three components of [`vnoise3`]. They are
@@ -119,15 +120,16 @@ pub const MAX_OCTAVES: i32 = 64;
 /// away.
 pub const TURBULENCE_MEAN: f64 = 0.2;
 
-/// Cell index (0..=255) and fraction in [0, 1) of a finite coordinate.
+/// Cell index (0..=255) and fraction of a finite coordinate. The fraction
+/// is in [0, 1), or exactly 1 for a tiny negative `x` (as in Java: `x -
+/// floor(x)` rounds to 1), the same point as fraction 0 of the next cell.
 #[inline(always)]
 fn lattice<R: Real>(x: R) -> (usize, R) {
-    let xd = x.to_f64();
-    if xd.abs() < 2147483648.0 {
-        // Fast path: truncation, corrected to floor. `i` is floor(x), which
-        // is representable in R, so `from_i32` is exact.
-        let t = xd as i32;
-        let i = t - ((xd < t as f64) as i32);
+    if x.abs() < R::from_f64(2147483648.0) {
+        // Fast path: truncation, corrected to floor. `trunc(x)` and
+        // `floor(x)` are representable in R, so `from_i32` is exact.
+        let t = x.to_f64() as i32;
+        let i = t - ((x < R::from_i32(t)) as i32);
         ((i & 255) as usize, x - R::from_i32(i))
     } else {
         let xi = x.floor();
@@ -179,12 +181,7 @@ const fn sign(negative: bool) -> f64 {
 
 macro_rules! gradients {
     ($t:ty) => {{
-        let mut g = Gradients::<$t> {
-            g1: [0.0; 16],
-            g2: [[0.0; 2]; 8],
-            g3: [[0.0; 4]; 16],
-            g4: [[0.0; 4]; 32],
-        };
+        let mut g = Gradients::<$t> { g1: [0.0; 16], g2: [[0.0; 2]; 8], g3: [[0.0; 4]; 16], g4: [[0.0; 4]; 32] };
         let mut h = 0;
         while h < 16 {
             g.g1[h] = (sign(h & 8 != 0) * (1 + (h & 7)) as f64) as $t;
@@ -284,10 +281,7 @@ fn grad4<R: Real>(hash: usize, x: R, y: R, z: R, w: R) -> R {
         }
         None => {
             let g = &GRADIENTS_F64.g4[h];
-            R::from_f64(g[0]) * x
-                + R::from_f64(g[1]) * y
-                + R::from_f64(g[2]) * z
-                + R::from_f64(g[3]) * w
+            R::from_f64(g[0]) * x + R::from_f64(g[1]) * y + R::from_f64(g[2]) * z + R::from_f64(g[3]) * w
         }
     }
 }
@@ -478,9 +472,7 @@ pub fn unoise4<R: Real>(x: R, y: R, z: R, w: R) -> R {
 /// Each component is in [-1, 1]; non-finite input gives zeros.
 #[inline]
 pub fn vnoise3<R: Real>(x: R, y: R, z: R) -> [R; 3] {
-    VNOISE3_OFFSETS.map(|o| {
-        noise3(x + R::from_f64(o[0]), y + R::from_f64(o[1]), z + R::from_f64(o[2]))
-    })
+    VNOISE3_OFFSETS.map(|o| noise3(x + R::from_f64(o[0]), y + R::from_f64(o[1]), z + R::from_f64(o[2])))
 }
 
 /// The (fractional) number of octaves a fractal sum takes: `octaves`
@@ -510,11 +502,7 @@ pub fn fbm_octave_count<R: Real>(octaves: i32, lacunarity: R, footprint: Option<
     if footprint <= R::ZERO {
         return max;
     }
-    let log_lacunarity = if lacunarity.is_finite() && lacunarity > R::ONE {
-        lacunarity.log2()
-    } else {
-        R::ONE
-    };
+    let log_lacunarity = if lacunarity.is_finite() && lacunarity > R::ONE { lacunarity.log2() } else { R::ONE };
     let n = (-R::ONE - footprint.log2() * R::HALF) / log_lacunarity;
     if n.is_nan() { R::ZERO } else { n.clamp(R::ZERO, max) }
 }
@@ -549,11 +537,7 @@ fn fractal<R: Real>(
             if turbulent { v.abs() } else { v }
         } else if i == full && fade_last > R::ZERO {
             let v = noise_at(frequency);
-            if turbulent {
-                lerp(fade_last, mean, v.abs())
-            } else {
-                fade_last * v
-            }
+            if turbulent { lerp(fade_last, mean, v.abs()) } else { fade_last * v }
         } else if turbulent {
             mean
         } else {
@@ -578,15 +562,7 @@ fn fractal<R: Real>(
 /// Range: `|fbm3| <= sum_{i < octaves} |gain|^i` (2 for gain 1/2). Octaves
 /// whose amplitude underflows are skipped; the result is always finite
 /// (saturated at the largest finite value for absurd gains).
-pub fn fbm3<R: Real>(
-    x: R,
-    y: R,
-    z: R,
-    octaves: i32,
-    lacunarity: R,
-    gain: R,
-    footprint: Option<R>,
-) -> R {
+pub fn fbm3<R: Real>(x: R, y: R, z: R, octaves: i32, lacunarity: R, gain: R, footprint: Option<R>) -> R {
     fractal(octaves, lacunarity, gain, footprint, false, |f| noise3(x * f, y * f, z * f))
 }
 
@@ -603,52 +579,22 @@ pub fn fbm3<R: Real>(
 ///
 /// Range: `[0, sum_{i < octaves} |gain|^i]`; an infinite or NaN footprint
 /// gives the mean `0.2 sum |gain|^i`. Always finite.
-pub fn turbulence3<R: Real>(
-    x: R,
-    y: R,
-    z: R,
-    octaves: i32,
-    lacunarity: R,
-    gain: R,
-    footprint: Option<R>,
-) -> R {
+pub fn turbulence3<R: Real>(x: R, y: R, z: R, octaves: i32, lacunarity: R, gain: R, footprint: Option<R>) -> R {
     fractal(octaves, lacunarity, gain, footprint, true, |f| noise3(x * f, y * f, z * f))
 }
 
 /// fBm over [`noise4`] (for example `(p, time)`); the same rules and range
 /// as [`fbm3`]. All four coordinates are scaled by the octave frequency.
 #[allow(clippy::too_many_arguments)]
-pub fn fbm4<R: Real>(
-    x: R,
-    y: R,
-    z: R,
-    w: R,
-    octaves: i32,
-    lacunarity: R,
-    gain: R,
-    footprint: Option<R>,
-) -> R {
-    fractal(octaves, lacunarity, gain, footprint, false, |f| {
-        noise4(x * f, y * f, z * f, w * f)
-    })
+pub fn fbm4<R: Real>(x: R, y: R, z: R, w: R, octaves: i32, lacunarity: R, gain: R, footprint: Option<R>) -> R {
+    fractal(octaves, lacunarity, gain, footprint, false, |f| noise4(x * f, y * f, z * f, w * f))
 }
 
 /// Turbulence over [`noise4`]; the same rules and range as
 /// [`turbulence3`].
 #[allow(clippy::too_many_arguments)]
-pub fn turbulence4<R: Real>(
-    x: R,
-    y: R,
-    z: R,
-    w: R,
-    octaves: i32,
-    lacunarity: R,
-    gain: R,
-    footprint: Option<R>,
-) -> R {
-    fractal(octaves, lacunarity, gain, footprint, true, |f| {
-        noise4(x * f, y * f, z * f, w * f)
-    })
+pub fn turbulence4<R: Real>(x: R, y: R, z: R, w: R, octaves: i32, lacunarity: R, gain: R, footprint: Option<R>) -> R {
+    fractal(octaves, lacunarity, gain, footprint, true, |f| noise4(x * f, y * f, z * f, w * f))
 }
 
 #[cfg(test)]
@@ -666,10 +612,7 @@ mod tests {
     const NOISE3_ARITH_F32: f64 = 134.0 * U32;
 
     fn reference(name: &str) -> Vec<[f64; 4]> {
-        let path = format!(
-            "{}/../../tests/data/perlin/improved-noise-{name}.txt",
-            env!("CARGO_MANIFEST_DIR")
-        );
+        let path = format!("{}/../../tests/data/perlin/improved-noise-{name}.txt", env!("CARGO_MANIFEST_DIR"));
         let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
         text.lines()
             .filter(|l| !l.trim().is_empty())
@@ -748,8 +691,7 @@ mod tests {
         // Both precisions have their own table (no conversion at run time).
         assert!(native::<f32>().is_some() && native::<f64>().is_some());
         // The 4-D table holds each edge gradient once.
-        let mut rows: Vec<[i32; 4]> =
-            GRADIENTS_F64.g4.iter().map(|r| r.map(|v| v as i32)).collect();
+        let mut rows: Vec<[i32; 4]> = GRADIENTS_F64.g4.iter().map(|r| r.map(|v| v as i32)).collect();
         rows.sort();
         rows.dedup();
         assert_eq!(rows.len(), 32);
@@ -788,8 +730,7 @@ mod tests {
     fn f32_error_against_reference() {
         for name in ["unit", "wide"] {
             let data = reference(name);
-            let (mut max_err, mut max_arith, mut max_ratio, mut max_input): (f64, f64, f64, f64) =
-                (0.0, 0.0, 0.0, 0.0);
+            let (mut max_err, mut max_arith, mut max_ratio, mut max_input): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
             for &[x, y, z, n] in &data {
                 let (xf, yf, zf) = (x as f32, y as f32, z as f32);
                 let got = noise3(xf, yf, zf) as f64;
@@ -808,9 +749,34 @@ mod tests {
                 max_ratio = max_ratio.max(err / bound);
             }
             println!(
-                "noise3 f32 vs reference ({name}): max error {max_err:.3e}, of which f32 arithmetic \
-                 at most {max_arith:.3e}; largest input rounding (sum over x, y, z) {max_input:.3e}; \
-                 largest error / bound {max_ratio:.3}"
+                "noise3 f32 vs reference ({name}): max error {max_err:.3e}; f32 arithmetic alone (f32 \
+                 against f64 at the same rounded inputs) at most {max_arith:.3e}; largest input \
+                 rounding (sum over x, y, z) {max_input:.3e}; largest error / bound {max_ratio:.3}"
+            );
+        }
+    }
+
+    /// The f32 error at growing distances from the origin, against f64 at
+    /// the exact (f64) point: it follows the ulp of the coordinates.
+    #[test]
+    fn f32_error_by_range() {
+        for range in [10.0, 1e3, 1e4, 1e5, 1e6] {
+            let mut rng = Rng(21);
+            let (mut max_err, mut max_bound): (f64, f64) = (0.0, 0.0);
+            for _ in 0..20_000 {
+                let p = [0; 3].map(|_| rng.next(-range, range));
+                let q = p.map(|v| v as f32);
+                let err = (noise3(q[0], q[1], q[2]) as f64 - noise3(p[0], p[1], p[2])).abs();
+                let moved: f64 = (0..3).map(|i| (p[i] - q[i] as f64).abs()).sum();
+                let bound = NOISE3_LIPSCHITZ * moved + NOISE3_ARITH_F32;
+                assert!(err <= bound, "{p:?}: {err:e} > {bound:e}");
+                max_err = max_err.max(err);
+                max_bound = max_bound.max(bound);
+            }
+            let ulp = (range as f32).next_up() as f64 - range;
+            println!(
+                "noise3 f32 vs f64, |p_i| < {range:e}: max error {max_err:.3e} (ulp of {range:e} in \
+                 f32 {ulp:.2e}; largest bound {max_bound:.3e})"
             );
         }
     }
@@ -855,9 +821,25 @@ mod tests {
         let mut rng = Rng(11);
         let mut values: Vec<f64> = (0..20000).map(|_| rng.next(-1e6, 1e6)).collect();
         values.extend([
-            0.0, -0.0, -1e-300, 1e-300, 255.5, 256.0, -256.0, -255.5, 2147483647.0, 2147483647.5,
-            -2147483648.0, -2147483648.5, 2147483648.0, 1e10, 1e10 + 3.0, -1e10, -1e10 + 5.0,
-            4503599627370497.0, 9e15,
+            0.0,
+            -0.0,
+            -1e-300,
+            1e-300,
+            255.5,
+            256.0,
+            -256.0,
+            -255.5,
+            2147483647.0,
+            2147483647.5,
+            -2147483648.0,
+            -2147483648.5,
+            2147483648.0,
+            1e10,
+            1e10 + 3.0,
+            -1e10,
+            -1e10 + 5.0,
+            4503599627370497.0,
+            9e15,
         ]);
         for v in values {
             let (i, f) = lattice(v);
@@ -1032,12 +1014,12 @@ mod tests {
     fn noise3_is_clamped_where_java_exceeds_one() {
         // Near the largest value of Perlin's formula (1.0363538 unclamped).
         assert_eq!(noise3(19.355256692568467f64, 95.51850778659184, 5.5), 1.0);
-        assert_eq!(noise3(19.355256692568467f32, 95.51850778659184, 5.5), 1.0);
+        assert_eq!(noise3(19.355_257_f32, 95.518_51, 5.5), 1.0);
         // A cell centre whose eight gradients all point at it: exactly 1.
         assert_eq!(noise3(96.5f64, 207.5, 93.5), 1.0);
         // The measured maxima of the scaled noises.
         let n4 = noise4(120.55076661109922f64, 97.58464185595516, 76.59121180772782, 182.51283823251723);
-        assert!(n4 <= -0.9999 && n4 >= -1.0, "{n4}");
+        assert!((-1.0..=-0.9999).contains(&n4), "{n4}");
     }
 
     #[test]
@@ -1079,8 +1061,7 @@ mod tests {
         assert_eq!(v[0], noise3(1.5 + 31.416015625, 2.5 - 47.853515625, 3.5 + 12.79296875));
     }
 
-    const FOOTPRINTS: [f64; 8] =
-        [0.0, -1.0, 1e-30, 1e-6, 1.0, 1e30, f64::INFINITY, f64::NAN];
+    const FOOTPRINTS: [f64; 8] = [0.0, -1.0, 1e-30, 1e-6, 1.0, 1e30, f64::INFINITY, f64::NAN];
 
     fn fractal_is_safe<R: Real>() {
         let amplitude_sum = |gain: f64, n: i32| (0..n).map(|i| gain.abs().powi(i)).sum::<f64>();
@@ -1140,8 +1121,10 @@ mod tests {
     #[test]
     fn fractal_special_footprints() {
         let (x, y, z) = (1e3f64, -1e3, 0.3e3);
-        let plain: f64 = (0..40).map(|i| 0.5f64.powi(i) * noise3(x * 2f64.powi(i), y * 2f64.powi(i), z * 2f64.powi(i))).sum();
-        let plain_t: f64 = (0..40).map(|i| 0.5f64.powi(i) * noise3(x * 2f64.powi(i), y * 2f64.powi(i), z * 2f64.powi(i)).abs()).sum();
+        let plain: f64 =
+            (0..40).map(|i| 0.5f64.powi(i) * noise3(x * 2f64.powi(i), y * 2f64.powi(i), z * 2f64.powi(i))).sum();
+        let plain_t: f64 =
+            (0..40).map(|i| 0.5f64.powi(i) * noise3(x * 2f64.powi(i), y * 2f64.powi(i), z * 2f64.powi(i)).abs()).sum();
         for fp in [None, Some(0.0), Some(-0.0), Some(1e-300)] {
             assert!((fbm3(x, y, z, 40, 2.0, 0.5, fp) - plain).abs() <= 1e-12, "{fp:?}");
             assert!((turbulence3(x, y, z, 40, 2.0, 0.5, fp) - plain_t).abs() <= 1e-12, "{fp:?}");
@@ -1194,7 +1177,9 @@ mod tests {
         // 3.75, an octave weighs at most 1 and |noise| (or | |noise| - 0.2 |)
         // at most 1.
         let bound = step / 2.0 * 3.75 * (1.0 + 1e-9);
-        println!("largest change per 1e-3 of log2(footprint): fbm {max_jump_f:.3e}, turbulence {max_jump_t:.3e} (bound {bound:.3e})");
+        println!(
+            "largest change per 1e-3 of log2(footprint): fbm {max_jump_f:.3e}, turbulence {max_jump_t:.3e} (bound {bound:.3e})"
+        );
         assert!(max_jump_f <= bound && max_jump_t <= bound);
         // Without the fade, octave 0 would switch in at once: check that
         // its value is not tiny, so the test above means something.

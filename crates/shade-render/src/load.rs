@@ -1,0 +1,591 @@
+//! From a scene file to a [`Scene`] ready to render: shaders checked,
+//! parameters applied, textures and meshes loaded, every path confined to
+//! the scene's root.
+
+use std::collections::HashMap;
+use std::path::{Component, Path, PathBuf};
+use std::sync::Arc;
+
+use glam::{DVec2, DVec3};
+use shade_check::Loader;
+use shade_diag::{Code, Diagnostic, FileId, SourceMap, Span};
+use shade_eval::kernels::mapping::{Mat4, projector_matrix};
+use shade_eval::kernels::vec::V3;
+use shade_eval::textures::TextureCache;
+use shade_eval::{SlotTextures, Surface};
+use shade_ir::{Constant, ShadeTree, Type};
+
+use crate::geometry::{Mesh, Shape, cuboid, onb, quad};
+use crate::scene::{ObjectDef, SceneFile};
+
+/// A scene ready to render.
+pub struct Scene {
+    pub camera: CameraSetup,
+    pub ambient: DVec3,
+    /// (position, radiant intensity) per light.
+    pub lights: Vec<(DVec3, DVec3)>,
+    pub objects: Vec<Object>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct CameraSetup {
+    pub position: DVec3,
+    pub forward: DVec3,
+    pub right: DVec3,
+    pub up: DVec3,
+    pub tan_half_fov: f64,
+    pub width: u32,
+    pub height: u32,
+    pub background: DVec3,
+}
+
+/// One object with its compiled surface and everything the surface reads.
+pub struct Object {
+    pub shape: Shape,
+    pub surface: Arc<Surface>,
+    pub params: Vec<Constant>,
+    pub textures: Vec<SlotTextures>,
+    pub projectors: Vec<Mat4<f64>>,
+}
+
+/// Problems, grouped with the sources they point into (the scene file and
+/// each `.shade` file have their own source maps).
+#[derive(Default)]
+pub struct LoadError {
+    pub groups: Vec<(Vec<Diagnostic>, SourceMap)>,
+}
+
+impl LoadError {
+    pub fn render(&self, color: bool) -> String {
+        self.groups.iter().map(|(d, m)| shade_diag::render(d, m, color)).collect()
+    }
+}
+
+/// Codes of scene diagnostics.
+pub mod codes {
+    use shade_diag::Code;
+    pub const SYNTAX: Code = Code("E0601");
+    pub const MISSING_KEY: Code = Code("E0602");
+    pub const BAD_VALUE: Code = Code("E0603");
+    pub const UNKNOWN_SURFACE: Code = Code("E0604");
+    pub const UNKNOWN_PARAMETER: Code = Code("E0605");
+    pub const PARAMETER_TYPE: Code = Code("E0606");
+    pub const PATH_OUTSIDE_ROOT: Code = Code("E0607");
+    pub const CANNOT_READ: Code = Code("E0608");
+    pub const BAD_MESH: Code = Code("E0609");
+    pub const UNKNOWN_PROJECTOR: Code = Code("E0610");
+    pub const SHADER_ERRORS: Code = Code("E0611");
+}
+
+/// Where assets may be read from.
+#[derive(Clone, Debug)]
+pub struct Sandbox {
+    root: PathBuf,
+}
+
+impl Sandbox {
+    /// Confines reads to `root` (made absolute and free of `..`).
+    pub fn new(root: &Path) -> Sandbox {
+        let root = std::fs::canonicalize(root).unwrap_or_else(|_| root.to_path_buf());
+        Sandbox { root }
+    }
+
+    pub fn root(&self) -> &Path {
+        &self.root
+    }
+
+    /// Resolves `written` relative to `base`; refuses absolute paths and
+    /// anything that leaves the root (through `..` or a symbolic link).
+    pub fn resolve(&self, base: &Path, written: &str) -> Result<PathBuf, String> {
+        let p = Path::new(written);
+        if p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_) | Component::RootDir)) {
+            return Err(format!("absolute paths are not allowed; write a path relative to the file (root: {})", self.root.display()));
+        }
+        let joined = base.join(p);
+        let real = std::fs::canonicalize(&joined).map_err(|e| format!("{e} ({})", joined.display()))?;
+        if !real.starts_with(&self.root) {
+            return Err(format!(
+                "`{written}` leaves the asset root {}; widen it with `root = \"..\"` in the scene or `--root DIR`",
+                self.root.display()
+            ));
+        }
+        Ok(real)
+    }
+}
+
+/// Reads `.shade` files inside the sandbox only.
+struct SandboxLoader<'a> {
+    sandbox: &'a Sandbox,
+}
+
+impl Loader for SandboxLoader<'_> {
+    fn read(&mut self, path: &Path) -> Result<String, String> {
+        let real = std::fs::canonicalize(path).map_err(|e| e.to_string())?;
+        if !real.starts_with(self.sandbox.root()) {
+            return Err(format!("outside the asset root {}", self.sandbox.root().display()));
+        }
+        std::fs::read_to_string(real).map_err(|e| e.to_string())
+    }
+}
+
+fn v3(a: [f64; 3]) -> DVec3 {
+    DVec3::new(a[0], a[1], a[2])
+}
+
+struct Cx<'a> {
+    file: FileId,
+    map: SourceMap,
+    diags: Vec<Diagnostic>,
+    other: Vec<(Vec<Diagnostic>, SourceMap)>,
+    sandbox: &'a Sandbox,
+    dir: PathBuf,
+    shaders: HashMap<PathBuf, Option<Arc<shade_check::Checked>>>,
+    textures: TextureCache,
+}
+
+impl Cx<'_> {
+    fn span(&self, r: std::ops::Range<usize>) -> Span {
+        Span::new(self.file, r)
+    }
+    fn error(&mut self, code: Code, msg: impl Into<String>, at: std::ops::Range<usize>, label: impl Into<String>) {
+        let d = Diagnostic::error(code, msg).with_primary(self.span(at), label);
+        self.diags.push(d);
+    }
+}
+
+/// Loads a scene. `root` overrides the asset root (by default the scene's
+/// directory, or its `root` key).
+pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene, LoadError> {
+    let mut map = SourceMap::new();
+    let file = map.add(path.display().to_string(), path, text);
+    let parsed: Result<SceneFile, toml::de::Error> = toml::from_str(text);
+    let scene = match parsed {
+        Ok(s) => s,
+        Err(e) => {
+            let span = e.span().unwrap_or(0..0);
+            let msg = e.message().trim().to_string();
+            let code = if msg.contains("missing field") { codes::MISSING_KEY } else { codes::SYNTAX };
+            let mut d = Diagnostic::error(code, format!("invalid scene: {msg}")).with_primary(Span::new(file, span), "here");
+            if let Some(h) = unknown_field_help(&msg) {
+                d = d.with_help(h);
+            }
+            return Err(LoadError { groups: vec![(vec![d], map)] });
+        }
+    };
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
+    let root_dir = match (root, &scene.root) {
+        (Some(r), _) => r.to_path_buf(),
+        (None, Some(r)) => dir.join(r.get_ref()),
+        (None, None) => dir.clone(),
+    };
+    let sandbox = Sandbox::new(&root_dir);
+    let mut cx = Cx {
+        file,
+        map,
+        diags: Vec::new(),
+        other: Vec::new(),
+        sandbox: &sandbox,
+        dir: dir.clone(),
+        shaders: HashMap::new(),
+        textures: TextureCache::new(),
+    };
+    let cam = &scene.camera;
+    let position = v3(cam.position);
+    let forward = (v3(cam.look_at) - position).normalize_or(DVec3::NEG_Z);
+    let right = forward.cross(v3(cam.up)).normalize_or(DVec3::X);
+    let up = right.cross(forward);
+    let [w, h] = cam.resolution;
+    let camera = CameraSetup {
+        position,
+        forward,
+        right,
+        up,
+        tan_half_fov: (cam.fov.clamp(0.01, 179.0).to_radians() * 0.5).tan(),
+        width: w.clamp(1, 16384),
+        height: h.clamp(1, 16384),
+        background: cam.background.map(v3).unwrap_or(DVec3::ZERO),
+    };
+    let lights = scene.lights.iter().map(|l| (v3(l.position), v3(l.color) * l.intensity)).collect();
+    let mut projectors: Vec<(String, Mat4<f64>, std::ops::Range<usize>)> = Vec::new();
+    for p in &scene.projectors {
+        let m = projector_matrix(
+            V3::new(p.position[0], p.position[1], p.position[2]),
+            V3::new(p.target[0], p.target[1], p.target[2]),
+            V3::new(p.up[0], p.up[1], p.up[2]),
+            p.fov.clamp(0.01, 179.0).to_radians(),
+            p.aspect.max(1e-6),
+        );
+        projectors.push((p.name.get_ref().clone(), m, p.name.span()));
+    }
+    let mut objects = Vec::new();
+    for obj in &scene.objects {
+        if let Some(o) = load_object(&mut cx, obj.get_ref(), obj.span(), &projectors) {
+            objects.push(o);
+        }
+    }
+    if !cx.diags.is_empty() || !cx.other.is_empty() {
+        let mut groups = Vec::new();
+        if !cx.diags.is_empty() {
+            groups.push((cx.diags, cx.map));
+        }
+        groups.extend(cx.other);
+        return Err(LoadError { groups });
+    }
+    Ok(Scene { camera, ambient: scene.ambient.map(v3).unwrap_or(DVec3::ZERO), lights, objects })
+}
+
+fn unknown_field_help(msg: &str) -> Option<String> {
+    // toml/serde say: unknown field `radus`, expected one of `a`, `b`, ...
+    let rest = msg.strip_prefix("unknown field `")?;
+    let (name, tail) = rest.split_once('`')?;
+    let expected: Vec<&str> = tail.split('`').skip(1).step_by(2).collect();
+    let best = expected
+        .iter()
+        .filter(|e| strsim::jaro_winkler(name, e) > 0.8)
+        .max_by(|a, b| strsim::jaro_winkler(name, a).total_cmp(&strsim::jaro_winkler(name, b)))?;
+    Some(format!("did you mean `{best}`?"))
+}
+
+fn require<T: Copy>(cx: &mut Cx<'_>, v: Option<T>, key: &str, shape: &str, at: &std::ops::Range<usize>) -> Option<T> {
+    if v.is_none() {
+        cx.error(codes::MISSING_KEY, format!("a {shape} needs `{key}`"), at.clone(), format!("this {shape} has no `{key}`"));
+    }
+    v
+}
+
+fn load_object(
+    cx: &mut Cx<'_>,
+    o: &ObjectDef,
+    at: std::ops::Range<usize>,
+    projectors: &[(String, Mat4<f64>, std::ops::Range<usize>)],
+) -> Option<Object> {
+    let shape_name = o.shape.get_ref().as_str();
+    let shape = match shape_name {
+        "sphere" => {
+            let radius = o.radius.unwrap_or(1.0);
+            if !(radius > 0.0 && radius.is_finite()) {
+                cx.error(codes::BAD_VALUE, "a sphere's radius must be positive", at.clone(), format!("radius = {radius}"));
+                return None;
+            }
+            Shape::Sphere { center: o.center.map(v3).unwrap_or(DVec3::ZERO), radius }
+        }
+        "plane" => {
+            let n = o.normal.map(v3).unwrap_or(DVec3::Y);
+            let Some(n) = n.try_normalize() else {
+                cx.error(codes::BAD_VALUE, "a plane's normal must not be zero", at.clone(), "normal = [0, 0, 0]");
+                return None;
+            };
+            let u = if n.y.abs() > 0.9 {
+                (DVec3::X - n * n.x).normalize_or(onb(n).0)
+            } else {
+                DVec3::Y.cross(n).normalize_or(onb(n).0)
+            };
+            let v = n.cross(u);
+            let scale = o.uv_scale.unwrap_or(1.0);
+            if !(scale > 0.0 && scale.is_finite()) {
+                cx.error(codes::BAD_VALUE, "`uv_scale` must be positive", at.clone(), format!("uv_scale = {scale}"));
+                return None;
+            }
+            Shape::Plane { point: o.point.map(v3).unwrap_or(DVec3::ZERO), normal: n, u, v, scale }
+        }
+        "quad" => {
+            let c = require(cx, o.corner, "corner", "quad", &at)?;
+            let eu = require(cx, o.edge_u, "edge_u", "quad", &at)?;
+            let ev = require(cx, o.edge_v, "edge_v", "quad", &at)?;
+            Shape::Mesh(Box::new(quad(v3(c), v3(eu), v3(ev))))
+        }
+        "box" => {
+            let lo = require(cx, o.min, "min", "box", &at)?;
+            let hi = require(cx, o.max, "max", "box", &at)?;
+            Shape::Mesh(Box::new(cuboid(v3(lo).min(v3(hi)), v3(lo).max(v3(hi)))))
+        }
+        "mesh" => {
+            let Some(file) = &o.file else {
+                cx.error(codes::MISSING_KEY, "a mesh needs `file`", at.clone(), "this mesh has no `file`");
+                return None;
+            };
+            let mesh = load_mesh(cx, file, o.translate.map(v3).unwrap_or(DVec3::ZERO), o.scale.unwrap_or(1.0))?;
+            Shape::Mesh(Box::new(mesh))
+        }
+        other => {
+            let known = ["sphere", "plane", "quad", "box", "mesh"];
+            let mut d = Diagnostic::error(codes::BAD_VALUE, format!("unknown shape `{other}`"))
+                .with_primary(cx.span(o.shape.span()), "not a shape")
+                .with_note("shapes: sphere, plane, quad, box, mesh");
+            if let Some(best) = known.iter().max_by(|a, b| strsim::jaro_winkler(other, a).total_cmp(&strsim::jaro_winkler(other, b))) {
+                if strsim::jaro_winkler(other, best) > 0.7 {
+                    d = d.with_help(format!("did you mean `{best}`?"));
+                }
+            }
+            cx.diags.push(d);
+            return None;
+        }
+    };
+    let shader_path = match cx.sandbox.resolve(&cx.dir, o.shader.get_ref()) {
+        Ok(p) => p,
+        Err(why) => {
+            cx.error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use shader `{}`", o.shader.get_ref()), o.shader.span(), why);
+            return None;
+        }
+    };
+    let checked = shader(cx, &shader_path, o.shader.get_ref())?;
+    let names: Vec<&str> = checked.program.surfaces.iter().map(|s| s.name.as_str()).collect();
+    let tree: &ShadeTree = match &o.surface {
+        Some(name) => match checked.program.surface(name.get_ref()) {
+            Some(t) => t,
+            None => {
+                let mut d = Diagnostic::error(codes::UNKNOWN_SURFACE, format!("no surface `{}` in `{}`", name.get_ref(), o.shader.get_ref()))
+                    .with_primary(cx.span(name.span()), "unknown surface")
+                    .with_note(format!("it defines: {}", names.join(", ")));
+                if let Some(best) = shade_like_best(name.get_ref(), &names) {
+                    d = d.with_help(format!("did you mean `{best}`?"));
+                }
+                cx.diags.push(d);
+                return None;
+            }
+        },
+        None => {
+            if checked.program.surfaces.len() != 1 {
+                cx.error(
+                    codes::UNKNOWN_SURFACE,
+                    format!("`{}` defines {} surfaces; say which", o.shader.get_ref(), checked.program.surfaces.len()),
+                    o.shader.span(),
+                    format!("add `surface = \"...\"` (one of: {})", names.join(", ")),
+                );
+                return None;
+            }
+            &checked.program.surfaces[0]
+        }
+    };
+    let surface = match Surface::new(tree) {
+        Ok(s) => Arc::new(s),
+        Err(e) => {
+            cx.error(Code("E9001"), format!("internal compiler error: {e}"), o.shader.span(), "while preparing this surface");
+            return None;
+        }
+    };
+    let st = surface.tree();
+    // Parameters.
+    let mut params: Vec<Constant> = st.params.iter().map(|p| p.default).collect();
+    let mut texture_paths: Vec<Option<PathBuf>> = vec![None; st.textures.len()];
+    for (k, t) in st.textures.iter().enumerate() {
+        if let Some(p) = &t.default_path {
+            match cx.sandbox.resolve(&t.base_dir, p) {
+                Ok(real) => texture_paths[k] = Some(real),
+                Err(why) => {
+                    let group = vec![Diagnostic::error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`")).with_primary(t.span, why)];
+                    cx.other.push((group, checked.sources.clone()));
+                }
+            }
+        }
+    }
+    for (key, value) in &o.params {
+        let name = key.get_ref();
+        if let Some(k) = st.params.iter().position(|p| &p.name == name) {
+            let ty = st.params[k].ty;
+            match convert_param(value.get_ref(), ty) {
+                Some(c) => params[k] = c,
+                None => cx.error(
+                    codes::PARAMETER_TYPE,
+                    format!("parameter `{name}` is a `{ty}`"),
+                    value.span(),
+                    format!("expected {}", describe(ty)),
+                ),
+            }
+        } else if let Some(k) = st.textures.iter().position(|t| &t.name == name) {
+            match value.get_ref().as_str() {
+                Some(p) => match cx.sandbox.resolve(&cx.dir, p) {
+                    Ok(real) => texture_paths[k] = Some(real),
+                    Err(why) => cx.error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`"), value.span(), why),
+                },
+                None => cx.error(codes::PARAMETER_TYPE, format!("`{name}` is a texture"), value.span(), "expected a file name (a string)"),
+            }
+        } else {
+            let mut known: Vec<&str> = st.params.iter().map(|p| p.name.as_str()).collect();
+            known.extend(st.textures.iter().map(|t| t.name.as_str()));
+            let mut d = Diagnostic::error(codes::UNKNOWN_PARAMETER, format!("surface `{}` has no parameter `{name}`", st.name))
+                .with_primary(cx.span(key.span()), "unknown parameter");
+            if let Some(best) = shade_like_best(name, &known) {
+                d = d.with_help(format!("did you mean `{best}`?"));
+            } else if !known.is_empty() {
+                d = d.with_note(format!("its parameters are: {}", known.join(", ")));
+            }
+            cx.diags.push(d);
+        }
+    }
+    let textures = match cx.textures.load_for(st, &texture_paths) {
+        Ok(t) => t,
+        Err(errors) => {
+            let group: Vec<Diagnostic> = errors
+                .iter()
+                .map(|e| match (&e.path, &e.error) {
+                    (Some(p), Some(err)) => Diagnostic::error(codes::CANNOT_READ, format!("cannot load texture `{}`", p.display()))
+                        .with_primary(e.span, err.to_string()),
+                    _ => Diagnostic::error(codes::MISSING_KEY, "texture has no file")
+                        .with_primary(e.span, "sampled, but no file is given")
+                        .with_help(format!("set it in the scene: `params.{} = \"file.png\"`", st.textures[e.slot.index()].name)),
+                })
+                .collect();
+            cx.other.push((group, checked.sources.clone()));
+            return None;
+        }
+    };
+    let mut proj = Vec::new();
+    for name in &st.projectors {
+        match projectors.iter().find(|(n, _, _)| n == name) {
+            Some((_, m, _)) => proj.push(*m),
+            None => {
+                let known: Vec<&str> = projectors.iter().map(|(n, _, _)| n.as_str()).collect();
+                let mut d = Diagnostic::error(codes::UNKNOWN_PROJECTOR, format!("surface `{}` projects from `{name}`, which the scene does not define", st.name))
+                    .with_primary(cx.span(o.shader.span()), "worn here")
+                    .with_help(format!("add a [[projector]] with name = \"{name}\""));
+                if let Some(best) = shade_like_best(name, &known) {
+                    d = d.with_help(format!("did you mean `{best}`?"));
+                }
+                cx.diags.push(d);
+            }
+        }
+    }
+    Some(Object { shape, surface, params, textures, projectors: proj })
+}
+
+#[allow(non_snake_case)]
+fn PATH_OUTSIDE_ROOT_OR_READ(why: &str) -> Code {
+    if why.contains("root") || why.contains("absolute") { codes::PATH_OUTSIDE_ROOT } else { codes::CANNOT_READ }
+}
+
+fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {
+    candidates
+        .iter()
+        .copied()
+        .filter(|c| *c != name && (strsim::jaro_winkler(name, c) > 0.8 || strsim::levenshtein(name, c) <= 2))
+        .max_by(|a, b| strsim::jaro_winkler(name, a).total_cmp(&strsim::jaro_winkler(name, b)))
+}
+
+fn describe(ty: Type) -> String {
+    match ty {
+        Type::Float => "a number".into(),
+        Type::Int => "an integer".into(),
+        Type::Bool => "true or false".into(),
+        t if t.is_vector() => format!("an array of {} numbers (or one number for all)", t.width()),
+        t => format!("a {t}"),
+    }
+}
+
+fn convert_param(v: &toml::Value, ty: Type) -> Option<Constant> {
+    let num = |v: &toml::Value| match v {
+        toml::Value::Float(f) if f.is_finite() && f.abs() <= f32::MAX as f64 => Some(*f),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match ty {
+        Type::Float => num(v).map(Constant::Float),
+        Type::Int => match v {
+            toml::Value::Integer(i) => i32::try_from(*i).ok().map(Constant::Int),
+            _ => None,
+        },
+        Type::Bool => v.as_bool().map(Constant::Bool),
+        t if t.is_vector() => {
+            let w = t.width();
+            match v {
+                toml::Value::Array(a) if a.len() == w => {
+                    let comps: Option<Vec<f64>> = a.iter().map(num).collect();
+                    comps.map(|c| Constant::from_components(t, &c))
+                }
+                other => num(other).map(|x| Constant::from_components(t, &[x; 4])),
+            }
+        }
+        _ => None,
+    }
+}
+
+fn shader(cx: &mut Cx<'_>, path: &Path, written: &str) -> Option<Arc<shade_check::Checked>> {
+    if let Some(c) = cx.shaders.get(path) {
+        return c.clone();
+    }
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) => {
+            cx.diags.push(Diagnostic::error(codes::CANNOT_READ, format!("cannot read `{written}`: {e}")));
+            cx.shaders.insert(path.to_path_buf(), None);
+            return None;
+        }
+    };
+    let name = cx.dir.join(written);
+    let name = shade_check::normalize(&name).display().to_string();
+    let checked = shade_check::check_source(&name, path, text, &mut SandboxLoader { sandbox: cx.sandbox });
+    let result = if checked.has_errors() {
+        cx.other.push((checked.diagnostics.clone(), checked.sources.clone()));
+        None
+    } else {
+        Some(Arc::new(checked))
+    };
+    cx.shaders.insert(path.to_path_buf(), result.clone());
+    result
+}
+
+fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, scale: f64) -> Option<Mesh> {
+    let path = match cx.sandbox.resolve(&cx.dir, file.get_ref()) {
+        Ok(p) => p,
+        Err(why) => {
+            cx.error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use mesh `{}`", file.get_ref()), file.span(), why);
+            return None;
+        }
+    };
+    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let (models, _) = match tobj::load_obj(&path, &opts) {
+        Ok(m) => m,
+        Err(e) => {
+            cx.error(codes::BAD_MESH, format!("cannot load mesh `{}`", file.get_ref()), file.span(), e.to_string());
+            return None;
+        }
+    };
+    let mut pos = Vec::new();
+    let mut nrm = Vec::new();
+    let mut uvs = Vec::new();
+    let mut idx = Vec::new();
+    let mut all_normals = true;
+    let mut all_uvs = true;
+    for m in &models {
+        let mesh = &m.mesh;
+        let base = pos.len() as u32;
+        let nv = mesh.positions.len() / 3;
+        for k in 0..nv {
+            pos.push(DVec3::new(mesh.positions[3 * k] as f64, mesh.positions[3 * k + 1] as f64, mesh.positions[3 * k + 2] as f64));
+        }
+        if mesh.normals.len() == 3 * nv {
+            for k in 0..nv {
+                nrm.push(DVec3::new(mesh.normals[3 * k] as f64, mesh.normals[3 * k + 1] as f64, mesh.normals[3 * k + 2] as f64));
+            }
+        } else {
+            all_normals = false;
+        }
+        if mesh.texcoords.len() == 2 * nv {
+            for k in 0..nv {
+                uvs.push(DVec2::new(mesh.texcoords[2 * k] as f64, mesh.texcoords[2 * k + 1] as f64));
+            }
+        } else {
+            all_uvs = false;
+        }
+        for t in mesh.indices.chunks_exact(3) {
+            idx.push([base + t[0], base + t[1], base + t[2]]);
+        }
+    }
+    if idx.is_empty() {
+        cx.error(codes::BAD_MESH, format!("mesh `{}` has no triangles", file.get_ref()), file.span(), "empty mesh");
+        return None;
+    }
+    if !pos.iter().all(|p| p.is_finite()) {
+        cx.error(codes::BAD_MESH, format!("mesh `{}` has non-finite vertices", file.get_ref()), file.span(), "bad vertex data");
+        return None;
+    }
+    let world: Vec<DVec3> = pos.iter().map(|p| *p * scale + translate).collect();
+    if !all_normals {
+        nrm.clear();
+    }
+    if !all_uvs {
+        uvs.clear();
+    }
+    Some(Mesh::new(world, pos, nrm, uvs, idx))
+}
