@@ -7,6 +7,9 @@
 //! - `fuzz`: random bytes, token streams and mutated examples never panic.
 //! - `deep`: very deep input is checked or rejected without a stack overflow.
 //! - `cli`: exit codes and output formats of the `shadec` binary.
+//! - `extreme`: the extreme inputs of the numerics notes through the
+//!   interpreter in f32 and f64, with bounds on their difference
+//!   (docs/accuracy.md).
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -17,4 +20,6 @@ mod cli;
 mod deep;
 mod eval;
 mod examples;
+mod extreme;
 mod fuzz;
+mod render;

@@ -164,7 +164,13 @@ pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene,
         Err(e) => {
             let span = e.span().unwrap_or(0..0);
             let msg = e.message().trim().to_string();
-            let code = if msg.contains("missing field") { codes::MISSING_KEY } else { codes::SYNTAX };
+            let code = if msg.contains("missing field") {
+                codes::MISSING_KEY
+            } else if msg.contains("invalid type") || msg.contains("invalid value") || msg.contains("invalid length") {
+                codes::BAD_VALUE
+            } else {
+                codes::SYNTAX
+            };
             let mut d = Diagnostic::error(code, format!("invalid scene: {msg}")).with_primary(Span::new(file, span), "here");
             if let Some(h) = unknown_field_help(&msg) {
                 d = d.with_help(h);
@@ -369,14 +375,15 @@ fn load_object(
     // Parameters.
     let mut params: Vec<Constant> = st.params.iter().map(|p| p.default).collect();
     let mut texture_paths: Vec<Option<PathBuf>> = vec![None; st.textures.len()];
+    let mut unresolved: Vec<(usize, Diagnostic)> = Vec::new();
     for (k, t) in st.textures.iter().enumerate() {
         if let Some(p) = &t.default_path {
             match cx.sandbox.resolve(&t.base_dir, p) {
                 Ok(real) => texture_paths[k] = Some(real),
-                Err(why) => {
-                    let group = vec![Diagnostic::error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`")).with_primary(t.span, why)];
-                    cx.other.push((group, checked.sources.clone()));
-                }
+                Err(why) => unresolved.push((
+                    k,
+                    Diagnostic::error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use texture `{p}`")).with_primary(t.span, why),
+                )),
             }
         }
     }
@@ -388,7 +395,7 @@ fn load_object(
                 Some(c) => params[k] = c,
                 None => cx.error(
                     codes::PARAMETER_TYPE,
-                    format!("parameter `{name}` is a `{ty}`"),
+                    format!("parameter `{name}` has type `{ty}`"),
                     value.span(),
                     format!("expected {}", describe(ty)),
                 ),
@@ -414,20 +421,33 @@ fn load_object(
             cx.diags.push(d);
         }
     }
+    let failed: Vec<usize> = unresolved.iter().map(|(k, _)| *k).collect();
+    let used = shade_eval::interp::texture_usage(st);
+    let mut group: Vec<Diagnostic> = unresolved
+        .into_iter()
+        .filter(|(k, _)| used.get(*k).is_some_and(|u| u.0 || u.1))
+        .map(|(_, d)| d)
+        .collect();
     let textures = match cx.textures.load_for(st, &texture_paths) {
-        Ok(t) => t,
+        Ok(t) if group.is_empty() => t,
+        Ok(_) => {
+            cx.other.push((group, checked.sources.clone()));
+            return None;
+        }
         Err(errors) => {
-            let group: Vec<Diagnostic> = errors
+            group.extend(errors
                 .iter()
+                .filter(|e| !failed.contains(&e.slot.index()) && texture_paths[e.slot.index()].as_ref().is_none_or(|p| !p.as_os_str().is_empty()))
                 .map(|e| match (&e.path, &e.error) {
                     (Some(p), Some(err)) => Diagnostic::error(codes::CANNOT_READ, format!("cannot load texture `{}`", p.display()))
                         .with_primary(e.span, err.to_string()),
                     _ => Diagnostic::error(codes::MISSING_KEY, "texture has no file")
                         .with_primary(e.span, "sampled, but no file is given")
                         .with_help(format!("set it in the scene: `params.{} = \"file.png\"`", st.textures[e.slot.index()].name)),
-                })
-                .collect();
-            cx.other.push((group, checked.sources.clone()));
+                }));
+            if !group.is_empty() {
+                cx.other.push((group, checked.sources.clone()));
+            }
             return None;
         }
     };

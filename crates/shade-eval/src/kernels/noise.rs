@@ -18,9 +18,11 @@
 //! is an integer, so the fraction is 0 and the noise there is 0: large
 //! coordinates lose detail, never definedness.
 //!
-//! For `|x| < 2^31` the cell is found with an integer conversion instead of
-//! a second `floor` (same result, bit for bit; it only saves the library
-//! calls that `floor` costs on x86-64 without SSE4.1).
+//! The code computes the same numbers without calling `floor` (a library
+//! call on x86-64 without SSE4.1): for `|x| < 2^63` truncation to i64 is
+//! exact and a compare turns it into floor; for `|x| >= 2^63` every float
+//! is a multiple of 2^11, so the index and the fraction are 0. The tests
+//! check it against the float formula above and against Java's.
 //!
 //! # Accuracy
 //! In f64, [`noise3`] reproduces Perlin's Java reference (the tests require
@@ -125,17 +127,18 @@ pub const TURBULENCE_MEAN: f64 = 0.2;
 /// floor(x)` rounds to 1), the same point as fraction 0 of the next cell.
 #[inline(always)]
 fn lattice<R: Real>(x: R) -> (usize, R) {
-    if x.abs() < R::from_f64(2147483648.0) {
-        // Fast path: truncation, corrected to floor. `trunc(x)` and
-        // `floor(x)` are representable in R, so `from_i32` is exact.
-        let t = x.to_f64() as i32;
-        let i = t - ((x < R::from_i32(t)) as i32);
-        ((i & 255) as usize, x - R::from_i32(i))
+    let xd = x.to_f64();
+    if xd.abs() < 9223372036854775808.0 {
+        // |x| < 2^63: truncation to i64 is exact, corrected to floor.
+        // floor(x) is representable in R, so the conversions are exact.
+        let t = xd as i64;
+        let i = t - ((xd < t as f64) as i64);
+        ((i & 255) as usize, x - R::from_f64(i as f64))
     } else {
-        let xi = x.floor();
-        let q = (xi * R::from_f64(1.0 / 256.0)).floor();
-        let idx = (xi - q * R::from_f64(256.0)).to_f64() as usize;
-        (idx & 255, x - xi)
+        // |x| >= 2^63: x is an integer multiple of 2^11 (f64) or 2^40
+        // (f32), so floor(x) = x, the index x mod 256 is 0 and so is the
+        // fraction.
+        (0, R::ZERO)
     }
 }
 
@@ -816,6 +819,12 @@ mod tests {
         assert!((d - mean).abs() <= 1e-15, "{d} vs {mean}");
     }
 
+    /// The index as specified: `xi - 256 floor(xi / 256)` in floating point.
+    fn float_index<R: Real>(x: R) -> usize {
+        let xi = x.floor();
+        (xi - R::from_f64(256.0) * (xi / R::from_f64(256.0)).floor()).to_f64() as usize
+    }
+
     #[test]
     fn lattice_index_matches_java_and_stays_defined() {
         let mut rng = Rng(11);
@@ -845,6 +854,7 @@ mod tests {
             let (i, f) = lattice(v);
             let java = (v.floor() as i64).rem_euclid(256) as usize;
             assert_eq!(i, java, "{v}");
+            assert_eq!(i, float_index(v), "{v}");
             // As in Java, a tiny negative x gives the fraction 1 (in cell
             // -1), the same point as fraction 0 of cell 0.
             assert!((0.0..=1.0).contains(&f), "{v}: fraction {f}");
@@ -854,13 +864,18 @@ mod tests {
             assert_eq!(i32_, (v32.floor() as i64).rem_euclid(256) as usize, "{v32}");
             assert_eq!(f32_, v32 - v32.floor(), "{v32}");
         }
-        // Beyond i64: 3e38 is a multiple of 256 (it is 2^127-ish times an
-        // integer mantissa), and the index must still be in 0..=255.
-        for v in [3e38f64, -3e38, f64::MAX, -f64::MAX, 1e300] {
+        // From 2^63 on every float is a multiple of 2^11: index 0.
+        for v in [3e38f64, -3e38, f64::MAX, -f64::MAX, 1e300, 9.223372036854775808e18, -9.3e18, 1e19 + 4096.0] {
             assert_eq!(lattice(v), (0, 0.0), "{v}");
+            assert_eq!(float_index(v), 0, "{v}");
         }
-        for v in [3e38f32, -3e38, f32::MAX, -f32::MAX] {
+        for v in [3e38f32, -3e38, f32::MAX, -f32::MAX, 9.3e18, -1e30] {
             assert_eq!(lattice(v), (0, 0.0), "{v}");
+            assert_eq!(float_index(v), 0, "{v}");
+        }
+        // Just below 2^63 the i64 path must agree with the float formula.
+        for v in [9.2e18f64, -9.2e18, 4.6e18 + 2048.0, 1e18 + 256.0 * 3.0 + 128.0] {
+            assert_eq!(lattice(v).0, float_index(v), "{v}");
         }
     }
 

@@ -44,3 +44,41 @@ struct Light {
     color: vec3<f32>,
 }
 @group(0) @binding(1) var<storage, read> sh_lights: array<Light>;
+
+//@ fragment uses scene normalize_or<vec3f> cross3 dot3
+// What a vertex shader hands to the fragment entry points, world space
+// except Po.
+struct FragmentInput {
+    @location(0) @interpolate(perspective, center) P: vec3<f32>,
+    @location(1) @interpolate(perspective, center) N: vec3<f32>,
+    @location(2) @interpolate(perspective, center) uv: vec2<f32>,
+    @location(3) @interpolate(perspective, center) T: vec3<f32>,
+    @location(4) @interpolate(perspective, center) B: vec3<f32>,
+    @location(5) @interpolate(perspective, center) Po: vec3<f32>,
+}
+
+// The shading point of a fragment: the differentials are the quad's
+// derivatives (dpdx, dpdy) of P and uv; N, T, B are renormalized; Ng is the
+// normal of the pixel's footprint turned to N's side; I points from the eye
+// to P; dPdu, dPdv solve dP/dx = dPdu du/dx + dPdv dv/dx (and the same along
+// y), and are T and B where the uv mapping is degenerate.
+fn sh_fragment_input(f: FragmentInput) -> ShadeInput {
+    let dPdx = dpdx(f.P);
+    let dPdy = dpdy(f.P);
+    let duvdx = dpdx(f.uv);
+    let duvdy = dpdy(f.uv);
+    let n = sh_normalize_or_vec3f(f.N, vec3<f32>(0.0, 0.0, 1.0));
+    let t = sh_normalize_or_vec3f(f.T, vec3<f32>(0.0));
+    let b = sh_normalize_or_vec3f(f.B, vec3<f32>(0.0));
+    let g = sh_normalize_or_vec3f(sh_cross3(dPdx, dPdy), n);
+    let ng = select(g, -g, sh_dot3(g, n) < 0.0);
+    let i = sh_normalize_or_vec3f(f.P - sh_scene.eye, -n);
+    let det = duvdx.x * duvdy.y - duvdx.y * duvdy.x;
+    var dpdu = t;
+    var dpdv = b;
+    if abs(det) > 1e-30 {
+        dpdu = (dPdx * duvdy.y - dPdy * duvdx.y) / det;
+        dpdv = (dPdy * duvdx.x - dPdx * duvdy.x) / det;
+    }
+    return ShadeInput(f.P, f.Po, n, ng, f.uv, t, b, i, sh_scene.time, dPdx, dPdy, duvdx, duvdy, dpdu, dpdv);
+}

@@ -151,3 +151,9 @@ fn sh_phong(ka: vec3<f32>, kd: vec3<f32>, ks: vec3<f32>, q: f32, normal: vec3<f3
     }
     return sh_sat_vec3f(sum);
 }
+
+//@ mix_material uses sat<vec3f>
+// mix of two materials' radiance: a + (b - a) t, saturated.
+fn sh_mix_material(a: vec3<f32>, b: vec3<f32>, t: f32) -> vec3<f32> {
+    return sh_sat_vec3f(a + (b - a) * t);
+}

@@ -1,0 +1,1392 @@
+//! Extreme inputs through the interpreter: cases 1-16 of the numerics notes
+//! (design/numerics.md, "Extreme cases a harness should run"), in f32 and
+//! f64. docs/accuracy.md holds the table this test prints:
+//!
+//!     cargo test -p shadec --test shadec-tests extreme -- --nocapture
+//!
+//! [`entries`] is one entry per case. Each has sub-cases ([`Probe`]): source
+//! in the shading language (expressions, or a small `.shade` file next to
+//! textures written by the test), the shading points to evaluate it at, the
+//! documented range of every component, and a bound on |f32 - f64| with
+//! where it comes from. [`check`] runs every probe through the interpreter
+//! in both precisions and asserts, for every point and component: no NaN or
+//! Inf in either, both values inside the range, |f32 - f64| within the
+//! bound (and, where a probe has one, that the f64 value is the one the
+//! language documents).
+//!
+//! The f32 run gets the f64 inputs rounded to f32, as a GPU would. So the
+//! difference includes the rounding of the inputs, and where a result
+//! amplifies it (`sin(1e4 x)`, noise and marble at 1e4, a filter a thousand
+//! times narrower than ulp(x)) the bound is ulp(input) times the derivative,
+//! computed per point, not a small constant that pretends otherwise. Bounds
+//! marked "analysis" are derived in the comments; "WGSL" ones quote the
+//! spec's accuracy rules; "exact" means both precisions give the same value
+//! bit for bit by construction.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+use std::path::{Path, PathBuf};
+
+use shade_eval::kernels::mapping::{PROJECT_LIMIT, W_EPS, projector_matrix};
+use shade_eval::kernels::shading::{TANGENT_PARALLEL_SIN, TINY};
+use shade_eval::kernels::texture::{ColorSpace, Texture};
+use shade_eval::kernels::vec::{V2, V3};
+use shade_eval::kernels::{Real, pattern, shading};
+use shade_eval::textures::{TextureCache, default_paths};
+use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
+
+use crate::common::{NoImports, rendered};
+
+type Pt = ShadingPoint<f64>;
+
+// ---------------------------------------------------------------------------
+// Constants the bounds are built from.
+
+/// f32 machine epsilon, 2^-23 (ulp(1)).
+const EPS: f64 = f32::EPSILON as f64;
+
+/// Bound on every partial derivative of `noise` in 1 to 4 D (the proof
+/// bounds: 1-D `(8 + 15/8 * 8 + 16) / 4 = 9.75`; 2-D and 3-D
+/// `1 + 15/8 * 4 = 8.5` (kernels::noise::NOISE3_LIPSCHITZ); 4-D
+/// `0.719 * (1 + 15/8 * 6) = 8.8`).
+const NOISE_L: f64 = 10.0;
+
+/// f32 arithmetic error of one noise evaluation on the same (f32) input:
+/// 134 u = 8.0e-6 for noise3 (the first-order analysis in kernels/noise.rs,
+/// NOISE3_ARITH_F32); noise4's four lerp levels give 178 u * 0.719 = 7.6e-6.
+const NOISE_ARITH: f64 = 1e-5;
+
+/// |f32(2 pi) - 2 pi| = 1.75e-7: what the f32 argument reduction of `sin`
+/// loses per period.
+fn tau32_err() -> f64 {
+    (std::f32::consts::TAU as f64 - TAU).abs()
+}
+
+/// Lipschitz constant of marble's colour spline in its parameter t:
+/// 3 spans * sum of max |Catmull-Rom weight'| (0.5 + 1.389 + 1.389 + 0.5 =
+/// 3.78) * half the largest knot spread (0.78 / 2; the weights' derivatives
+/// sum to 0, so knots count from their midpoint) = 4.42.
+const SPLINE_L: f64 = 4.5;
+
+/// Width of the texture of case 7 and the largest difference of two
+/// neighbouring texels in it (linear values; checked when it is written).
+const BIG: u32 = 1024;
+const BIG_STEP: f64 = 0.036;
+
+/// The projector of case 14: at the origin, looking along -z, so w = -P.z.
+const PROJ_FOV: f64 = 0.6;
+
+// ---------------------------------------------------------------------------
+// Small helpers for bounds.
+
+fn r32(x: f64) -> f64 {
+    x as f32 as f64
+}
+
+/// How far rounding to f32 moves `x` (0 for non-finite input, which stays
+/// what it is).
+fn d32(x: f64) -> f64 {
+    if x.is_finite() { (x - r32(x)).abs() } else { 0.0 }
+}
+
+/// ulp of the f32 nearest to `|x|`.
+fn ulp32(x: f64) -> f64 {
+    let a = (x.abs() as f32).min(f32::MAX / 2.0);
+    (f32::from_bits(a.to_bits() + 1) - a) as f64
+}
+
+/// Distance of `a` and `b` modulo 256, noise's period.
+fn dist256(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(256.0);
+    d.min(256.0 - d)
+}
+
+/// Distance of `a` and `b` modulo 1 (repeat-wrapped texture coordinates).
+fn dist1(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(1.0);
+    d.min(1.0 - d)
+}
+
+fn arr(v: V3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Sum of the components' f32 rounding over the largest |component|: a
+/// bound on the angle between `v` and its f32 rounding.
+fn dir_err(v: V3<f64>) -> f64 {
+    let m = v.max_abs_component();
+    if !(m >= TINY) || !v.is_finite() {
+        return 0.0;
+    }
+    arr(v).iter().map(|x| d32(*x)).sum::<f64>() / m
+}
+
+fn unit_or(v: V3<f64>, fallback: V3<f64>) -> V3<f64> {
+    if !(v.max_abs_component() >= TINY) || !v.is_finite() { fallback } else { v / v.length() }
+}
+
+/// |f32 noise(p32) - f64 noise(p)| for coordinates `p` whose f32
+/// counterparts are `p32`: the Lipschitz constant times the (periodic)
+/// input difference, at most 2 (the range), plus the f32 arithmetic. Zero
+/// when every coordinate is an integer in both: then every corner term is 0
+/// and both precisions return exactly 0.
+fn noise_err(p: &[f64], p32: &[f64]) -> f64 {
+    let lattice = p.iter().zip(p32).all(|(a, b)| a == b && a.fract() == 0.0);
+    if lattice {
+        return 0.0;
+    }
+    let d: f64 = p.iter().zip(p32).map(|(a, b)| dist256(*a, *b)).sum();
+    (NOISE_L * d).min(2.0) + NOISE_ARITH
+}
+
+/// |f32 - f64| of fbm/turbulence over noise3 with lacunarity 2, gain 1/2,
+/// `octaves` octaves, at `p` (f64) and `p32` (what the f32 program feeds
+/// it). Octave k evaluates noise at 2^k p, exactly in both precisions (a
+/// power of two), so its error is `noise_err(2^k p, 2^k p32)` weighted by
+/// 2^-k: the input rounding is amplified by 2^k and damped by 2^-k, until
+/// the octave saturates at the range. Plus the arithmetic: 2 * NOISE_ARITH
+/// over the octaves, 40 additions of 1.2e-7, and with a footprint the
+/// octave count n (f32 log2: |dn| < 1e-5) moving the fade of the partial
+/// octave (slope 3.75).
+fn fractal_err(p: [f64; 3], p32: [f64; 3], octaves: i32, footprint: bool) -> f64 {
+    let mut e = 0.0;
+    for k in 0..octaves {
+        let f = 2f64.powi(k);
+        let a = p.map(|x| x * f);
+        let b = p32.map(|x| x * f);
+        let d: f64 = a.iter().zip(&b).map(|(x, y)| dist256(*x, *y)).sum();
+        e += 0.5f64.powi(k) * (NOISE_L * d).min(2.0);
+    }
+    e + 2.0 * NOISE_ARITH + 5e-6 + if footprint { 3.75 * 1e-5 } else { 0.0 }
+}
+
+/// |f32 sin - f64 sin| at an argument of magnitude `a` whose f32 value is
+/// already off by `da`. The interpreter reduces `x - 2 pi round(x / 2 pi)`
+/// in the working precision: in f32 that loses k |f32(2 pi) - 2 pi| (k
+/// periods) plus the rounding of the product (ulp(a) / 2; the subtraction
+/// is exact by Sterbenz), then f32 sin adds an ulp of the result.
+fn sin_err(a: f64, da: f64) -> f64 {
+    let k = (a.abs() / TAU).round();
+    let reduce = if k > 0.0 { k * tau32_err() + ulp32(a) / 2.0 } else { 0.0 };
+    da + reduce + EPS + 1e-12
+}
+
+// ---------------------------------------------------------------------------
+// Probes and entries.
+
+enum Shader {
+    /// Expressions, each checked with `check_expression` (its root is its
+    /// value); the values of all are concatenated.
+    Exprs(&'static [&'static str]),
+    /// A `.shade` file (name, text) written into the fixture directory next
+    /// to the textures and checked with `check_source`; the values of its
+    /// surfaces (emission of the colour under test) are concatenated.
+    File(&'static str, &'static str),
+}
+
+#[derive(Clone, Copy)]
+struct Projector {
+    pos: [f64; 3],
+    target: [f64; 3],
+    up: [f64; 3],
+    fov: f64,
+    aspect: f64,
+}
+
+type Want = fn(&Pt, &[f64]) -> Result<(), String>;
+
+/// One sub-case: a shader, where to evaluate it, what must hold.
+struct Probe {
+    what: &'static str,
+    shader: Shader,
+    points: Vec<Pt>,
+    /// Every component of both results lies in [lo, hi].
+    range: (f64, f64),
+    /// Bound on |f32 - f64| of every component at a point.
+    bound: fn(&Pt) -> f64,
+    /// Where the bound comes from (shown in the table).
+    from: &'static str,
+    /// What the f64 value must be, where the language says.
+    want: Option<Want>,
+    lights: Vec<([f64; 3], [f64; 3])>,
+    projector: Option<Projector>,
+}
+
+fn probe(what: &'static str, shader: Shader, points: Vec<Pt>, range: (f64, f64), bound: fn(&Pt) -> f64, from: &'static str) -> Probe {
+    Probe { what, shader, points, range, bound, from, want: None, lights: Vec::new(), projector: None }
+}
+
+impl Probe {
+    fn want(mut self, w: Want) -> Probe {
+        self.want = Some(w);
+        self
+    }
+    fn light(mut self, position: [f64; 3], color: [f64; 3]) -> Probe {
+        self.lights.push((position, color));
+        self
+    }
+    fn projector(mut self, p: Projector) -> Probe {
+        self.projector = Some(p);
+        self
+    }
+}
+
+/// One case of the numerics notes.
+struct Entry {
+    case: u32,
+    what: &'static str,
+    probes: Vec<Probe>,
+}
+
+fn v3(x: f64, y: f64, z: f64) -> V3<f64> {
+    V3::new(x, y, z)
+}
+
+/// A default shading point (plane facing +z, seen from +z, no footprint)
+/// at P = Po = (x, y, z).
+fn at(x: f64, y: f64, z: f64) -> Pt {
+    Pt { p: v3(x, y, z), po: v3(x, y, z), ..Pt::default() }
+}
+
+fn zero() -> V3<f64> {
+    V3::splat(0.0)
+}
+
+/// Every combination of `a` and `b`.
+fn grid<A: Copy, B: Copy>(a: &[A], b: &[B], f: impl Fn(A, B) -> Pt) -> Vec<Pt> {
+    a.iter().flat_map(|x| b.iter().map(|y| f(*x, *y)).collect::<Vec<_>>()).collect()
+}
+
+fn close(got: &[f64], want: &[f64], tol: f64) -> Result<(), String> {
+    let bad = got.len() != want.len() || got.iter().zip(want).any(|(g, w)| (g - w).abs() > tol * (1.0 + w.abs()));
+    if bad { Err(format!("got {got:?}, want {want:?} (tolerance {tol:e})")) } else { Ok(()) }
+}
+
+// ---------------------------------------------------------------------------
+// The cases.
+
+const MARBLE_MAP: &str = "spline(0.5 + 0.5 * sin(P.x), color(0.92, 0.90, 0.86), color(0.92, 0.90, 0.86), \
+     color(0.92, 0.90, 0.86), color(0.70, 0.68, 0.72), color(0.20, 0.12, 0.25), color(0.20, 0.12, 0.25))";
+const MARBLE_T: &str = "spline(P.y, color(0.92, 0.90, 0.86), color(0.92, 0.90, 0.86), \
+     color(0.92, 0.90, 0.86), color(0.70, 0.68, 0.72), color(0.20, 0.12, 0.25), color(0.20, 0.12, 0.25))";
+const STONE: [f64; 3] = [0.92, 0.90, 0.86];
+const VEIN: [f64; 3] = [0.20, 0.12, 0.25];
+
+/// The frame `tangent_space` builds from N, T, B: its T, B and N.
+const FRAME: &[&str] =
+    &["tangent_space(vec3(1.0, 0.0, 0.0))", "tangent_space(vec3(0.0, 1.0, 0.0))", "tangent_space(vec3(0.0, 0.0, 1.0))"];
+
+fn entries() -> Vec<Entry> {
+    vec![
+        case1(),
+        case2(),
+        case3(),
+        case4(),
+        case5(),
+        case6(),
+        case7(),
+        case8(),
+        case9(),
+        case10(),
+        case11(),
+        case12(),
+        case13(),
+        case14(),
+        case15(),
+        case16(),
+    ]
+}
+
+const NOISE_1_TO_4: Shader = Shader::Exprs(&["noise(P.x)", "noise(P.xy)", "noise(P)", "noise(vec4(P, P.x + P.y))"]);
+
+fn noise_bound(p: &Pt) -> f64 {
+    // The 4-D call also reads P.x + P.y (exact for the points used: their
+    // sum is an integer or a half-integer in both precisions, or huge).
+    let c = [p.p.x, p.p.y, p.p.z, p.p.x];
+    noise_err(&c, &c.map(r32))
+}
+
+fn case1() -> Entry {
+    let lattice = [
+        [0.0, 0.0, 0.0],
+        [1.0, 2.0, 3.0],
+        [-5.0, 7.0, -256.0],
+        [255.0, 256.0, 257.0],
+        [-1.0, -1.0, -1.0],
+        [1000.0, -1000.0, 4096.0],
+    ];
+    let centres = [[0.5, 0.5, 0.5], [-0.5, 255.5, 0.5], [100.5, -0.5, 7.5], [-1000.5, 0.5, 1000.5]];
+    let pts = |ps: &[[f64; 3]]| ps.iter().map(|p| at(p[0], p[1], p[2])).collect::<Vec<_>>();
+    Entry {
+        case: 1,
+        what: "noise at lattice points and cell centres",
+        probes: vec![
+            // Range [0, 0]: exactly zero in both precisions.
+            probe("noise 1-4 D at lattice points", NOISE_1_TO_4, pts(&lattice), (0.0, 0.0), noise_bound, "exact (every corner term is 0)"),
+            probe(
+                "noise 1-4 D at cell centres",
+                NOISE_1_TO_4,
+                pts(&centres),
+                (-1.0, 1.0),
+                noise_bound,
+                "analysis: f32 arithmetic of noise (134 u)",
+            ),
+        ],
+    }
+}
+
+fn case2() -> Entry {
+    let xs = [8388608.5, 16777216.0, 1e10, -1e10, 3e38, -3e38];
+    let mut points = Vec::new();
+    for &x in &xs {
+        points.push(at(x, 0.3, 0.7));
+        points.push(at(0.3, x, 0.7));
+        points.push(at(0.25, 0.5, x));
+        points.push(at(x, x, x));
+    }
+    Entry {
+        case: 2,
+        what: "noise at 2^23 + 0.5, 2^24, +-1e10, +-3e38",
+        probes: vec![probe(
+            "noise 1-4 D, one or all coordinates huge",
+            Shader::Exprs(&["noise(P)", "noise(P.x)", "noise(P.xy)", "noise(vec4(P, 0.25))"]),
+            points,
+            (-1.0, 1.0),
+            |p| {
+                let c = [p.p.x, p.p.y, p.p.z];
+                noise_err(&c, &c.map(r32))
+            },
+            "analysis: L * (input rounding mod 256), at most 2",
+        )],
+    }
+}
+
+fn case3() -> Entry {
+    let ps = [[1000.3, -999.7, 1000.1], [1000.25, -999.5, 1000.125], [-999.999, 1000.0, 0.5]];
+    // Footprint |dP/dx| = |dP/dy|: none, tiny (its square underflows in
+    // f32), fractional octave counts, huge (its square overflows in f32).
+    let widths = [0.0, 1e-30, 1e-20, 1e-3, 0.3, 1e3, 1e20, 1e30];
+    let points = grid(&ps, &widths, |p, w| Pt { dpdx: v3(w, 0.0, 0.0), dpdy: v3(0.0, w, 0.0), ..at(p[0], p[1], p[2]) });
+    Entry {
+        case: 3,
+        what: "fbm / turbulence, 40 octaves, |p| = 1e3",
+        probes: vec![probe(
+            "fbm(P, 40), turbulence(P, 40); dPdx, dPdy 0 .. 1e30",
+            Shader::Exprs(&["fbm(P, 40)", "turbulence(P, 40)"]),
+            points,
+            (-2.0, 2.0),
+            |p| {
+                let c = arr(p.p);
+                fractal_err(c, c.map(r32), 40, p.dpdx.max_abs_component() > 0.0)
+            },
+            "analysis: sum over octaves of 2^-k min(2, L 2^k rounding)",
+        )],
+    }
+}
+
+fn case4() -> Entry {
+    let xs = [
+        FRAC_PI_2,
+        -FRAC_PI_2,
+        3.0 * FRAC_PI_2,
+        FRAC_PI_2 + TAU,
+        FRAC_PI_2 + 100.0 * TAU,
+        -FRAC_PI_2 - 1e4 * TAU,
+        PI,
+        0.0,
+    ];
+    let ts = [0.0, 1.0, 1.0 + EPS, -1.0 / 16777216.0, 0.5, 1e30, -1e30];
+    Entry {
+        case: 4,
+        what: "marble's colour map at the ends of sin's range",
+        probes: vec![
+            probe(
+                "spline(0.5 + 0.5 sin(x), marble colours), x = +-pi/2 + 2 pi k",
+                Shader::Exprs(&[MARBLE_MAP]),
+                xs.iter().map(|&x| at(x, 0.0, 0.0)).collect(),
+                // Catmull-Rom overshoot: weights >= -0.0741 each, two of them.
+                (0.0, 1.04),
+                |p| SPLINE_L * 0.5 * sin_err(p.p.x, d32(p.p.x)) + 2e-6,
+                "analysis: spline slope * sin error (input, reduction, 1 ulp)",
+            )
+            .want(|p, v| {
+                // sin = +-1 exactly in f64: the first or the last knot shown.
+                if p.p.x == FRAC_PI_2 {
+                    close(v, &VEIN, 1e-12)
+                } else if p.p.x == -FRAC_PI_2 {
+                    close(v, &STONE, 1e-12)
+                } else {
+                    Ok(())
+                }
+            }),
+            probe(
+                "spline(t, marble colours), t = 0, 1, 1 + 2^-23, -2^-24, +-1e30",
+                Shader::Exprs(&[MARBLE_T]),
+                ts.iter().map(|&t| at(0.0, t, 0.0)).collect(),
+                (0.0, 1.04),
+                |p| SPLINE_L * d32(p.p.y.clamp(0.0, 1.0)) + 2e-6,
+                "analysis: spline slope * rounding of t",
+            )
+            .want(|p, v| match p.p.y {
+                t if t >= 1.0 => close(v, &VEIN, 1e-12),
+                t if t <= 0.0 => close(v, &STONE, 1e-12),
+                _ => Ok(()),
+            }),
+        ],
+    }
+}
+
+/// Marble's stripe at P: `0.5 + 0.5 sin(3 P.x + 5 turbulence(3 P, 6))`.
+fn marble_err(p: &Pt) -> f64 {
+    let c = arr(p.p);
+    let c3 = c.map(|x| 3.0 * x);
+    let c3_32 = c.map(|x| (3.0f32 * x as f32) as f64);
+    let turb = fractal_err(c3, c3_32, 6, false);
+    let lin = (3.0 * c[0] - c3_32[0]).abs();
+    let a = 3.0 * c[0].abs() + 10.0;
+    let da = lin + 5.0 * turb + ulp32(10.0) / 2.0 + ulp32(a) / 2.0;
+    (0.5 * sin_err(a, da) + EPS).min(1.0)
+}
+
+/// Wood's ring phase at P: `length(cross(P, y)) * 6 + 0.6 fbm(1.5 P, 4)`.
+fn wood_err(p: &Pt) -> f64 {
+    let c = arr(p.p);
+    let r = (c[0] * c[0] + c[2] * c[2]).sqrt();
+    let dr = d32(c[0]) + d32(c[2]) + 4.0 * EPS * r;
+    let c15 = c.map(|x| 1.5 * x);
+    let c15_32 = c.map(|x| (1.5f32 * x as f32) as f64);
+    let fbm = fractal_err(c15, c15_32, 4, false);
+    6.0 * dr + ulp32(6.0 * r) / 2.0 + 0.6 * fbm + ulp32(1.2) / 2.0 + ulp32(6.0 * r + 1.2) / 2.0
+}
+
+fn case5() -> Entry {
+    let far = [
+        [1e4, 0.3, 0.7],
+        [1e4 + 0.3, 0.3, 0.7],
+        [1e5, 0.3, 0.7],
+        [1e5 + 0.3, 0.3, 0.7],
+        [-1e5 + 0.7, 0.25, 0.5],
+        [12345.678, -0.5, 0.125],
+    ];
+    let far_pts: Vec<Pt> = far.iter().map(|p| at(p[0], p[1], p[2])).collect();
+    Entry {
+        case: 5,
+        what: "marble / wood at x = 1e4, 1e5",
+        probes: vec![
+            probe(
+                "sin(1e4 * P.x), P.x = 0.3 .. 10",
+                Shader::Exprs(&["sin(1e4 * P.x)"]),
+                [1.0, 1.5, 0.3, 7.7, -9.3, 10.0].iter().map(|&x| at(x, 0.0, 0.0)).collect(),
+                (-1.0, 1.0),
+                |p| {
+                    let x = p.p.x;
+                    let a32 = (1e4f32 * x as f32) as f64;
+                    sin_err(1e4 * x, (1e4 * x - a32).abs())
+                },
+                "analysis: 1e4 * rounding of P.x + ulp(1e4 x) + reduction",
+            ),
+            probe(
+                "sin(P.x), P.x = 1e4, 1e5 (+ fractions)",
+                Shader::Exprs(&["sin(P.x)"]),
+                far_pts.clone(),
+                (-1.0, 1.0),
+                |p| sin_err(p.p.x, d32(p.p.x)),
+                "analysis: rounding of P.x + reduction (k |f32(2pi) - 2pi|)",
+            ),
+            probe(
+                "marble stripe 0.5 + 0.5 sin(3 P.x + 5 turbulence(3 P, 6))",
+                Shader::Exprs(&["0.5 + 0.5 * sin(3.0 * P.x + 5.0 * turbulence(P * 3.0, 6))"]),
+                far_pts.clone(),
+                (0.0, 1.0),
+                marble_err,
+                "analysis: input rounding * (3 + 5 * 6 octaves * L), at most 1",
+            ),
+            probe(
+                "wood ring phase length(cross(P, y)) * 6 + 0.6 fbm(1.5 P, 4)",
+                Shader::Exprs(&["length(cross(P, vec3(0.0, 1.0, 0.0))) * 6.0 + 0.6 * fbm(P * 1.5, 4)"]),
+                far_pts,
+                (-1.2, 6.0 * 1.0001e5 + 1.2),
+                wood_err,
+                "analysis: 6 * rounding of |P| + ulp(6 r) + 0.6 * fbm error",
+            ),
+        ],
+    }
+}
+
+/// |f32 - f64| of a bilinear lookup in an n-texel-wide texture whose
+/// neighbouring texels differ by at most `step`, when the coordinates
+/// differ by (ds, dt): n * step * (ds + dt), at most 1 (texels are in
+/// [0, 1]), plus the lookup's arithmetic (8 eps) and a mip-level blend
+/// moved by f32 log2 (1e-6).
+fn texture_err(n: f64, step: f64, ds: f64, dt: f64) -> f64 {
+    (n * step * (ds + dt)).min(1.0) + 8.0 * EPS + 1e-6
+}
+
+/// The reduced coordinate `fract(x)` in f32 and f64.
+fn fract_pair(x: f64) -> (f64, f64) {
+    (pattern::fract(x), pattern::fract(x as f32) as f64)
+}
+
+fn case6() -> Entry {
+    let xs = [-1e-9, -1e-30, -0.0, 1e-9, 1.0 - 1e-9, -1.0 - 1e-9, -2.5e-8];
+    let points: Vec<Pt> = xs.iter().map(|&x| at(x, 0.375, 0.0)).collect();
+    // Repeat: the lookup is periodic, so the distance that matters is
+    // modulo 1. Clamp and mirror are not: fract(-1 - 1e-9) is 0 in f32
+    // (the input rounds to -1) and 1 - 1e-9 in f64, the two ends of the
+    // texture.
+    let repeat = |p: &Pt| {
+        let (a, b) = fract_pair(p.p.x);
+        texture_err(4.0, 1.0, dist1(a, b), 0.0)
+    };
+    let plain = |p: &Pt| {
+        let (a, b) = fract_pair(p.p.x);
+        texture_err(4.0, 1.0, (a - b).abs(), 0.0)
+    };
+    let from = "analysis: width * texel step * |fract32 - fract64|";
+    Entry {
+        case: 6,
+        what: "texture wrap of fract(-1e-9) (4 x 4 texture)",
+        probes: vec![
+            probe(
+                "sample(t, fract(P.xy)), repeat",
+                Shader::File(
+                    "wrap_repeat.shade",
+                    "surface s(texture t = \"tex4.png\") { return emission(sample(t, fract(P.xy))); }",
+                ),
+                points.clone(),
+                (0.0, 1.0),
+                repeat,
+                from,
+            ),
+            probe(
+                "sample(t, fract(P.xy), wrap: clamp)",
+                Shader::File(
+                    "wrap_clamp.shade",
+                    "surface s(texture t = \"tex4.png\") { return emission(sample(t, fract(P.xy), wrap: clamp)); }",
+                ),
+                points.clone(),
+                (0.0, 1.0),
+                plain,
+                from,
+            ),
+            probe(
+                "sample(t, fract(P.xy), wrap: mirror)",
+                Shader::File(
+                    "wrap_mirror.shade",
+                    "surface s(texture t = \"tex4.png\") { return emission(sample(t, fract(P.xy), wrap: mirror)); }",
+                ),
+                points,
+                (0.0, 1.0),
+                plain,
+                from,
+            ),
+        ],
+    }
+}
+
+fn case7() -> Entry {
+    let uvs = [
+        [1e6, 1e6],
+        [1e6 + 0.5, 0.25],
+        [-1e6, 1e6 + 0.25],
+        [1e6 + 0.3, 0.7],
+        [0.3, -1e6 - 0.3],
+        [16777216.0, 3e38],
+        [1e20, -1e20],
+    ];
+    // Footprints: none, one texel, a mip blend (level 6.7), the 1 x 1 level.
+    let widths = [0.0, 1.0 / BIG as f64, 0.1, 10.0];
+    let points = grid(&uvs, &widths, |uv, w| Pt {
+        uv: V2::new(uv[0], uv[1]),
+        duvdx: V2::new(w, 0.0),
+        duvdy: V2::new(0.0, w),
+        ..Pt::default()
+    });
+    Entry {
+        case: 7,
+        what: "uv = 1e6 on a 1024 x 1024 texture",
+        probes: vec![probe(
+            "sample(t, uv), repeat; footprint 0, 1 texel, 0.1, 10",
+            Shader::File("big.shade", "surface s(texture t = \"tex1024.png\") { return emission(sample(t, uv)); }"),
+            points,
+            (0.0, 1.0),
+            |p| {
+                let ds = dist1(pattern::fract(p.uv.x), pattern::fract(p.uv.x as f32) as f64);
+                let dt = dist1(pattern::fract(p.uv.y), pattern::fract(p.uv.y as f32) as f64);
+                texture_err(BIG as f64, BIG_STEP, ds, dt)
+            },
+            "analysis: 1024 * texel step * rounding of uv mod 1, at most 1",
+        )],
+    }
+}
+
+/// Exact box average of the square wave (+1 where floor is even) over
+/// [x - w/2, x + w/2], through its antiderivative, the triangle wave
+/// F(x) = 1 - |(x mod 2) - 1|; x is reduced mod 2 first (exact), so nothing
+/// cancels beyond 1e-16 / w.
+fn square_box(x: f64, w: f64) -> f64 {
+    let q = x.rem_euclid(2.0);
+    let f = |a: f64| 1.0 - (a.rem_euclid(2.0) - 1.0).abs();
+    if w == 0.0 {
+        return if q < 1.0 { 1.0 } else { -1.0 };
+    }
+    (f(q + w / 2.0) - f(q - w / 2.0)) / w
+}
+
+fn case8() -> Entry {
+    let xs = [1.0, 1.0 + 3e-5, 1e3, 1e3 + 0.3, 1e4, 1e4 - 2e-5, 1e4 + 0.5];
+    let ys = [0.25, 1.0];
+    let ws = [0.0, 1e-4, 1e-3, 1e-2, 0.1];
+    let mut points = Vec::new();
+    for &x in &xs {
+        for &y in &ys {
+            for &w in &ws {
+                points.push(Pt { dpdx: v3(w, 0.0, 0.0), dpdy: v3(0.0, w, 0.0), ..at(x, y, 0.0) });
+            }
+        }
+    }
+    Entry {
+        case: 8,
+        what: "filtered checker at x = 1, 1e3, 1e4, width 1e-4 .. 0.1",
+        probes: vec![
+            probe(
+                "checker(P.xy), box width |dPdx| + |dPdy|",
+                Shader::Exprs(&["checker(P.xy)"]),
+                points,
+                (0.0, 1.0),
+                |p| {
+                    let w = p.dpdx.x;
+                    let (x, y) = (p.p.x, p.p.y);
+                    if w == 0.0 {
+                        // Unfiltered: exact, unless rounding moves a coordinate
+                        // across an edge (1e4 - 2e-5 rounds to 1e4).
+                        let flips = x.floor() != r32(x).floor() || y.floor() != r32(y).floor();
+                        return if flips { 1.0 } else { 0.0 };
+                    }
+                    // The box average moves by at most 1/w per unit of a
+                    // coordinate and by |dw|/w with the width; kernels state
+                    // 1e-6 for identical inputs.
+                    ((d32(x) + d32(y)) / w + 2.0 * d32(w) / w).min(1.0) + 1e-6
+                },
+                "analysis: rounding of P / width + 1e-6 (kernel bound for equal inputs)",
+            )
+            .want(|p, v| {
+                let w = p.dpdx.x;
+                let want = 0.5 - 0.5 * square_box(p.p.x, w) * square_box(p.p.y, w);
+                close(v, &[want], 1e-9)
+            }),
+        ],
+    }
+}
+
+/// Phong with q = time, kd = 0, ks = 1 and one unit light at the origin:
+/// the value is the specular lobe max(0, v.r)^q over r^2 = |P|^2.
+fn phong_want(p: &Pt, v: &[f64]) -> Result<(), String> {
+    let n = unit_or(p.n, v3(0.0, 0.0, 1.0));
+    let l = unit_or(-p.p, n);
+    let view = unit_or(-p.i, n);
+    let r = n * (2.0 * n.dot(l)) - l;
+    let cos = view.dot(r).clamp(0.0, 1.0);
+    let want = cos.powf(p.time) / p.p.dot(p.p);
+    close(&v[..1], &[want], 1e-8)
+}
+
+/// The lobe exp(q ln(1 - h)), h = |r - v|^2 / 2 ~ theta^2 / 2, moves with the
+/// angle theta between r and v by at most q theta exp(-q theta^2 / 2) <=
+/// sqrt(q) exp(-1/2) per radian. The angle moves with the rounding of P
+/// (the light direction), of N (twice: it mirrors l) and of I, and with 8
+/// eps of arithmetic (three normalizations and the reflection); the lobe's
+/// own f32 arithmetic (ln, exp, h relative to itself) and 1 / r^2 add 4 eps.
+fn phong_err(p: &Pt) -> f64 {
+    let q = p.time;
+    let dtheta = dir_err(p.p) + 2.0 * dir_err(p.n) + dir_err(p.i) + 8.0 * EPS;
+    q.sqrt() * (-0.5f64).exp() * dtheta + 4.0 * EPS
+}
+
+/// A direction d (small integers) whose f32 normalization has a squared
+/// length above 1, so that with n = l = v = d the f32 cosine v.r is
+/// (1 + 2^-23)(1 + 2^-22): "cos = 1 + 2^-23".
+fn long_unit() -> V3<f64> {
+    for a in 1..8 {
+        for b in 1..8 {
+            for c in 1..8 {
+                let d = V3::new(a as f32, b as f32, c as f32);
+                let u = shading::normalize_or(d, V3::splat(0.0));
+                let nl = u.dot(u);
+                let r = u * (2.0 * nl) - u;
+                if nl > 1.0 && u.dot(r) > 1.0 {
+                    return v3(a as f64, b as f64, c as f64);
+                }
+            }
+        }
+    }
+    panic!("no direction with an f32 cosine above 1");
+}
+
+fn case9() -> Entry {
+    let qs = [1.0, 1e4, 1e6, 1e7];
+    let d = long_unit();
+    let mut points = Vec::new();
+    for &q in &qs {
+        let base = Pt { time: q, ..Pt::default() };
+        // Light straight above the normal, viewer too: v = r, cos = 1.
+        points.push(Pt { p: v3(0.0, 0.0, -1.0), ..base });
+        // n = l = v = d (not axis-aligned): the f32 cosine is above 1.
+        points.push(Pt { p: -d, n: d, i: -d, ..base });
+        // Light at grazing incidence, viewer along n: r = -l, cos = 0.
+        points.push(Pt { p: v3(-1.0, 0.0, 0.0), ..base });
+        // Viewer opposite the mirror direction: cos = -1, clamped to 0.
+        points.push(Pt { p: v3(-0.6, 0.0, -0.8), i: v3(-0.6, 0.0, 0.8), ..base });
+        // r tilted by theta = 1/sqrt(q) and 3/sqrt(q): lobe e^-1/2 and e^-4.5,
+        // the steepest part of the lobe.
+        for k in [1.0, 3.0] {
+            let t = k / q.sqrt();
+            points.push(Pt { p: v3(-t.sin(), 0.0, -t.cos()), ..base });
+        }
+    }
+    let pow_points = grid(&qs, &[1.0 + EPS, 1.0, 1.0 - EPS / 2.0, 0.999, 0.5, 0.0, -0.0], |q, x| Pt { time: q, ..at(x, 0.0, 0.0) });
+    Entry {
+        case: 9,
+        what: "Phong q = 1, 1e4, 1e6, 1e7 at cos = 1 + 2^-23, 0, -0",
+        probes: vec![
+            probe(
+                "phong(kd: 0, ks: 1, q: time), one light",
+                Shader::Exprs(&["phong(kd: 0.0, ks: 1.0, q: time)"]),
+                points,
+                (0.0, 1.0),
+                phong_err,
+                "analysis: sqrt(q) e^-1/2 * angle rounding + 4 eps",
+            )
+            .light([0.0, 0.0, 0.0], [1.0, 1.0, 1.0])
+            .want(phong_want),
+            probe(
+                "pow(clamp(x, 0, 1), q), x = 1 + 2^-23, 1 - 2^-24, 0, -0",
+                Shader::Exprs(&["pow(clamp(P.x, 0.0, 1.0), time)"]),
+                pow_points,
+                (0.0, 1.0),
+                |p| {
+                    let x = p.p.x.clamp(0.0, 1.0);
+                    if x == 0.0 {
+                        return 0.0;
+                    }
+                    let v = x.powf(p.time);
+                    // d(x^q) = q x^(q-1) dx; f32 powf is good to an ulp or two.
+                    v * (p.time * d32(x) / x + 2.0 * EPS)
+                },
+                "analysis: q x^q rounding(x) / x + 2 ulp",
+            ),
+        ],
+    }
+}
+
+fn case10() -> Entry {
+    let vs = [
+        [0.0, 0.0, 0.0],
+        [1e-23, 0.0, 0.0],
+        [1e20, 0.0, 0.0],
+        [-1e20, 1e20, 0.0],
+        [3e38, -3e38, 3e38],
+        [1e-38, 0.0, 0.0],
+        [1.2e-38, 0.0, 0.0],
+        [1e-30, 2e-30, -2e-30],
+        [1e-23, 1.0, 0.0],
+    ];
+    Entry {
+        case: 10,
+        what: "normalize of 0, tiny and huge vectors",
+        probes: vec![
+            probe(
+                "normalize(P)",
+                Shader::Exprs(&["normalize(P)"]),
+                vs.iter().map(|v| at(v[0], v[1], v[2])).collect(),
+                (-1.0, 1.0),
+                |p| 2.0 * dir_err(p.p) + 4.0 * EPS,
+                "analysis: 2 * direction rounding + 4 eps",
+            )
+            .want(|p, v| {
+                // The language: below 2^-126 in every component is zero,
+                // and zero normalizes to zero.
+                let u = unit_or(p.p, zero());
+                close(v, &arr(u), 1e-15)
+            }),
+        ],
+    }
+}
+
+fn case11() -> Entry {
+    let is = [v3(0.6, -0.8, 0.0), v3(0.0, -1.0, 0.0), v3(0.48, -0.6, 0.64)];
+    let ns = [v3(0.0, 0.5, 0.0), v3(0.0, 2.0, 0.0), v3(0.3, 0.4, 0.0), v3(1.2, 1.6, 0.0), v3(0.0, 0.0, -2.0)];
+    let points = grid(&is, &ns, |i, n| Pt { i, n, ..Pt::default() });
+    Entry {
+        case: 11,
+        what: "reflect with normals of length 0.5 and 2",
+        probes: vec![
+            probe(
+                "reflect(I, N) (normalizes N)",
+                Shader::Exprs(&["reflect(I, N)"]),
+                points.clone(),
+                (-1.0, 1.0),
+                |p| {
+                    let di: f64 = arr(p.i).iter().map(|x| d32(*x)).sum();
+                    di + 4.0 * p.i.length() * dir_err(p.n) + 8.0 * EPS
+                },
+                "analysis: rounding of I + 4 |I| * rounding of N's direction + 8 eps",
+            )
+            .want(|p, v| {
+                let n = p.n / p.n.length();
+                close(v, &arr(p.i - n * (2.0 * n.dot(p.i))), 1e-15)
+            }),
+            // What reflect would do with WGSL's formula (it assumes a unit
+            // normal): the component along N is scaled by 1 - 2 |N|^2.
+            probe(
+                "I - 2 dot(N, I) N (WGSL's reflect)",
+                Shader::Exprs(&["I - 2.0 * dot(N, I) * N"]),
+                points,
+                (-9.0, 9.0),
+                |p| {
+                    let (li, ln) = (p.i.length(), p.n.length());
+                    let di: f64 = arr(p.i).iter().map(|x| d32(*x)).sum();
+                    let dn: f64 = arr(p.n).iter().map(|x| d32(*x)).sum();
+                    (1.0 + 2.0 * ln * ln) * di + 4.0 * ln * li * dn + 8.0 * EPS * (1.0 + 2.0 * ln * ln) * li
+                },
+                "analysis: first-order error of the formula",
+            )
+            .want(|p, v| close(v, &arr(p.i - p.n * (2.0 * p.n.dot(p.i))), 1e-15)),
+        ],
+    }
+}
+
+/// The frame (T, B, N) from FRAME: orthonormal, B = +-cross(N, T), N the
+/// given normal normalized (or (0, 0, 1)).
+fn frame_want(p: &Pt, v: &[f64]) -> Result<(), String> {
+    let t = v3(v[0], v[1], v[2]);
+    let b = v3(v[3], v[4], v[5]);
+    let n = v3(v[6], v[7], v[8]);
+    let want_n = unit_or(p.n, v3(0.0, 0.0, 1.0));
+    let tol = 1e-12;
+    let unit = |x: V3<f64>| (x.length() - 1.0).abs() <= tol;
+    let ortho = t.dot(b).abs() <= tol && t.dot(n).abs() <= tol && b.dot(n).abs() <= tol;
+    let handed = (t.cross(b) - n).max_abs_component() <= tol || (t.cross(b) + n).max_abs_component() <= tol;
+    let n_ok = (n - want_n).max_abs_component() <= tol;
+    if unit(t) && unit(b) && unit(n) && ortho && handed && n_ok {
+        Ok(())
+    } else {
+        Err(format!("not an orthonormal frame around {want_n:?}: T {t:?}, B {b:?}, N {n:?}"))
+    }
+}
+
+/// Sine of the angle between T and the normalized N (NaN for a degenerate
+/// or non-finite T).
+fn tangent_sin(p: &Pt) -> f64 {
+    let n = unit_or(p.n, v3(0.0, 0.0, 1.0));
+    if !(p.t.max_abs_component() >= TINY) || !p.t.is_finite() {
+        return f64::NAN;
+    }
+    let t = p.t / p.t.length();
+    (t - n * n.dot(t)).length()
+}
+
+/// The frame moves with the rounding of N (Duff's basis and the
+/// projection are smooth in n, slope below 2: 4 * direction rounding) and,
+/// when T is used (Gram-Schmidt), with the rounding of T and the
+/// cancellation in T - N (N.T), both amplified by 1 / sin(T, N); 8 eps of
+/// arithmetic (the kernel's own orthonormality bound). Within 1e-4 of the
+/// parallel threshold the two precisions may take different branches, and
+/// only the range bounds the difference.
+fn frame_err(p: &Pt) -> f64 {
+    let s = tangent_sin(p);
+    let base = 8.0 * EPS + 4.0 * dir_err(p.n);
+    if s.is_nan() || s < TANGENT_PARALLEL_SIN - 1e-4 {
+        return base;
+    }
+    if (s - TANGENT_PARALLEL_SIN).abs() <= 1e-4 {
+        return 2.0;
+    }
+    base + (2.0 * dir_err(p.t) + 4.0 * EPS + 4.0 * dir_err(p.n)) / s
+}
+
+fn case12() -> Entry {
+    let normals = [
+        v3(0.0, 0.0, 1.0),
+        v3(0.0, 0.0, -1.0),
+        v3(0.0, 0.0, -1.0 + EPS),
+        v3(1.0, 0.0, 0.0),
+        v3(1e-4, -1e-4, -1.0),
+        v3(0.0, 0.0, -0.0),
+    ];
+    let mut points = Vec::new();
+    for &n in &normals {
+        // T degenerate: the frame comes from N alone (Duff et al.).
+        points.push(Pt { n, ng: n, t: zero(), b: zero(), ..Pt::default() });
+        // A valid tangent perpendicular to N.
+        let t = if n.x.abs() > 0.5 { v3(0.0, 1.0, 0.0) } else { v3(1.0, 0.0, 0.0) };
+        points.push(Pt { n, ng: n, t, b: n.cross(t), ..Pt::default() });
+    }
+    Entry {
+        case: 12,
+        what: "orthonormal basis for n = (0,0,+-1), (0,0,-1+2^-23), (1,0,0)",
+        probes: vec![
+            probe("tangent_space(x, y, z axes): the frame's T, B, N", Shader::Exprs(FRAME), points, (-1.0, 1.0), frame_err, "analysis: 8 eps (kernel) + N rounding")
+                .want(frame_want),
+        ],
+    }
+}
+
+fn case13() -> Entry {
+    let n = v3(0.6, 0.0, 0.8);
+    let perp = v3(0.8, 0.0, -0.6);
+    let flat = Pt { n, ng: n, ..at(0.3, 0.2, 0.1) };
+    let nan = V3::splat(f64::NAN);
+    let points = vec![
+        // Zero-area UV triangle: no tangents at all.
+        Pt { t: zero(), b: zero(), dpdu: zero(), dpdv: zero(), ..flat },
+        // ... or the renderer's 0/0 and x/0 for them.
+        Pt { t: nan, b: nan, dpdu: nan, dpdv: nan, ..flat },
+        Pt { t: v3(f64::INFINITY, 0.0, 0.0), b: zero(), ..flat },
+        // T parallel to N, or nearly: sin 5e-4 (frame from N) and 2e-3
+        // (Gram-Schmidt, amplified by 1 / sin).
+        Pt { t: n, b: zero(), ..flat },
+        Pt { t: n * -3.0, b: v3(0.0, 1.0, 0.0), ..flat },
+        Pt { t: n + perp * 5e-4, b: v3(0.0, 1.0, 0.0), ..flat },
+        Pt { t: n + perp * 2e-3, b: v3(0.0, 1.0, 0.0), ..flat },
+        // Zero-area triangle: no normal (falls back to (0, 0, 1)).
+        Pt { n: zero(), ng: zero(), t: v3(1.0, 0.0, 0.0), b: v3(0.0, 1.0, 0.0), dpdu: v3(1.0, 0.0, 0.0), dpdv: v3(2.0, 0.0, 0.0), ..flat },
+        Pt { n: zero(), ng: zero(), t: zero(), b: zero(), dpdu: zero(), dpdv: zero(), ..flat },
+        Pt { n: v3(1e-40, 0.0, 0.0), ng: zero(), t: v3(0.0, 1.0, 0.0), ..flat },
+    ];
+    Entry {
+        case: 13,
+        what: "degenerate tangent frames (zero-area UV triangle, zero-area triangle)",
+        probes: vec![
+            probe("tangent_space(axes): the frame's T, B, N", Shader::Exprs(FRAME), points.clone(), (-1.0, 1.0), frame_err, "analysis: as case 12, / sin(T, N) for Gram-Schmidt")
+                .want(frame_want),
+            probe(
+                "tangent_space(normalize(vec3(0.5, -0.25, 1)))",
+                Shader::Exprs(&["tangent_space(normalize(vec3(0.5, -0.25, 1.0)))"]),
+                points.clone(),
+                (-1.0, 1.0),
+                |p| 2.0 * frame_err(p) + 4.0 * EPS,
+                "analysis: frame error * |n| + 4 eps",
+            )
+            .want(|_, v| {
+                let l = v3(v[0], v[1], v[2]).length();
+                if (l - 1.0).abs() <= 1e-12 { Ok(()) } else { Err(format!("|n| = {l}")) }
+            }),
+            probe(
+                "bump(noise(P * 4), 1) with degenerate dPdu, dPdv",
+                Shader::Exprs(&["bump(noise(P * 4.0), 1.0)"]),
+                points.into_iter().filter(|p| !(p.dpdu.cross(p.dpdv).max_abs_component() > TINY)).collect(),
+                (-1.0, 1.0),
+                |p| 2.0 * frame_err(p) + 4.0 * EPS,
+                "analysis: as the frame",
+            )
+            .want(|p, v| close(v, &arr(unit_or(p.n, v3(0.0, 0.0, 1.0))), 1e-12).or_else(|_| {
+                // With dPdu parallel to dPdv the height still has a slope
+                // along u: only unit length is promised.
+                let l = v3(v[0], v[1], v[2]).length();
+                if (l - 1.0).abs() <= 1e-12 { Ok(()) } else { Err(format!("|n| = {l}")) }
+            })),
+        ],
+    }
+}
+
+/// The analytic projection of case 14's projector (origin, looking along
+/// -z, up +y): w = -P.z; visible when w > 1e-8, then
+/// u = 1/2 + x / (2 w tan(fov/2)), v likewise, clamped to +-2^20.
+fn projection(p: V3<f64>) -> [f64; 3] {
+    let w = -p.z;
+    if !(w > W_EPS) {
+        return [0.0; 3];
+    }
+    let k = 2.0 * w * (PROJ_FOV / 2.0).tan();
+    let lim = PROJECT_LIMIT;
+    let c = |x: f64| (0.5 + x / k).clamp(-lim, lim);
+    [c(p.x), c(p.y), 1.0]
+}
+
+fn case14() -> Entry {
+    let pts = [
+        [0.125, 0.25, -1.0],
+        [0.125, -0.25, -1e-30],
+        [0.125, 0.25, 0.0],
+        [0.125, 0.25, -0.0],
+        [0.125, 0.25, 1.0],
+        [0.0, 0.0, 0.0],
+        [0.125, 0.25, -9.5367431640625e-7],
+        [0.125, 0.25, -1e-7],
+        [0.3, -0.7, -1e-8],
+        [1e30, 0.0, -1.0],
+        [0.1, 0.2, -3.0],
+    ];
+    let origin = Projector { pos: [0.0; 3], target: [0.0, 0.0, -1.0], up: [0.0, 1.0, 0.0], fov: PROJ_FOV, aspect: 1.0 };
+    let off = Projector { pos: [0.3, 1.7, -2.9], target: [0.0; 3], up: [0.0, 1.0, 0.0], fov: PROJ_FOV, aspect: 1.0 };
+    let f = v3(-0.3, -1.7, 2.9) / v3(-0.3, -1.7, 2.9).length();
+    let centre = v3(0.3, 1.7, -2.9);
+    Entry {
+        case: 14,
+        what: "projector w = 1, 1e-30, 0, -1 and at its centre",
+        probes: vec![
+            probe(
+                "project(P, \"p\"), projector at the origin looking along -z",
+                Shader::Exprs(&["project(P, \"p\")"]),
+                pts.iter().map(|p| at(p[0], p[1], p[2])).collect(),
+                (-PROJECT_LIMIT, PROJECT_LIMIT),
+                |p| {
+                    let [u, v, _] = projection(p.p);
+                    let w = -p.p.z;
+                    if !(w > W_EPS) {
+                        return 0.0;
+                    }
+                    // Relative: the matrix (tan, 1/tan) and the division
+                    // carry 16 eps; the rounding of P moves x / w.
+                    let k = 2.0 * w * (PROJ_FOV / 2.0).tan();
+                    16.0 * EPS * (u.abs() + v.abs() + 1.0) + (d32(p.p.x) + d32(p.p.y)) / k + d32(p.p.z) * (u.abs() + v.abs()) / w
+                },
+                "analysis: 16 eps * |(u, v)| + rounding of P / w",
+            )
+            .projector(origin)
+            .want(|p, v| close(v, &projection(p.p), 1e-12)),
+            probe(
+                "project(P, \"p\") at the projector's centre and on its axis",
+                Shader::Exprs(&["project(P, \"p\")"]),
+                vec![at(centre.x, centre.y, centre.z), at(centre.x + 0.5 * f.x, centre.y + 0.5 * f.y, centre.z + 0.5 * f.z)],
+                (-PROJECT_LIMIT, PROJECT_LIMIT),
+                |p| {
+                    if p.p == v3(0.3, 1.7, -2.9) {
+                        return 0.0;
+                    }
+                    // On the axis at depth 1/2: (u, v) = (1/2, 1/2) moves by
+                    // the rounding of P and of the projector over 2 w tan.
+                    let d: f64 = arr(p.p).iter().chain(&[0.3, 1.7, -2.9]).map(|x| d32(*x)).sum();
+                    16.0 * EPS * 2.0 + 2.0 * d / (2.0 * 0.5 * (PROJ_FOV / 2.0).tan())
+                },
+                "exact at the centre (w = 0); analysis on the axis",
+            )
+            .projector(off)
+            .want(|p, v| {
+                if p.p == v3(0.3, 1.7, -2.9) { close(v, &[0.0; 3], 0.0) } else { close(v, &[0.5, 0.5, 1.0], 1e-12) }
+            }),
+        ],
+    }
+}
+
+fn case15() -> Entry {
+    let ns = [v3(0.6, 0.0, 0.8), v3(0.0, 0.0, -1.0), zero()];
+    let texels = [zero(), v3(-0.0, 0.0, -0.0), v3(1e-40, 0.0, 0.0), v3(1e-39, -1e-39, 0.0)];
+    let points = grid(&ns, &texels, |n, p| Pt { n, ng: n, t: v3(0.8, 0.0, -0.6), p, po: p, ..Pt::default() });
+    let uvs = [[0.125, 0.375], [0.3, 0.7], [0.123, 0.456], [1e6 + 0.3, -0.2]];
+    let n = v3(0.6, 0.0, 0.8);
+    let tex_points: Vec<Pt> =
+        uvs.iter().map(|uv| Pt { n, ng: n, t: v3(0.8, 0.0, -0.6), uv: V2::new(uv[0], uv[1]), ..Pt::default() }).collect();
+    let same_n = |p: &Pt, v: &[f64]| {
+        let n = arr(unit_or(p.n, v3(0.0, 0.0, 1.0)));
+        let want: Vec<f64> = (0..v.len() / 3).flat_map(|_| n).collect();
+        close(v, &want, 1e-15)
+    };
+    Entry {
+        case: 15,
+        what: "a normal-map texel that decodes to the zero vector",
+        probes: vec![
+            probe(
+                "tangent_space, object_space of vec3(0) and of P = 0, -0, subnormal",
+                Shader::Exprs(&["tangent_space(vec3(0.0))", "object_space(vec3(0.0))", "tangent_space(P)", "object_space(P)"]),
+                points,
+                (-1.0, 1.0),
+                |p| 4.0 * dir_err(p.n) + 8.0 * EPS,
+                "analysis: N rounding + 8 eps",
+            )
+            .want(same_n),
+            probe(
+                "tangent_space, object_space of sample_normal of a 0.5-grey HDR map",
+                Shader::File(
+                    "zero_normal.shade",
+                    "surface ts(texture t = \"half.hdr\") { return emission(color(tangent_space(sample_normal(t, uv)))); }\n\
+                     surface os(texture t = \"half.hdr\") { return emission(color(object_space(sample_normal(t, uv)))); }",
+                ),
+                tex_points,
+                (-1.0, 1.0),
+                |p| 4.0 * dir_err(p.n) + 8.0 * EPS,
+                "analysis: N rounding + 8 eps",
+            )
+            .want(same_n),
+        ],
+    }
+}
+
+fn case16() -> Entry {
+    let vs = [
+        [1e-40, 0.0, 0.0],
+        [1e-40, -1e-40, 1e-40],
+        [-1e-40, 0.0, 0.0],
+        [1.401298464324817e-45, 0.0, 0.0],
+        [1e-40, 1e-40, 1.0],
+    ];
+    Entry {
+        case: 16,
+        what: "subnormal inputs (1e-40) to sin, normalize, pow",
+        probes: vec![
+            probe(
+                "sin(x), normalize(P), pow(x, 2), pow(x, 0.5), pow(0.5, x)",
+                Shader::Exprs(&["sin(P.x)", "normalize(P)", "pow(P.x, 2.0)", "pow(P.x, 0.5)", "pow(0.5, P.x)"]),
+                vs.iter().map(|v| at(v[0], v[1], v[2])).collect(),
+                (-1.0, 1.0),
+                |p| {
+                    // Every value is within [-1, 1] and the f32 functions are
+                    // good to 2 ulp there; the inputs move by at most 2^-150,
+                    // times the largest slope (0.5 / sqrt(x), of sqrt).
+                    let x = p.p.x.abs().max(f64::MIN_POSITIVE);
+                    4.0 * EPS + d32(p.p.x) * (1.0 + 0.5 / x.sqrt())
+                },
+                "analysis: 2 ulp + input rounding * slope",
+            )
+            .want(|p, v| {
+                let x = p.p.x;
+                let n = arr(unit_or(p.p, zero()));
+                let pow = |a: f64, b: f64| if a < 0.0 { 0.0 } else { a.powf(b) };
+                let want = [x.sin(), n[0], n[1], n[2], pow(x, 2.0), pow(x, 0.5), 0.5f64.powf(x)];
+                close(v, &want, 1e-15)
+            }),
+        ],
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Fixtures: textures and .shade files in a temporary directory.
+
+struct Fixtures {
+    dir: PathBuf,
+}
+
+impl Drop for Fixtures {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+fn fixtures() -> Fixtures {
+    let dir = std::env::temp_dir().join(format!("shadec-extreme-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    // 4 x 4, 8-bit sRGB, with full-range jumps between neighbours (0 and 1
+    // next to each other, across the wrap too).
+    let bytes = [0u8, 255, 64, 200];
+    image::RgbImage::from_fn(4, 4, |i, j| {
+        let a = bytes[i as usize];
+        let b = bytes[(i as usize + j as usize) % 4];
+        image::Rgb([a, b, 255 - a])
+    })
+    .save(dir.join("tex4.png"))
+    .expect("write tex4.png");
+    // 1024 x 1024, smooth (period 256 in both axes, so smooth across the
+    // wrap): neighbouring texels differ by at most BIG_STEP once decoded.
+    let wave = |i: u32, a: f64, phase: f64| {
+        (128.0 + a * (TAU * i as f64 / 256.0 + phase).sin()).round() as u8
+    };
+    image::RgbImage::from_fn(BIG, BIG, |i, j| image::Rgb([wave(i, 100.0, 0.0), wave(j, 100.0, 1.0), wave(i + j, 50.0, 2.0)]))
+        .save(dir.join("tex1024.png"))
+        .expect("write tex1024.png");
+    let big = Texture::load(dir.join("tex1024.png"), ColorSpace::Srgb).expect("read tex1024.png");
+    let lvl = big.level(0);
+    let mut step: f64 = 0.0;
+    for j in 0..lvl.height {
+        for i in 0..lvl.width {
+            let a = lvl.texel(i, j);
+            for b in [lvl.texel((i + 1) % lvl.width, j), lvl.texel(i, (j + 1) % lvl.height)] {
+                for c in 0..3 {
+                    step = step.max((a[c] - b[c]).abs() as f64);
+                }
+            }
+        }
+    }
+    assert!(step <= BIG_STEP, "texel step {step} above {BIG_STEP}");
+    // A normal map of 0.5 grey in floats (Radiance HDR stores 0.5 exactly):
+    // every texel decodes to 2 * 0.5 - 1 = 0.
+    image::Rgb32FImage::from_pixel(4, 4, image::Rgb([0.5, 0.5, 0.5])).save(dir.join("half.hdr")).expect("write half.hdr");
+    Fixtures { dir }
+}
+
+// ---------------------------------------------------------------------------
+// Running a probe.
+
+fn compile(shader: &Shader, dir: &Path) -> Vec<Surface> {
+    let trees = match shader {
+        Shader::Exprs(exprs) => exprs
+            .iter()
+            .map(|e| {
+                let checked = shade_check::check_expression(e, &[], &mut NoImports);
+                assert!(!checked.has_errors(), "{e}:\n{}", rendered(&checked));
+                checked.program.surfaces[0].clone()
+            })
+            .collect::<Vec<_>>(),
+        Shader::File(name, text) => {
+            let path = dir.join(name);
+            std::fs::write(&path, text).expect("write .shade");
+            let text = std::fs::read_to_string(&path).expect("read .shade");
+            let checked = shade_check::check_source(name, &path, text, &mut NoImports);
+            assert!(!checked.has_errors(), "{name}:\n{}", rendered(&checked));
+            checked.program.surfaces.clone()
+        }
+    };
+    trees.iter().map(|t| Surface::new(t).expect("verifies")).collect()
+}
+
+fn cast<R: Real>(p: &Pt) -> ShadingPoint<R> {
+    let r = R::from_f64;
+    let v = |a: V3<f64>| V3::new(r(a.x), r(a.y), r(a.z));
+    let w = |a: V2<f64>| V2::new(r(a.x), r(a.y));
+    ShadingPoint {
+        p: v(p.p),
+        po: v(p.po),
+        n: v(p.n),
+        ng: v(p.ng),
+        uv: w(p.uv),
+        t: v(p.t),
+        b: v(p.b),
+        i: v(p.i),
+        time: r(p.time),
+        dpdx: v(p.dpdx),
+        dpdy: v(p.dpdy),
+        duvdx: w(p.duvdx),
+        duvdy: w(p.duvdy),
+        dpdu: v(p.dpdu),
+        dpdv: v(p.dpdv),
+    }
+}
+
+/// The values of every surface at every point, concatenated per point.
+fn run<R: Real>(probe: &Probe, surfaces: &[Surface], cache: &mut TextureCache) -> Vec<Vec<f64>> {
+    let r = R::from_f64;
+    let v = |a: [f64; 3]| V3::new(r(a[0]), r(a[1]), r(a[2]));
+    let mut batch = Batch::new();
+    for p in &probe.points {
+        batch.push(&cast::<R>(p));
+    }
+    let n = probe.points.len();
+    let mut out = vec![Vec::new(); n];
+    let mut ws = Workspace::new();
+    for s in surfaces {
+        let tree = s.tree();
+        let mut env: Env<R> = Env::defaults(tree);
+        env.textures = cache.load_for(tree, &default_paths(tree)).unwrap_or_else(|e| {
+            panic!("{}: {}", probe.what, e.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(", "))
+        });
+        if let Some(p) = probe.projector {
+            let m = projector_matrix(v(p.pos), v(p.target), v(p.up), r(p.fov), r(p.aspect));
+            env.projectors = vec![m; tree.projectors.len()];
+        }
+        env.lights = probe.lights.iter().map(|(p, c)| Light { position: v(*p), color: v(*c) }).collect();
+        let col = s.eval(&env, &batch, &mut ws);
+        for (i, o) in out.iter_mut().enumerate() {
+            for c in 0..col.width {
+                o.push(col.get(c, i, n).to_f64());
+            }
+        }
+    }
+    out
+}
+
+fn describe(p: &Pt) -> String {
+    format!(
+        "P {:?} N {:?} T {:?} B {:?} I {:?} uv {:?} time {} dPdx {:?} duvdx {:?} dPdu {:?} dPdv {:?}",
+        arr(p.p),
+        arr(p.n),
+        arr(p.t),
+        arr(p.b),
+        arr(p.i),
+        [p.uv.x, p.uv.y],
+        p.time,
+        arr(p.dpdx),
+        [p.duvdx.x, p.duvdx.y],
+        arr(p.dpdu),
+        arr(p.dpdv)
+    )
+}
+
+/// One line of the table.
+struct Row {
+    case: u32,
+    what: String,
+    points: usize,
+    max_diff: f64,
+    /// The bound at the point of the largest difference.
+    bound_there: f64,
+    /// The largest difference / bound over all points (0/0 = 0).
+    worst_ratio: f64,
+    from: &'static str,
+}
+
+/// Runs every probe of `entry` in f32 and f64 and checks it; returns one
+/// row per probe and appends every violation to `failures`.
+fn check(entry: &Entry, dir: &Path, cache: &mut TextureCache, failures: &mut Vec<String>) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for probe in &entry.probes {
+        let surfaces = compile(&probe.shader, dir);
+        let v64 = run::<f64>(probe, &surfaces, cache);
+        let v32 = run::<f32>(probe, &surfaces, cache);
+        let mut row = Row {
+            case: entry.case,
+            what: probe.what.to_string(),
+            points: probe.points.len(),
+            max_diff: 0.0,
+            bound_there: (probe.bound)(&probe.points[0]),
+            worst_ratio: 0.0,
+            from: probe.from,
+        };
+        let (lo, hi) = probe.range;
+        for (k, pt) in probe.points.iter().enumerate() {
+            let bound = (probe.bound)(pt);
+            let mut fail = |what: String| failures.push(format!("case {} ({}): {what}\n    at {}", entry.case, probe.what, describe(pt)));
+            if !(bound >= 0.0) {
+                fail(format!("bad bound {bound}"));
+            }
+            for (c, (&a, &b)) in v64[k].iter().zip(&v32[k]).enumerate() {
+                if !a.is_finite() || !b.is_finite() {
+                    fail(format!("component {c} not finite: f64 {a}, f32 {b}"));
+                    continue;
+                }
+                for (name, x) in [("f64", a), ("f32", b)] {
+                    if x < lo || x > hi {
+                        fail(format!("component {c}: {name} value {x:e} outside [{lo}, {hi}]"));
+                    }
+                }
+                let d = (a - b).abs();
+                if d > bound {
+                    fail(format!("component {c}: |f32 - f64| = {d:e} above the bound {bound:e} (f64 {a:e}, f32 {b:e})"));
+                }
+                if d > row.max_diff {
+                    row.max_diff = d;
+                    row.bound_there = bound;
+                }
+                let ratio = if d == 0.0 { 0.0 } else { d / bound };
+                row.worst_ratio = row.worst_ratio.max(ratio);
+            }
+            if let Some(want) = probe.want {
+                if let Err(e) = want(pt, &v64[k]) {
+                    fail(format!("f64 value: {e}"));
+                }
+            }
+        }
+        rows.push(row);
+    }
+    rows
+}
+
+#[test]
+fn extreme_cases_in_f32_and_f64() {
+    let fx = fixtures();
+    let mut cache = TextureCache::new();
+    let mut failures = Vec::new();
+    let mut rows = Vec::new();
+    let all = entries();
+    assert_eq!(all.iter().map(|e| e.case).collect::<Vec<_>>(), (1..=16).collect::<Vec<_>>(), "one entry per case 1-16");
+    for entry in &all {
+        rows.extend(check(entry, &fx.dir, &mut cache, &mut failures));
+    }
+    eprintln!("| case | sub-case | points | max abs(f32 - f64) | bound there | worst diff / bound | bound from |");
+    eprintln!("|---|---|---|---|---|---|---|");
+    for r in &rows {
+        eprintln!(
+            "| {} | {} | {} | {:.3e} | {:.3e} | {:.3} | {} |",
+            r.case, r.what, r.points, r.max_diff, r.bound_there, r.worst_ratio, r.from
+        );
+    }
+    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+}
