@@ -44,7 +44,8 @@ fn type_error_exits_one_with_location_and_help() {
     let has_line_col = err.lines().any(|l| {
         l.split("vec3_to_color.shade:").nth(1).is_some_and(|rest| {
             let mut it = rest.split(':');
-            it.next().is_some_and(|a| a.trim().parse::<u32>().is_ok()) && it.next().is_some_and(|b| b.trim().parse::<u32>().is_ok())
+            it.next().is_some_and(|a| a.trim().parse::<u32>().is_ok())
+                && it.next().is_some_and(|b| b.trim().parse::<u32>().is_ok())
         })
     });
     assert!(has_line_col, "no file:line:col in\n{err}");
@@ -53,13 +54,20 @@ fn type_error_exits_one_with_location_and_help() {
 
 #[test]
 fn json_format_is_one_object_per_line() {
-    let (code, out, _) = shadec(&["check", "--format", "json", "tests/data/bad/five_syntax_errors.shade", "tests/data/bad/vec3_to_color.shade"]);
+    let (code, out, _) = shadec(&[
+        "check",
+        "--format",
+        "json",
+        "tests/data/bad/five_syntax_errors.shade",
+        "tests/data/bad/vec3_to_color.shade",
+    ]);
     assert_eq!(code, 1);
     let lines: Vec<&str> = out.lines().collect();
     assert!(lines.len() >= 6, "{out}");
     for line in lines {
         let v: serde_json::Value = serde_json::from_str(line).expect("each line is one JSON object");
-        for key in ["severity", "code", "message", "file", "start", "end", "line", "column", "labels", "notes", "help"] {
+        for key in ["severity", "code", "message", "file", "start", "end", "line", "column", "labels", "notes", "help"]
+        {
             assert!(v.get(key).is_some(), "missing {key} in {line}");
         }
         assert!(v["line"].as_u64().is_some_and(|l| l >= 1));

@@ -11,7 +11,8 @@ fn on_small_stack(f: impl FnOnce() + Send + 'static) {
 fn ten_thousand_nested_parentheses() {
     on_small_stack(|| {
         let n = 10_000;
-        let src = format!("surface s() {{ float x = {}P.x{}; return phong(kd: color(x)); }}", "(".repeat(n), ")".repeat(n));
+        let src =
+            format!("surface s() {{ float x = {}P.x{}; return phong(kd: color(x)); }}", "(".repeat(n), ")".repeat(n));
         let checked = check_text(&src);
         assert_sound(&checked);
         assert!(!checked.has_errors(), "{:?}", checked.diagnostics.first());
@@ -22,7 +23,8 @@ fn ten_thousand_nested_parentheses() {
 #[test]
 fn hundred_thousand_term_sum() {
     on_small_stack(|| {
-        let terms: Vec<String> = (0..100_000).map(|i| if i % 2 == 0 { "P.x".to_string() } else { format!("{}.5", i % 7) }).collect();
+        let terms: Vec<String> =
+            (0..100_000).map(|i| if i % 2 == 0 { "P.x".to_string() } else { format!("{}.5", i % 7) }).collect();
         let src = format!("surface s() {{ float x = {}; return phong(kd: color(x)); }}", terms.join(" + "));
         let checked = check_text(&src);
         assert_sound(&checked);

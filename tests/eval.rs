@@ -1,14 +1,14 @@
 //! The interpreter: reference values, batches, every example over a grid.
 
+use std::io::Write;
 use std::path::Path;
 use std::process::{Command, Stdio};
-use std::io::Write;
 
+use shade_eval::kernels::Real;
 use shade_eval::kernels::mapping::projector_matrix;
 use shade_eval::kernels::vec::{V2, V3};
 use shade_eval::textures::{TextureCache, default_paths};
 use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
-use shade_eval::kernels::Real;
 
 use crate::common::{check_path, root};
 
@@ -167,7 +167,13 @@ fn check_example_grid<R: Real>(path: &Path, cache: &mut TextureCache) -> usize {
         });
         let r = |x: f64| R::from_f64(x);
         env.projectors = vec![
-            projector_matrix(V3::new(r(0.0), r(0.0), r(4.0)), V3::splat(r(0.0)), V3::new(r(0.0), r(1.0), r(0.0)), r(0.6), r(1.0));
+            projector_matrix(
+                V3::new(r(0.0), r(0.0), r(4.0)),
+                V3::splat(r(0.0)),
+                V3::new(r(0.0), r(1.0), r(0.0)),
+                r(0.6),
+                r(1.0)
+            );
             surface.tree().projectors.len()
         ];
         env.lights.push(Light { position: V3::new(r(3.0), r(4.0), r(5.0)), color: V3::splat(r(30.0)) });

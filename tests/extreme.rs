@@ -163,11 +163,13 @@ fn fractal_err(p: [f64; 3], p32: [f64; 3], octaves: i32, footprint: bool) -> f64
 /// already off by `da`. The interpreter reduces `x - 2 pi round(x / 2 pi)`
 /// in the working precision: in f32 that loses k |f32(2 pi) - 2 pi| (k
 /// periods) plus the rounding of the product (ulp(a) / 2; the subtraction
-/// is exact by Sterbenz), then f32 sin adds an ulp of the result.
+/// is exact by Sterbenz), then f32 sin adds an ulp of the result. The f64
+/// reference itself is off by k |f64(2 pi) - 2 pi| (2.5e-16 a period) and
+/// an ulp.
 fn sin_err(a: f64, da: f64) -> f64 {
     let k = (a.abs() / TAU).round();
     let reduce = if k > 0.0 { k * tau32_err() + ulp32(a) / 2.0 } else { 0.0 };
-    da + reduce + EPS + 1e-12
+    da + reduce + EPS + k * 2.5e-16 + 1e-15
 }
 
 // ---------------------------------------------------------------------------
@@ -211,7 +213,14 @@ struct Probe {
     projector: Option<Projector>,
 }
 
-fn probe(what: &'static str, shader: Shader, points: Vec<Pt>, range: (f64, f64), bound: fn(&Pt) -> f64, from: &'static str) -> Probe {
+fn probe(
+    what: &'static str,
+    shader: Shader,
+    points: Vec<Pt>,
+    range: (f64, f64),
+    bound: fn(&Pt) -> f64,
+    from: &'static str,
+) -> Probe {
     Probe { what, shader, points, range, bound, from, want: None, lights: Vec::new(), projector: None }
 }
 
@@ -321,7 +330,14 @@ fn case1() -> Entry {
         what: "noise at lattice points and cell centres",
         probes: vec![
             // Range [0, 0]: exactly zero in both precisions.
-            probe("noise 1-4 D at lattice points", NOISE_1_TO_4, pts(&lattice), (0.0, 0.0), noise_bound, "exact (every corner term is 0)"),
+            probe(
+                "noise 1-4 D at lattice points",
+                NOISE_1_TO_4,
+                pts(&lattice),
+                (0.0, 0.0),
+                noise_bound,
+                "exact (every corner term is 0)",
+            ),
             probe(
                 "noise 1-4 D at cell centres",
                 NOISE_1_TO_4,
@@ -352,7 +368,9 @@ fn case2() -> Entry {
             points,
             (-1.0, 1.0),
             |p| {
-                let c = [p.p.x, p.p.y, p.p.z];
+                // The 4-D call's fourth coordinate, 0.25, is never a lattice
+                // value.
+                let c = [p.p.x, p.p.y, p.p.z, 0.25];
                 noise_err(&c, &c.map(r32))
             },
             "analysis: L * (input rounding mod 256), at most 2",
@@ -633,49 +651,68 @@ fn square_box(x: f64, w: f64) -> f64 {
 }
 
 fn case8() -> Entry {
-    let xs = [1.0, 1.0 + 3e-5, 1e3, 1e3 + 0.3, 1e4, 1e4 - 2e-5, 1e4 + 0.5];
+    // Coordinates f32 holds exactly, and ones it rounds: 1 + 3e-5 by 1.7e-8,
+    // 1e3 + 0.3 by 1.2e-5, 1e4 - 2e-5 by 2e-5 (to 1e4, across an edge).
+    let exact = [1.0, 1e3, 1e4, 1e4 + 0.5];
+    let rounded = [1.0 + 3e-5, 1e3 + 0.3, 1e4 - 2e-5];
     let ys = [0.25, 1.0];
     let ws = [0.0, 1e-4, 1e-3, 1e-2, 0.1];
-    let mut points = Vec::new();
-    for &x in &xs {
-        for &y in &ys {
-            for &w in &ws {
-                points.push(Pt { dpdx: v3(w, 0.0, 0.0), dpdy: v3(0.0, w, 0.0), ..at(x, y, 0.0) });
+    let points = |xs: &[f64]| {
+        let mut out = Vec::new();
+        for &x in xs {
+            for &y in &ys {
+                for &w in &ws {
+                    out.push(Pt { dpdx: v3(w, 0.0, 0.0), dpdy: v3(0.0, w, 0.0), ..at(x, y, 0.0) });
+                }
             }
         }
-    }
+        out
+    };
+    let box_avg: Want = |p, v| {
+        let w = p.dpdx.x;
+        let want = 0.5 - 0.5 * square_box(p.p.x, w) * square_box(p.p.y, w);
+        close(v, &[want], 1e-9)
+    };
+    let checker = || Shader::Exprs(&["checker(P.xy)"]);
+    let from = "analysis: rounding of P / width + 1e-6 (kernel bound for equal inputs)";
     Entry {
         case: 8,
         what: "filtered checker at x = 1, 1e3, 1e4, width 1e-4 .. 0.1",
         probes: vec![
             probe(
-                "checker(P.xy), box width |dPdx| + |dPdy|",
-                Shader::Exprs(&["checker(P.xy)"]),
-                points,
+                "checker(P.xy), width 0, 1e-4 .. 0.1, P exact in f32",
+                checker(),
+                points(&exact),
                 (0.0, 1.0),
-                |p| {
-                    let w = p.dpdx.x;
-                    let (x, y) = (p.p.x, p.p.y);
-                    if w == 0.0 {
-                        // Unfiltered: exact, unless rounding moves a coordinate
-                        // across an edge (1e4 - 2e-5 rounds to 1e4).
-                        let flips = x.floor() != r32(x).floor() || y.floor() != r32(y).floor();
-                        return if flips { 1.0 } else { 0.0 };
-                    }
-                    // The box average moves by at most 1/w per unit of a
-                    // coordinate and by |dw|/w with the width; kernels state
-                    // 1e-6 for identical inputs.
-                    ((d32(x) + d32(y)) / w + 2.0 * d32(w) / w).min(1.0) + 1e-6
-                },
-                "analysis: rounding of P / width + 1e-6 (kernel bound for equal inputs)",
+                checker_err,
+                from,
             )
-            .want(|p, v| {
-                let w = p.dpdx.x;
-                let want = 0.5 - 0.5 * square_box(p.p.x, w) * square_box(p.p.y, w);
-                close(v, &[want], 1e-9)
-            }),
+            .want(box_avg),
+            probe(
+                "checker(P.xy), width 0, 1e-4 .. 0.1, P rounded by f32",
+                checker(),
+                points(&rounded),
+                (0.0, 1.0),
+                checker_err,
+                from,
+            )
+            .want(box_avg),
         ],
     }
+}
+
+/// The box average moves by at most 1/w per unit of a coordinate and by
+/// |dw|/w with the width; the kernel states 1e-6 for identical inputs.
+/// Unfiltered (w = 0) it is exact, unless rounding moves a coordinate
+/// across an edge (1e4 - 2e-5 rounds to 1e4).
+fn checker_err(p: &Pt) -> f64 {
+    let w = p.dpdx.x;
+    let (x, y) = (p.p.x, p.p.y);
+    if w == 0.0 {
+        let flips = x.floor() != r32(x).floor() || y.floor() != r32(y).floor();
+        return if flips { 1.0 } else { 0.0 };
+    }
+    ((d32(x) + d32(y)) / w + 2.0 * d32(w) / w).min(1.0) + 1e-6
 }
 
 /// Phong with q = time, kd = 0, ks = 1 and one unit light at the origin:
@@ -743,7 +780,8 @@ fn case9() -> Entry {
             points.push(Pt { p: v3(-t.sin(), 0.0, -t.cos()), ..base });
         }
     }
-    let pow_points = grid(&qs, &[1.0 + EPS, 1.0, 1.0 - EPS / 2.0, 0.999, 0.5, 0.0, -0.0], |q, x| Pt { time: q, ..at(x, 0.0, 0.0) });
+    let pow_points =
+        grid(&qs, &[1.0 + EPS, 1.0, 1.0 - EPS / 2.0, 0.999, 0.5, 0.0, -0.0], |q, x| Pt { time: q, ..at(x, 0.0, 0.0) });
     Entry {
         case: 9,
         what: "Phong q = 1, 1e4, 1e6, 1e7 at cos = 1 + 2^-23, 0, -0",
@@ -769,10 +807,11 @@ fn case9() -> Entry {
                         return 0.0;
                     }
                     let v = x.powf(p.time);
-                    // d(x^q) = q x^(q-1) dx; f32 powf is good to an ulp or two.
-                    v * (p.time * d32(x) / x + 2.0 * EPS)
+                    // The rounding of x moves x^q by x^q |(x32 / x)^q - 1|
+                    // (about q x^q dx / x); f32 powf is good to an ulp or two.
+                    v * ((p.time * (r32(x) / x).ln()).exp() - 1.0).abs() + 2.0 * EPS * v
                 },
-                "analysis: q x^q rounding(x) / x + 2 ulp",
+                "analysis: x^q |(f32(x) / x)^q - 1| + 2 ulp",
             ),
         ],
     }
@@ -925,10 +964,37 @@ fn case12() -> Entry {
         case: 12,
         what: "orthonormal basis for n = (0,0,+-1), (0,0,-1+2^-23), (1,0,0)",
         probes: vec![
-            probe("tangent_space(x, y, z axes): the frame's T, B, N", Shader::Exprs(FRAME), points, (-1.0, 1.0), frame_err, "analysis: 8 eps (kernel) + N rounding")
-                .want(frame_want),
+            probe(
+                "tangent_space(x, y, z axes): the frame's T, B, N",
+                Shader::Exprs(FRAME),
+                points,
+                (-1.0, 1.0),
+                frame_err,
+                "analysis: 8 eps (kernel) + N rounding",
+            )
+            .want(frame_want),
         ],
     }
+}
+
+/// `bump(noise(4 P), 1)` with the frame from N (dPdu x dPdv degenerate):
+/// the slope along u is (noise(4 (P + h dPdu)) - noise(4 P)) / h with
+/// h = 1e-4 (no uv footprint). Each noise value moves by L * 4 * (rounding
+/// of its input) + NOISE_ARITH, the difference is divided by h, and the
+/// normal normalize(N - s_u T - s_v B) moves by at most the change of the
+/// slopes (plus the frame's own error).
+fn bump_err(p: &Pt) -> f64 {
+    let h = 1e-4;
+    let slope = |d: V3<f64>| {
+        let a = arr(p.p);
+        let shifted: f64 =
+            (0..3).map(|k| d32(a[k]) + ulp32(a[k] + h * arr(d)[k]) / 2.0 + ulp32(h * arr(d)[k]) / 2.0).sum();
+        let base: f64 = a.iter().map(|x| d32(*x)).sum();
+        let df = NOISE_L * 4.0 * base + NOISE_ARITH;
+        let dg = NOISE_L * 4.0 * shifted + NOISE_ARITH;
+        (df + dg + EPS) / h + 4.0 * NOISE_L * d.length() * d32(h) / h
+    };
+    (slope(p.dpdu) + slope(p.dpdv) + frame_err(p)).min(2.0)
 }
 
 fn case13() -> Entry {
@@ -949,7 +1015,15 @@ fn case13() -> Entry {
         Pt { t: n + perp * 5e-4, b: v3(0.0, 1.0, 0.0), ..flat },
         Pt { t: n + perp * 2e-3, b: v3(0.0, 1.0, 0.0), ..flat },
         // Zero-area triangle: no normal (falls back to (0, 0, 1)).
-        Pt { n: zero(), ng: zero(), t: v3(1.0, 0.0, 0.0), b: v3(0.0, 1.0, 0.0), dpdu: v3(1.0, 0.0, 0.0), dpdv: v3(2.0, 0.0, 0.0), ..flat },
+        Pt {
+            n: zero(),
+            ng: zero(),
+            t: v3(1.0, 0.0, 0.0),
+            b: v3(0.0, 1.0, 0.0),
+            dpdu: v3(1.0, 0.0, 0.0),
+            dpdv: v3(2.0, 0.0, 0.0),
+            ..flat
+        },
         Pt { n: zero(), ng: zero(), t: zero(), b: zero(), dpdu: zero(), dpdv: zero(), ..flat },
         Pt { n: v3(1e-40, 0.0, 0.0), ng: zero(), t: v3(0.0, 1.0, 0.0), ..flat },
     ];
@@ -957,8 +1031,15 @@ fn case13() -> Entry {
         case: 13,
         what: "degenerate tangent frames (zero-area UV triangle, zero-area triangle)",
         probes: vec![
-            probe("tangent_space(axes): the frame's T, B, N", Shader::Exprs(FRAME), points.clone(), (-1.0, 1.0), frame_err, "analysis: as case 12, / sin(T, N) for Gram-Schmidt")
-                .want(frame_want),
+            probe(
+                "tangent_space(axes): the frame's T, B, N",
+                Shader::Exprs(FRAME),
+                points.clone(),
+                (-1.0, 1.0),
+                frame_err,
+                "analysis: as case 12, / sin(T, N) for Gram-Schmidt",
+            )
+            .want(frame_want),
             probe(
                 "tangent_space(normalize(vec3(0.5, -0.25, 1)))",
                 Shader::Exprs(&["tangent_space(normalize(vec3(0.5, -0.25, 1.0)))"]),
@@ -971,20 +1052,36 @@ fn case13() -> Entry {
                 let l = v3(v[0], v[1], v[2]).length();
                 if (l - 1.0).abs() <= 1e-12 { Ok(()) } else { Err(format!("|n| = {l}")) }
             }),
+            // No tangents: the height has no slope along u or v, and the
+            // normal is N exactly.
             probe(
-                "bump(noise(P * 4), 1) with degenerate dPdu, dPdv",
+                "bump(noise(P * 4), 1), dPdu = dPdv = 0",
                 Shader::Exprs(&["bump(noise(P * 4.0), 1.0)"]),
-                points.into_iter().filter(|p| !(p.dpdu.cross(p.dpdv).max_abs_component() > TINY)).collect(),
+                points.iter().copied().filter(|p| p.dpdu == zero() && p.dpdv == zero()).collect(),
                 (-1.0, 1.0),
                 |p| 2.0 * frame_err(p) + 4.0 * EPS,
                 "analysis: as the frame",
             )
-            .want(|p, v| close(v, &arr(unit_or(p.n, v3(0.0, 0.0, 1.0))), 1e-12).or_else(|_| {
-                // With dPdu parallel to dPdv the height still has a slope
-                // along u: only unit length is promised.
+            .want(|p, v| close(v, &arr(unit_or(p.n, v3(0.0, 0.0, 1.0))), 1e-12)),
+            // dPdu parallel to dPdv (a zero-area triangle): the frame comes
+            // from N, but the height still has a slope along u, a forward
+            // difference over h = 1e-4.
+            probe(
+                "bump(noise(P * 4), 1), dPdu parallel to dPdv",
+                Shader::Exprs(&["bump(noise(P * 4.0), 1.0)"]),
+                vec![
+                    Pt { dpdu: v3(1.0, 0.0, 0.0), dpdv: v3(2.0, 0.0, 0.0), ..flat },
+                    Pt { n: zero(), ng: zero(), dpdu: v3(1.0, 0.0, 0.0), dpdv: v3(2.0, 0.0, 0.0), ..flat },
+                    Pt { dpdu: v3(0.0, 1.0, 0.0), dpdv: v3(0.0, -1.0, 0.0), ..flat },
+                ],
+                (-1.0, 1.0),
+                bump_err,
+                "analysis: noise error / h (h = 1e-4) per slope",
+            )
+            .want(|_, v| {
                 let l = v3(v[0], v[1], v[2]).length();
                 if (l - 1.0).abs() <= 1e-12 { Ok(()) } else { Err(format!("|n| = {l}")) }
-            })),
+            }),
         ],
     }
 }
@@ -1031,15 +1128,21 @@ fn case14() -> Entry {
                 pts.iter().map(|p| at(p[0], p[1], p[2])).collect(),
                 (-PROJECT_LIMIT, PROJECT_LIMIT),
                 |p| {
-                    let [u, v, _] = projection(p.p);
                     let w = -p.p.z;
                     if !(w > W_EPS) {
                         return 0.0;
                     }
                     // Relative: the matrix (tan, 1/tan) and the division
-                    // carry 16 eps; the rounding of P moves x / w.
+                    // carry 16 eps; the rounding of P moves x / w. Where the
+                    // unclamped value is past +-2^20 by more than that, both
+                    // precisions return exactly +-2^20.
                     let k = 2.0 * w * (PROJ_FOV / 2.0).tan();
-                    16.0 * EPS * (u.abs() + v.abs() + 1.0) + (d32(p.p.x) + d32(p.p.y)) / k + d32(p.p.z) * (u.abs() + v.abs()) / w
+                    let comp = |x: f64| {
+                        let u = 0.5 + x / k;
+                        let b = 16.0 * EPS * (u.abs() + 1.0) + d32(x) / k + d32(p.p.z) * u.abs() / w;
+                        if u.abs() - b > PROJECT_LIMIT { 0.0 } else { b }
+                    };
+                    comp(p.p.x).max(comp(p.p.y))
                 },
                 "analysis: 16 eps * |(u, v)| + rounding of P / w",
             )
@@ -1048,7 +1151,10 @@ fn case14() -> Entry {
             probe(
                 "project(P, \"p\") at the projector's centre and on its axis",
                 Shader::Exprs(&["project(P, \"p\")"]),
-                vec![at(centre.x, centre.y, centre.z), at(centre.x + 0.5 * f.x, centre.y + 0.5 * f.y, centre.z + 0.5 * f.z)],
+                vec![
+                    at(centre.x, centre.y, centre.z),
+                    at(centre.x + 0.5 * f.x, centre.y + 0.5 * f.y, centre.z + 0.5 * f.z),
+                ],
                 (-PROJECT_LIMIT, PROJECT_LIMIT),
                 |p| {
                     if p.p == v3(0.3, 1.7, -2.9) {
@@ -1075,8 +1181,10 @@ fn case15() -> Entry {
     let points = grid(&ns, &texels, |n, p| Pt { n, ng: n, t: v3(0.8, 0.0, -0.6), p, po: p, ..Pt::default() });
     let uvs = [[0.125, 0.375], [0.3, 0.7], [0.123, 0.456], [1e6 + 0.3, -0.2]];
     let n = v3(0.6, 0.0, 0.8);
-    let tex_points: Vec<Pt> =
-        uvs.iter().map(|uv| Pt { n, ng: n, t: v3(0.8, 0.0, -0.6), uv: V2::new(uv[0], uv[1]), ..Pt::default() }).collect();
+    let tex_points: Vec<Pt> = uvs
+        .iter()
+        .map(|uv| Pt { n, ng: n, t: v3(0.8, 0.0, -0.6), uv: V2::new(uv[0], uv[1]), ..Pt::default() })
+        .collect();
     let same_n = |p: &Pt, v: &[f64]| {
         let n = arr(unit_or(p.n, v3(0.0, 0.0, 1.0)));
         let want: Vec<f64> = (0..v.len() / 3).flat_map(|_| n).collect();
@@ -1177,12 +1285,12 @@ fn fixtures() -> Fixtures {
     .expect("write tex4.png");
     // 1024 x 1024, smooth (period 256 in both axes, so smooth across the
     // wrap): neighbouring texels differ by at most BIG_STEP once decoded.
-    let wave = |i: u32, a: f64, phase: f64| {
-        (128.0 + a * (TAU * i as f64 / 256.0 + phase).sin()).round() as u8
-    };
-    image::RgbImage::from_fn(BIG, BIG, |i, j| image::Rgb([wave(i, 100.0, 0.0), wave(j, 100.0, 1.0), wave(i + j, 50.0, 2.0)]))
-        .save(dir.join("tex1024.png"))
-        .expect("write tex1024.png");
+    let wave = |i: u32, a: f64, phase: f64| (128.0 + a * (TAU * i as f64 / 256.0 + phase).sin()).round() as u8;
+    image::RgbImage::from_fn(BIG, BIG, |i, j| {
+        image::Rgb([wave(i, 100.0, 0.0), wave(j, 100.0, 1.0), wave(i + j, 50.0, 2.0)])
+    })
+    .save(dir.join("tex1024.png"))
+    .expect("write tex1024.png");
     let big = Texture::load(dir.join("tex1024.png"), ColorSpace::Srgb).expect("read tex1024.png");
     let lvl = big.level(0);
     let mut step: f64 = 0.0;
@@ -1199,7 +1307,9 @@ fn fixtures() -> Fixtures {
     assert!(step <= BIG_STEP, "texel step {step} above {BIG_STEP}");
     // A normal map of 0.5 grey in floats (Radiance HDR stores 0.5 exactly):
     // every texel decodes to 2 * 0.5 - 1 = 0.
-    image::Rgb32FImage::from_pixel(4, 4, image::Rgb([0.5, 0.5, 0.5])).save(dir.join("half.hdr")).expect("write half.hdr");
+    image::Rgb32FImage::from_pixel(4, 4, image::Rgb([0.5, 0.5, 0.5]))
+        .save(dir.join("half.hdr"))
+        .expect("write half.hdr");
     Fixtures { dir }
 }
 
@@ -1248,6 +1358,7 @@ fn cast<R: Real>(p: &Pt) -> ShadingPoint<R> {
         duvdy: w(p.duvdy),
         dpdu: v(p.dpdu),
         dpdv: v(p.dpdv),
+        visible: p.visible,
     }
 }
 
@@ -1308,6 +1419,8 @@ struct Row {
     max_diff: f64,
     /// The bound at the point of the largest difference.
     bound_there: f64,
+    /// The smallest and largest bound over the points.
+    bounds: (f64, f64),
     /// The largest difference / bound over all points (0/0 = 0).
     worst_ratio: f64,
     from: &'static str,
@@ -1327,13 +1440,23 @@ fn check(entry: &Entry, dir: &Path, cache: &mut TextureCache, failures: &mut Vec
             points: probe.points.len(),
             max_diff: 0.0,
             bound_there: (probe.bound)(&probe.points[0]),
+            bounds: (f64::INFINITY, 0.0),
             worst_ratio: 0.0,
             from: probe.from,
         };
         let (lo, hi) = probe.range;
         for (k, pt) in probe.points.iter().enumerate() {
             let bound = (probe.bound)(pt);
-            let mut fail = |what: String| failures.push(format!("case {} ({}): {what}\n    at {}", entry.case, probe.what, describe(pt)));
+            row.bounds = (row.bounds.0.min(bound), row.bounds.1.max(bound));
+            let mut fail = |what: String| {
+                failures.push(format!(
+                    "case {} ({}; {}): {what}\n    at {}",
+                    entry.case,
+                    entry.what,
+                    probe.what,
+                    describe(pt)
+                ))
+            };
             if !(bound >= 0.0) {
                 fail(format!("bad bound {bound}"));
             }
@@ -1349,7 +1472,9 @@ fn check(entry: &Entry, dir: &Path, cache: &mut TextureCache, failures: &mut Vec
                 }
                 let d = (a - b).abs();
                 if d > bound {
-                    fail(format!("component {c}: |f32 - f64| = {d:e} above the bound {bound:e} (f64 {a:e}, f32 {b:e})"));
+                    fail(format!(
+                        "component {c}: |f32 - f64| = {d:e} above the bound {bound:e} (f64 {a:e}, f32 {b:e})"
+                    ));
                 }
                 if d > row.max_diff {
                     row.max_diff = d;
@@ -1380,13 +1505,69 @@ fn extreme_cases_in_f32_and_f64() {
     for entry in &all {
         rows.extend(check(entry, &fx.dir, &mut cache, &mut failures));
     }
-    eprintln!("| case | sub-case | points | max abs(f32 - f64) | bound there | worst diff / bound | bound from |");
-    eprintln!("|---|---|---|---|---|---|---|");
+    // A Markdown table (docs/accuracy.md); `|` inside a cell is escaped.
+    let md = |s: &str| s.replace('|', "\\|");
+    eprintln!(
+        "| case | sub-case | points | max \\|f32 - f64\\| | bound there | bounds over the points | worst diff / bound | bound from |"
+    );
+    eprintln!("|---|---|---|---|---|---|---|---|");
     for r in &rows {
         eprintln!(
-            "| {} | {} | {} | {:.3e} | {:.3e} | {:.3} | {} |",
-            r.case, r.what, r.points, r.max_diff, r.bound_there, r.worst_ratio, r.from
+            "| {} | {} | {} | {:.2e} | {:.2e} | {:.1e} .. {:.1e} | {:.3} | {} |",
+            r.case,
+            md(&r.what),
+            r.points,
+            r.max_diff,
+            r.bound_there,
+            r.bounds.0,
+            r.bounds.1,
+            r.worst_ratio,
+            md(r.from)
         );
     }
     assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+}
+
+/// The ends of the float range, where the two precisions part: what each
+/// gives, pinned. f32 saturates at f32::MAX (as the WGSL library does),
+/// but the f64 reference saturates at f64::MAX, so past 3.4e38 it is no
+/// reference for f32 at all (docs/accuracy.md, findings). If the f64
+/// reference is made to saturate at the f32 range, the f64 column changes.
+#[test]
+fn extreme_range_limits_in_f32_and_f64() {
+    let tiny_ln = TINY.ln();
+    // (expression, P, f64 value, f32 value)
+    let cases: &[(&'static str, [f64; 3], f64, f64)] = &[
+        // Documented: x <= 0 gives the logarithm of the smallest normal
+        // float, -87.34 and -126; subnormal x counts as that too (the WGSL
+        // library clamps at 2^-126; f32 cannot tell them apart).
+        ("log(P.x)", [0.0, 0.0, 0.0], tiny_ln, tiny_ln),
+        ("log(P.x)", [1e-40, 0.0, 0.0], tiny_ln, tiny_ln),
+        ("log2(P.x)", [-1.0, 0.0, 0.0], -126.0, -126.0),
+        ("log2(P.x)", [1e-40, 0.0, 0.0], -126.0, -126.0),
+        // Documented: pow saturates at the largest finite float.
+        ("pow(P.x, 200.0)", [2.0, 0.0, 0.0], 2f64.powi(200), f32::MAX as f64),
+        ("pow(P.x, -1.0)", [0.0, 0.0, 0.0], f64::MAX, f32::MAX as f64),
+        // The WGSL library gives 2^126 here (it clamps x to 2^-126).
+        ("pow(P.x, -1.0)", [1e-40, 0.0, 0.0], 1e40, f32::MAX as f64),
+        ("inversesqrt(P.x)", [0.0, 0.0, 0.0], f64::MAX, f32::MAX as f64),
+        ("1.0 / P.x", [1e-40, 0.0, 0.0], 1e40, f32::MAX as f64),
+        ("length(P)", [3e38, 3e38, 3e38], 3e38 * 3f64.sqrt(), f32::MAX as f64),
+    ];
+    let mut cache = TextureCache::new();
+    let mut failures = Vec::new();
+    eprintln!("| expression | P | f64 | f32 |");
+    eprintln!("|---|---|---|---|");
+    for &(expr, p, want64, want32) in cases {
+        let exprs: &'static [&'static str] = Box::leak(Box::new([expr]));
+        let pr = probe(expr, Shader::Exprs(exprs), vec![at(p[0], p[1], p[2])], (0.0, 0.0), |_| 0.0, "");
+        let surfaces = compile(&pr.shader, Path::new("."));
+        let (a, b) = (run::<f64>(&pr, &surfaces, &mut cache)[0][0], run::<f32>(&pr, &surfaces, &mut cache)[0][0]);
+        eprintln!("| `{expr}` | {p:?} | {a:e} | {b:e} |");
+        let near = |x: f64, w: f64| x.is_finite() && (x - w).abs() <= 1e-6 * w.abs();
+        if !near(a, want64) || !near(b, want32) {
+            failures.push(format!("{expr} at {p:?}: f64 {a:e} (want {want64:e}), f32 {b:e} (want {want32:e})"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

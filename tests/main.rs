@@ -7,6 +7,9 @@
 //! - `fuzz`: random bytes, token streams and mutated examples never panic.
 //! - `deep`: very deep input is checked or rejected without a stack overflow.
 //! - `cli`: exit codes and output formats of the `shadec` binary.
+//! - `wgsl`: the WGSL back end and `shadec compile`: snapshots of every
+//!   example's WGSL, re-parsing and validation, determinism, every target,
+//!   a corpus calling every built-in overload.
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
@@ -18,8 +21,10 @@ mod common;
 mod bad;
 mod cli;
 mod deep;
+mod docs;
 mod eval;
 mod examples;
 mod extreme;
 mod fuzz;
 mod render;
+mod wgsl;

@@ -98,7 +98,8 @@ fn every_gallery_scene_loads_and_renders_small() {
     assert!(!scenes.is_empty());
     for path in scenes {
         let text = std::fs::read_to_string(&path).expect("scene");
-        let scene = load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)));
+        let scene =
+            load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)));
         let opts = RenderOptions { size: Some((24, 24)), ..RenderOptions::default() };
         let image = render(&scene, &opts, &|_| {});
         assert!(image.pixels.iter().all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)), "{}", path.display());

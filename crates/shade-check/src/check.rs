@@ -101,7 +101,16 @@ pub(crate) struct Checker<'m> {
 
 impl<'m> Checker<'m> {
     pub fn new(modules: &'m [Module], scopes: Vec<HashMap<String, Vec<ItemRef>>>) -> Self {
-        Checker { modules, scopes, diagnostics: Vec::new(), b: Builder::new(), frames: Vec::new(), call_stack: Vec::new(), root_item: None, infer_return: None }
+        Checker {
+            modules,
+            scopes,
+            diagnostics: Vec::new(),
+            b: Builder::new(),
+            frames: Vec::new(),
+            call_stack: Vec::new(),
+            root_item: None,
+            infer_return: None,
+        }
     }
 
     pub fn function(&self, item: ItemRef) -> Option<&'m Function> {
@@ -170,7 +179,8 @@ impl<'m> Checker<'m> {
         let ty = self.b.ty(a);
         // select(c, true, false) is c itself.
         if ty == Type::Bool {
-            if let (Some(Constant::Bool(true)), Some(Constant::Bool(false))) = (self.b.constant(a), self.b.constant(b)) {
+            if let (Some(Constant::Bool(true)), Some(Constant::Bool(false))) = (self.b.constant(a), self.b.constant(b))
+            {
                 return cond;
             }
         }
@@ -186,8 +196,11 @@ impl<'m> Checker<'m> {
         match conversion_cost(from, to) {
             Some(_) => Some(self.convert(v, to, span)),
             None => {
-                let mut d = Diagnostic::error(codes::MISMATCHED_TYPES, format!("mismatched types: expected `{to}`, found `{from}`"))
-                    .with_primary(span, format!("expected `{to}` {what}"));
+                let mut d = Diagnostic::error(
+                    codes::MISMATCHED_TYPES,
+                    format!("mismatched types: expected `{to}`, found `{from}`"),
+                )
+                .with_primary(span, format!("expected `{to}` {what}"));
                 if let Some(h) = conversion_help(from, to) {
                     d = d.with_help(h);
                 }
@@ -203,11 +216,7 @@ impl<'m> Checker<'m> {
         if from == to {
             return v;
         }
-        let v = if from == Type::Int || from == Type::Bool {
-            self.add(Node::Convert(v), Type::Float, span)
-        } else {
-            v
-        };
+        let v = if from == Type::Int || from == Type::Bool { self.add(Node::Convert(v), Type::Float, span) } else { v };
         if to == Type::Float || self.b.ty(v) == to {
             return v;
         }
@@ -232,32 +241,31 @@ impl<'m> Checker<'m> {
             f.ret.map(|t| type_of(t.name)).unwrap_or(Type::Material)
         };
         let done = self.bool_const(false, f.span);
-        let mut frame = Frame {
-            module: item.0,
-            vars: Vec::new(),
-            scopes: vec![Vec::new()],
-            done,
-            ret: None,
-            ret_ty,
-            report,
-        };
+        let mut frame =
+            Frame { module: item.0, vars: Vec::new(), scopes: vec![Vec::new()], done, ret: None, ret_ty, report };
         for (k, p) in f.params.iter().enumerate() {
             if !report {
                 break;
             }
             if let Some(first) = f.params[..k].iter().find(|q| q.name.name == p.name.name) {
                 self.diagnostics.push(
-                    Diagnostic::error(codes::DUPLICATE_VARIABLE, format!("parameter `{}` is declared twice", p.name.name))
-                        .with_primary(p.name.span, "declared again here")
-                        .with_secondary(first.name.span, "first declared here")
-                        .with_help("rename one of them"),
+                    Diagnostic::error(
+                        codes::DUPLICATE_VARIABLE,
+                        format!("parameter `{}` is declared twice", p.name.name),
+                    )
+                    .with_primary(p.name.span, "declared again here")
+                    .with_secondary(first.name.span, "first declared here")
+                    .with_help("rename one of them"),
                 );
             }
             if Global::from_name(&p.name.name).is_some() || p.name.name == "PI" {
                 self.diagnostics.push(
-                    Diagnostic::error(codes::REDECLARED_GLOBAL, format!("`{}` is a global and cannot be a parameter", p.name.name))
-                        .with_primary(p.name.span, "this name is taken by the shading point's globals")
-                        .with_help("choose another name"),
+                    Diagnostic::error(
+                        codes::REDECLARED_GLOBAL,
+                        format!("`{}` is a global and cannot be a parameter", p.name.name),
+                    )
+                    .with_primary(p.name.span, "this name is taken by the shading point's globals")
+                    .with_help("choose another name"),
                 );
             }
         }
@@ -275,7 +283,9 @@ impl<'m> Checker<'m> {
         }
         self.frames.push(frame);
         let flow = self.block(&f.body);
-        if flow == Flow::Continues && self.frames.last().is_some_and(|fr| fr.ret.is_some() || fr.vars.iter().all(|v| !v.poisoned)) {
+        if flow == Flow::Continues
+            && self.frames.last().is_some_and(|fr| fr.ret.is_some() || fr.vars.iter().all(|v| !v.poisoned))
+        {
             let end = Span { start: f.body.span.end.saturating_sub(1), ..f.body.span };
             let any_return = self.frames.last().is_some_and(|fr| fr.ret.is_some());
             let msg = if any_return {
@@ -385,9 +395,12 @@ impl<'m> Checker<'m> {
     fn decl(&mut self, ty: ast::TypeRef, name: &ast::Ident, init: Option<ExprId>) {
         let var_ty = type_of(ty.name);
         if Global::from_name(&name.name).is_some() || name.name == "PI" {
-            let d = Diagnostic::error(codes::REDECLARED_GLOBAL, format!("`{}` is a global and cannot be declared", name.name))
-                .with_primary(name.span, "this name is taken by the shading point's globals")
-                .with_help("choose another name");
+            let d = Diagnostic::error(
+                codes::REDECLARED_GLOBAL,
+                format!("`{}` is a global and cannot be declared", name.name),
+            )
+            .with_primary(name.span, "this name is taken by the shading point's globals")
+            .with_help("choose another name");
             self.emit(d);
         }
         let scope_dup = {
@@ -397,10 +410,13 @@ impl<'m> Checker<'m> {
             })
         };
         if let Some(first) = scope_dup {
-            let d = Diagnostic::error(codes::DUPLICATE_VARIABLE, format!("`{}` is declared twice in the same block", name.name))
-                .with_primary(name.span, "declared again here")
-                .with_secondary(first, "first declared here")
-                .with_help("assign to the existing variable instead, or choose another name");
+            let d = Diagnostic::error(
+                codes::DUPLICATE_VARIABLE,
+                format!("`{}` is declared twice in the same block", name.name),
+            )
+            .with_primary(name.span, "declared again here")
+            .with_secondary(first, "first declared here")
+            .with_help("assign to the existing variable instead, or choose another name");
             self.emit(d);
         }
         let mut poisoned = false;
@@ -409,14 +425,24 @@ impl<'m> Checker<'m> {
             Some(e) => {
                 let span = self.ast().expr(e).span;
                 let v = if var_ty == Type::Texture { self.texture_value(e) } else { self.expr(e) };
-                let v = v.and_then(|v| self.coerce(v, var_ty, span, &format!("because `{}` is declared `{var_ty}`", name.name)));
+                let v = v.and_then(|v| {
+                    self.coerce(v, var_ty, span, &format!("because `{}` is declared `{var_ty}`", name.name))
+                });
                 poisoned = v.is_none();
                 v
             }
         };
         let frame = self.frame();
         let idx = frame.vars.len();
-        frame.vars.push(Var { name: name.name.clone(), ty: var_ty, span: name.span, value, used: false, is_param: false, poisoned });
+        frame.vars.push(Var {
+            name: name.name.clone(),
+            ty: var_ty,
+            span: name.span,
+            value,
+            used: false,
+            is_param: false,
+            poisoned,
+        });
         if let Some(scope) = frame.scopes.last_mut() {
             scope.push((name.name.clone(), idx));
         }
@@ -438,9 +464,12 @@ impl<'m> Checker<'m> {
             let rhs = self.expr(value);
             let _ = rhs;
             if Global::from_name(&name.name).is_some() || name.name == "PI" {
-                let d = Diagnostic::error(codes::ASSIGN_TO_READ_ONLY, format!("cannot assign to the global `{}`", name.name))
-                    .with_primary(name.span, "globals are read-only")
-                    .with_help(format!("copy it first: `vec3 p = {};`", name.name));
+                let d = Diagnostic::error(
+                    codes::ASSIGN_TO_READ_ONLY,
+                    format!("cannot assign to the global `{}`", name.name),
+                )
+                .with_primary(name.span, "globals are read-only")
+                .with_help(format!("copy it first: `vec3 p = {};`", name.name));
                 self.emit(d);
             } else {
                 self.unknown_name(name);
@@ -471,7 +500,8 @@ impl<'m> Checker<'m> {
                         }
                     }
                 };
-                combined.and_then(|v| self.coerce(v, var_ty, rhs_span, &format!("because `{}` is `{var_ty}`", name.name)))
+                combined
+                    .and_then(|v| self.coerce(v, var_ty, rhs_span, &format!("because `{}` is `{var_ty}`", name.name)))
             }
             Some(field) => {
                 if let Some(frame) = self.frames.last_mut() {
@@ -499,7 +529,15 @@ impl<'m> Checker<'m> {
         self.emit(d);
     }
 
-    fn assign_swizzle(&mut self, cur: NodeId, field: &ast::Ident, op: AssignOp, rhs: NodeId, span: Span, rhs_span: Span) -> V {
+    fn assign_swizzle(
+        &mut self,
+        cur: NodeId,
+        field: &ast::Ident,
+        op: AssignOp,
+        rhs: NodeId,
+        span: Span,
+        rhs_span: Span,
+    ) -> V {
         let base_ty = self.b.ty(cur);
         let swz = self.parse_swizzle(base_ty, field)?;
         let idx = swz.indices().to_vec();
@@ -524,7 +562,9 @@ impl<'m> Checker<'m> {
         for k in 0..base_ty.width() {
             let src = match idx.iter().position(|&i| i as usize == k) {
                 Some(_) if part_ty == Type::Float => new_part,
-                Some(j) => self.add(Node::Swizzle(new_part, Swizzle { len: 1, idx: [j as u8, 0, 0, 0] }), Type::Float, span),
+                Some(j) => {
+                    self.add(Node::Swizzle(new_part, Swizzle { len: 1, idx: [j as u8, 0, 0, 0] }), Type::Float, span)
+                }
                 None => self.add(Node::Swizzle(cur, Swizzle { len: 1, idx: [k as u8, 0, 0, 0] }), Type::Float, span),
             };
             comps.push(src);
@@ -701,9 +741,10 @@ impl<'m> Checker<'m> {
             ExprKind::Int(text) => match text.parse::<i32>() {
                 Ok(i) => Some(self.constant(Constant::Int(i), span)),
                 Err(_) => {
-                    let d = Diagnostic::error(codes::INT_OUT_OF_RANGE, format!("integer literal `{text}` is out of range"))
-                        .with_primary(span, "ints are 32-bit: at most 2147483647")
-                        .with_help(format!("write a float instead: `{text}.0`"));
+                    let d =
+                        Diagnostic::error(codes::INT_OUT_OF_RANGE, format!("integer literal `{text}` is out of range"))
+                            .with_primary(span, "ints are 32-bit: at most 2147483647")
+                            .with_help(format!("write a float instead: `{text}.0`"));
                     self.emit(d);
                     None
                 }
@@ -713,9 +754,12 @@ impl<'m> Checker<'m> {
                 match value {
                     Some(v) => Some(self.constant(Constant::Float(v), span)),
                     None => {
-                        let d = Diagnostic::error(codes::FLOAT_OUT_OF_RANGE, format!("float literal `{text}` is out of range"))
-                            .with_primary(span, "larger than the largest f32 (3.4028235e38)")
-                            .with_note("shaders compute in f32 on the GPU; this would be infinite there");
+                        let d = Diagnostic::error(
+                            codes::FLOAT_OUT_OF_RANGE,
+                            format!("float literal `{text}` is out of range"),
+                        )
+                        .with_primary(span, "larger than the largest f32 (3.4028235e38)")
+                        .with_note("shaders compute in f32 on the GPU; this would be infinite there");
                         self.emit(d);
                         None
                     }
@@ -775,9 +819,10 @@ impl<'m> Checker<'m> {
         };
         if value.is_none() && !poisoned {
             let decl = self.frames.last().map(|f| f.vars[idx].span);
-            let mut d = Diagnostic::error(codes::USE_BEFORE_ASSIGN, format!("`{}` is used before it is assigned", name.name))
-                .with_primary(name.span, "may be unassigned here")
-                .with_help("give it a value where it is declared, or on every path before this use");
+            let mut d =
+                Diagnostic::error(codes::USE_BEFORE_ASSIGN, format!("`{}` is used before it is assigned", name.name))
+                    .with_primary(name.span, "may be unassigned here")
+                    .with_help("give it a value where it is declared, or on every path before this use");
             if let Some(decl) = decl {
                 d = d.with_secondary(decl, "declared here without a value");
             }
@@ -830,7 +875,9 @@ impl<'m> Checker<'m> {
         let ty = self.b.ty(v);
         match op {
             ast::UnOp::Plus if ty.is_float_like() || ty == Type::Int => Some(v),
-            ast::UnOp::Neg if ty.is_float_like() || ty == Type::Int => Some(self.add(Node::Unary(UnaryOp::Neg, v), ty, span)),
+            ast::UnOp::Neg if ty.is_float_like() || ty == Type::Int => {
+                Some(self.add(Node::Unary(UnaryOp::Neg, v), ty, span))
+            }
             ast::UnOp::Not if ty == Type::Bool => Some(self.add(Node::Unary(UnaryOp::Not, v), Type::Bool, span)),
             _ => {
                 let sym = match op {
@@ -931,9 +978,12 @@ impl<'m> Checker<'m> {
         } else if conversion_cost(tb, ta).is_some() {
             ta
         } else {
-            let mut d = Diagnostic::error(codes::INCOMPATIBLE_BRANCHES, format!("`?:` branches have different types: `{ta}` and `{tb}`"))
-                .with_primary(sa, format!("`{ta}`"))
-                .with_secondary(sb, format!("`{tb}`"));
+            let mut d = Diagnostic::error(
+                codes::INCOMPATIBLE_BRANCHES,
+                format!("`?:` branches have different types: `{ta}` and `{tb}`"),
+            )
+            .with_primary(sa, format!("`{ta}`"))
+            .with_secondary(sb, format!("`{tb}`"));
             if let Some(h) = conversion_help(tb, ta) {
                 d = d.with_help(format!("{h} on the right"));
             }
@@ -974,9 +1024,10 @@ impl<'m> Checker<'m> {
             return None;
         }
         if vals.len() != 1 || vals[0].name.as_ref().is_some_and(|n| n.name != "n") {
-            let d = Diagnostic::error(codes::WRONG_ARGUMENT_COUNT, "`normal` takes one argument, the new shading normal")
-                .with_primary(span, format!("given {} arguments", vals.len()))
-                .with_help("write `m.normal(n)` with a `vec3` normal");
+            let d =
+                Diagnostic::error(codes::WRONG_ARGUMENT_COUNT, "`normal` takes one argument, the new shading normal")
+                    .with_primary(span, format!("given {} arguments", vals.len()))
+                    .with_help("write `m.normal(n)` with a `vec3` normal");
             self.emit(d);
             return None;
         }
@@ -1045,7 +1096,13 @@ impl<'m> Checker<'m> {
         self.expr(e)
     }
 
-    pub(crate) fn texture_slot(&mut self, name: Option<&str>, path: Option<String>, module: usize, span: Span) -> NodeId {
+    pub(crate) fn texture_slot(
+        &mut self,
+        name: Option<&str>,
+        path: Option<String>,
+        module: usize,
+        span: Span,
+    ) -> NodeId {
         let base_dir = self.modules.get(module).map(|m| m.dir()).unwrap_or_default();
         let existing = path.as_ref().and_then(|p| {
             self.b.textures.iter().position(|t| t.default_path.as_deref() == Some(p.as_str()) && t.base_dir == base_dir)
@@ -1073,8 +1130,11 @@ impl<'m> Checker<'m> {
                 let id = self.projector(lit);
                 return Some(self.constant(Constant::Projector(id), arg.span));
             }
-            let d = Diagnostic::error(codes::MISMATCHED_TYPES, format!("mismatched types: expected `{to}`, found a string"))
-                .with_primary(arg.span, format!("expected `{to}` {what}"));
+            let d = Diagnostic::error(
+                codes::MISMATCHED_TYPES,
+                format!("mismatched types: expected `{to}`, found a string"),
+            )
+            .with_primary(arg.span, format!("expected `{to}` {what}"));
             self.emit(d);
             return None;
         }
@@ -1098,8 +1158,11 @@ impl<'m> Checker<'m> {
         if let Some(items) = self.visible(name) {
             let vals = self.eval_args(args);
             if items.len() > 1 {
-                let mut d = Diagnostic::error(codes::AMBIGUOUS_NAME, format!("`{name}` is defined in more than one imported file"))
-                    .with_primary(callee.span, "ambiguous");
+                let mut d = Diagnostic::error(
+                    codes::AMBIGUOUS_NAME,
+                    format!("`{name}` is defined in more than one imported file"),
+                )
+                .with_primary(callee.span, "ambiguous");
                 for item in &items {
                     if let Some(f) = self.function(*item) {
                         d = d.with_secondary(f.name.span, "defined here");
@@ -1175,7 +1238,15 @@ impl<'m> Checker<'m> {
         Ok(slots)
     }
 
-    fn report_bind(&mut self, err: BindError, fname: &str, params: &[&str], vals: &[ArgVal], call_span: Span, def: Option<Span>) {
+    fn report_bind(
+        &mut self,
+        err: BindError,
+        fname: &str,
+        params: &[&str],
+        vals: &[ArgVal],
+        call_span: Span,
+        def: Option<Span>,
+    ) {
         let d = match err {
             BindError::TooMany { given, max, at } => Diagnostic::error(
                 codes::WRONG_ARGUMENT_COUNT,
@@ -1184,8 +1255,9 @@ impl<'m> Checker<'m> {
             .with_primary(vals[at].span, "extra argument"),
             BindError::UnknownName(i) => {
                 let n = vals[i].name.clone().map(|n| (n.name, n.span)).unwrap_or((String::new(), call_span));
-                let mut d = Diagnostic::error(codes::UNKNOWN_ARGUMENT, format!("`{fname}` has no parameter named `{}`", n.0))
-                    .with_primary(n.1, "unknown parameter");
+                let mut d =
+                    Diagnostic::error(codes::UNKNOWN_ARGUMENT, format!("`{fname}` has no parameter named `{}`", n.0))
+                        .with_primary(n.1, "unknown parameter");
                 if let Some(best) = did_you_mean(&n.0, params.iter().copied()) {
                     d = d.with_help(format!("did you mean `{best}`?"));
                 } else {
@@ -1193,8 +1265,10 @@ impl<'m> Checker<'m> {
                 }
                 d
             }
-            BindError::Duplicate(i, k) => Diagnostic::error(codes::DUPLICATE_ARGUMENT, format!("parameter `{}` is given twice", params[k]))
-                .with_primary(vals[i].span, "given again here"),
+            BindError::Duplicate(i, k) => {
+                Diagnostic::error(codes::DUPLICATE_ARGUMENT, format!("parameter `{}` is given twice", params[k]))
+                    .with_primary(vals[i].span, "given again here")
+            }
         };
         let d = match def {
             Some(def) => d.with_secondary(def, format!("`{fname}` is defined here")),
@@ -1255,14 +1329,22 @@ impl<'m> Checker<'m> {
         for (k, p) in f.params.iter().enumerate() {
             let ty = type_of(p.ty.name);
             let value = match slots[k] {
-                Some(i) => self.arg_value(&vals[i], ty, caller_module, &format!("for parameter `{}` of `{}`", p.name.name, f.name.name)),
+                Some(i) => self.arg_value(
+                    &vals[i],
+                    ty,
+                    caller_module,
+                    &format!("for parameter `{}` of `{}`", p.name.name, f.name.name),
+                ),
                 None => match p.default {
                     Some(def) => self.default_value(item, &f.params[..k], &bound, p, def),
                     None => {
-                        let d = Diagnostic::error(codes::WRONG_ARGUMENT_COUNT, format!("missing argument `{}` of `{}`", p.name.name, f.name.name))
-                            .with_primary(span, format!("`{}` has no default", p.name.name))
-                            .with_secondary(p.name.span, "parameter declared here")
-                            .with_help(format!("pass it: `{}: ...`", p.name.name));
+                        let d = Diagnostic::error(
+                            codes::WRONG_ARGUMENT_COUNT,
+                            format!("missing argument `{}` of `{}`", p.name.name, f.name.name),
+                        )
+                        .with_primary(span, format!("`{}` has no default", p.name.name))
+                        .with_secondary(p.name.span, "parameter declared here")
+                        .with_help(format!("pass it: `{}: ...`", p.name.name));
                         self.emit(d);
                         None
                     }
@@ -1285,7 +1367,14 @@ impl<'m> Checker<'m> {
 
     /// Evaluates a parameter default in the callee's module, with the
     /// earlier parameters bound.
-    pub(crate) fn default_value(&mut self, item: ItemRef, earlier: &[ast::Param], bound: &[(V, Type)], p: &ast::Param, def: ExprId) -> V {
+    pub(crate) fn default_value(
+        &mut self,
+        item: ItemRef,
+        earlier: &[ast::Param],
+        bound: &[(V, Type)],
+        p: &ast::Param,
+        def: ExprId,
+    ) -> V {
         self.default_value_in(item, earlier, bound, p, def, false)
     }
 
@@ -1300,10 +1389,19 @@ impl<'m> Checker<'m> {
     ) -> V {
         let ty = type_of(p.ty.name);
         let done = self.bool_const(false, p.span);
-        let mut frame = Frame { module: item.0, vars: Vec::new(), scopes: vec![Vec::new()], done, ret: None, ret_ty: ty, report };
+        let mut frame =
+            Frame { module: item.0, vars: Vec::new(), scopes: vec![Vec::new()], done, ret: None, ret_ty: ty, report };
         for (q, (v, t)) in earlier.iter().zip(bound) {
             frame.scopes[0].push((q.name.name.clone(), frame.vars.len()));
-            frame.vars.push(Var { name: q.name.name.clone(), ty: *t, span: q.name.span, value: *v, used: true, is_param: true, poisoned: v.is_none() });
+            frame.vars.push(Var {
+                name: q.name.name.clone(),
+                ty: *t,
+                span: q.name.span,
+                value: *v,
+                used: true,
+                is_param: true,
+                poisoned: v.is_none(),
+            });
         }
         self.frames.push(frame);
         let span = self.ast().expr(def).span;
@@ -1315,17 +1413,23 @@ impl<'m> Checker<'m> {
 
     fn construct(&mut self, ty: Type, callee: &ast::Ident, vals: &[ArgVal], span: Span) -> V {
         if let Some(named) = vals.iter().find_map(|v| v.name.as_ref()) {
-            let d = Diagnostic::error(codes::INVALID_CONSTRUCTOR, format!("`{}` takes positional arguments only", callee.name))
-                .with_primary(named.span, "named argument")
-                .with_help(format!("write `{}(a, b, ...)`", callee.name));
+            let d = Diagnostic::error(
+                codes::INVALID_CONSTRUCTOR,
+                format!("`{}` takes positional arguments only", callee.name),
+            )
+            .with_primary(named.span, "named argument")
+            .with_help(format!("write `{}(a, b, ...)`", callee.name));
             self.emit(d);
             return None;
         }
         let mut parts = Vec::new();
         for v in vals {
             if v.literal.is_some() {
-                let d = Diagnostic::error(codes::INVALID_CONSTRUCTOR, format!("`{}` cannot be built from a string", callee.name))
-                    .with_primary(v.span, "string");
+                let d = Diagnostic::error(
+                    codes::INVALID_CONSTRUCTOR,
+                    format!("`{}` cannot be built from a string", callee.name),
+                )
+                .with_primary(v.span, "string");
                 self.emit(d);
                 return None;
             }
@@ -1333,7 +1437,8 @@ impl<'m> Checker<'m> {
         }
         let tys: Vec<Type> = parts.iter().map(|(v, _)| self.b.ty(*v)).collect();
         let fail = |this: &mut Self, msg: String, help: Option<String>| {
-            let mut d = Diagnostic::error(codes::INVALID_CONSTRUCTOR, msg).with_primary(span, "cannot build this value");
+            let mut d =
+                Diagnostic::error(codes::INVALID_CONSTRUCTOR, msg).with_primary(span, "cannot build this value");
             if let Some(h) = help {
                 d = d.with_help(h);
             }
@@ -1355,7 +1460,9 @@ impl<'m> Checker<'m> {
                 }
                 fail(self, format!("cannot convert `{from}` to `{ty}`"), conversion_help(from, ty))
             }
-            Type::Bool => fail(self, "there is no `bool(...)` conversion".into(), Some("compare instead: `x != 0.0`".into())),
+            Type::Bool => {
+                fail(self, "there is no `bool(...)` conversion".into(), Some("compare instead: `x != 0.0`".into()))
+            }
             _ => {
                 let w = ty.width();
                 if parts.len() == 1 {
@@ -1374,8 +1481,11 @@ impl<'m> Checker<'m> {
                 let mut total = 0;
                 for (t, (_, s)) in tys.iter().zip(&parts) {
                     if !(t.is_float_like() || *t == Type::Int) {
-                        let d = Diagnostic::error(codes::INVALID_CONSTRUCTOR, format!("`{}` cannot take a `{t}`", callee.name))
-                            .with_primary(*s, format!("`{t}`"));
+                        let d = Diagnostic::error(
+                            codes::INVALID_CONSTRUCTOR,
+                            format!("`{}` cannot take a `{t}`", callee.name),
+                        )
+                        .with_primary(*s, format!("`{t}`"));
                         self.emit(d);
                         return None;
                     }
@@ -1400,7 +1510,14 @@ impl<'m> Checker<'m> {
         }
     }
 
-    fn call_builtin(&mut self, name: &str, overloads: &[&'static Overload], callee: &ast::Ident, vals: &[ArgVal], span: Span) -> V {
+    fn call_builtin(
+        &mut self,
+        name: &str,
+        overloads: &[&'static Overload],
+        callee: &ast::Ident,
+        vals: &[ArgVal],
+        span: Span,
+    ) -> V {
         if !self.check_arg_order(vals) {
             return None;
         }
@@ -1473,7 +1590,9 @@ impl<'m> Checker<'m> {
             operands.push(value);
         }
         match o.lowering {
-            Lowering::Direct | Lowering::Variadic | Lowering::Internal => Some(self.add(Node::Call(o.op, operands), o.ret, span)),
+            Lowering::Direct | Lowering::Variadic | Lowering::Internal => {
+                Some(self.add(Node::Call(o.op, operands), o.ret, span))
+            }
             Lowering::CheckerMix => {
                 let w = self.add(Node::Call(Op::Checker, vec![operands[0]]), Type::Float, span);
                 self.mix_like(o, operands[1], operands[2], w, span)
@@ -1499,13 +1618,25 @@ impl<'m> Checker<'m> {
             return None;
         }
         if vals.len() < 5 {
-            let d = Diagnostic::error(codes::WRONG_ARGUMENT_COUNT, format!("`spline` needs a parameter and at least 4 knots, {} knots given", vals.len().saturating_sub(1)))
-                .with_primary(span, "too few knots")
-                .with_note("the curve runs through the second to the second-to-last knot; repeat the end knots to reach them");
+            let d = Diagnostic::error(
+                codes::WRONG_ARGUMENT_COUNT,
+                format!(
+                    "`spline` needs a parameter and at least 4 knots, {} knots given",
+                    vals.len().saturating_sub(1)
+                ),
+            )
+            .with_primary(span, "too few knots")
+            .with_note(
+                "the curve runs through the second to the second-to-last knot; repeat the end knots to reach them",
+            );
             self.emit(d);
             return None;
         }
-        let knot_ty = if vals[1..].iter().any(|v| v.ty == Some(Type::Color) || v.ty.is_some_and(|t| t.is_vector())) { Type::Color } else { Type::Float };
+        let knot_ty = if vals[1..].iter().any(|v| v.ty == Some(Type::Color) || v.ty.is_some_and(|t| t.is_vector())) {
+            Type::Color
+        } else {
+            Type::Float
+        };
         if !overloads.iter().any(|o| o.ret == knot_ty) {
             return None;
         }
@@ -1550,20 +1681,30 @@ impl<'m> Checker<'m> {
                 for (k, p) in o.params.iter().filter(|p| !p.implicit).enumerate() {
                     match slots[k] {
                         None if p.default.is_none() => {
-                            let d = Diagnostic::error(codes::WRONG_ARGUMENT_COUNT, format!("missing argument `{}` of `{name}`", p.name))
-                                .with_primary(span, format!("`{}` is required", p.name))
-                                .with_note(format!("signature: {}", o.signature()));
+                            let d = Diagnostic::error(
+                                codes::WRONG_ARGUMENT_COUNT,
+                                format!("missing argument `{}` of `{name}`", p.name),
+                            )
+                            .with_primary(span, format!("`{}` is required", p.name))
+                            .with_note(format!("signature: {}", o.signature()));
                             self.emit(d);
                             return;
                         }
                         Some(i) => {
                             let arg = &vals[i];
                             let from = arg.ty.unwrap_or(Type::Str);
-                            let fits = if arg.literal.is_some() { p.ty == Type::Texture || p.ty == Type::Str } else { conversion_cost(from, p.ty).is_some() };
+                            let fits = if arg.literal.is_some() {
+                                p.ty == Type::Texture || p.ty == Type::Str
+                            } else {
+                                conversion_cost(from, p.ty).is_some()
+                            };
                             if !fits {
-                                let mut d = Diagnostic::error(codes::MISMATCHED_TYPES, format!("mismatched types: expected `{}`, found `{from}`", p.ty))
-                                    .with_primary(arg.span, format!("expected `{}` for `{}`", p.ty, p.name))
-                                    .with_note(format!("signature: {}", o.signature()));
+                                let mut d = Diagnostic::error(
+                                    codes::MISMATCHED_TYPES,
+                                    format!("mismatched types: expected `{}`, found `{from}`", p.ty),
+                                )
+                                .with_primary(arg.span, format!("expected `{}` for `{}`", p.ty, p.name))
+                                .with_note(format!("signature: {}", o.signature()));
                                 if let Some(h) = conversion_help(from, p.ty) {
                                     d = d.with_help(h);
                                 }
@@ -1576,9 +1717,13 @@ impl<'m> Checker<'m> {
                 }
             }
         }
-        let given: Vec<String> = vals.iter().map(|v| v.ty.map(|t| t.name().to_string()).unwrap_or("string".into())).collect();
-        let mut d = Diagnostic::error(codes::NO_MATCHING_OVERLOAD, format!("no overload of `{name}` takes ({})", given.join(", ")))
-            .with_primary(callee.span, "no matching signature");
+        let given: Vec<String> =
+            vals.iter().map(|v| v.ty.map(|t| t.name().to_string()).unwrap_or("string".into())).collect();
+        let mut d = Diagnostic::error(
+            codes::NO_MATCHING_OVERLOAD,
+            format!("no overload of `{name}` takes ({})", given.join(", ")),
+        )
+        .with_primary(callee.span, "no matching signature");
         let sigs: Vec<String> = overloads.iter().map(|o| o.signature()).collect();
         let mut unique = sigs.clone();
         unique.dedup();
@@ -1694,7 +1839,8 @@ impl Checker<'_> {
         };
         let width = base.width();
         let ok_len = (1..=4).contains(&text.len());
-        let idx: Vec<u8> = if set.is_empty() { Vec::new() } else { text.chars().map(|c| set.find(c).unwrap_or(0) as u8).collect() };
+        let idx: Vec<u8> =
+            if set.is_empty() { Vec::new() } else { text.chars().map(|c| set.find(c).unwrap_or(0) as u8).collect() };
         if set.is_empty() || !ok_len || idx.iter().any(|&i| i as usize >= width) {
             let letters: String = set_or(set, xyzw).chars().take(width).collect();
             let alt: String = rgba.chars().take(width).collect();

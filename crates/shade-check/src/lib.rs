@@ -288,14 +288,19 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
                 };
                 default.map(|c| {
                     let id = shade_ir::ParamId(checker.b.params.len() as u32);
-                    checker.b.params.push(shade_ir::ParamInfo { name: p.name.name.clone(), ty, default: c, span: p.name.span });
+                    checker.b.params.push(shade_ir::ParamInfo {
+                        name: p.name.name.clone(),
+                        ty,
+                        default: c,
+                        span: p.name.span,
+                    });
                     checker.b.add(Node::Param(id), ty, p.name.span).0
                 })
             }
         };
-        let own_slot = p.default.is_none_or(|d| {
-            matches!(checker.modules[item.0].ast.expr(d).kind, shade_syntax::ast::ExprKind::Str(_))
-        });
+        let own_slot = p
+            .default
+            .is_none_or(|d| matches!(checker.modules[item.0].ast.expr(d).kind, shade_syntax::ast::ExprKind::Str(_)));
         if ty == Type::Texture && own_slot {
             if let Some(v) = value {
                 if let Some(Constant::Texture(t)) = checker.b.constant(v) {

@@ -212,11 +212,7 @@ pub fn render(diagnostics: &[Diagnostic], map: &SourceMap, color: bool) -> Strin
     let mut out = String::new();
     for d in diagnostics {
         let cd = to_codespan(d, map);
-        let mut buf = if color {
-            term::termcolor::Buffer::ansi()
-        } else {
-            term::termcolor::Buffer::no_color()
-        };
+        let mut buf = if color { term::termcolor::Buffer::ansi() } else { term::termcolor::Buffer::no_color() };
         if term::emit_to_write_style(&mut buf, &config, &files, &cd).is_err() {
             // Rendering failed (it should not): fall back to the bare message.
             out.push_str(&format!("{}: {}\n", d.code.0, d.message));

@@ -335,21 +335,21 @@ fn from_vec<R: Real>(out: &mut Col<R>, width: usize, len: usize, f: impl Fn(usiz
     }
 }
 
-fn constant_comps<R: Real>(c: &Constant) -> Vec<R> {
-    match c {
-        Constant::Texture(_) | Constant::Wrap(_) | Constant::Projector(_) => vec![R::ZERO],
-        c => c.components().unwrap_or_default().into_iter().map(R::from_f64).collect(),
+/// The components of a constant and how many there are (at least one: a
+/// static operand reads as a single zero), without allocating.
+fn constant_comps<R: Real>(c: &Constant) -> ([R; 4], usize) {
+    let z = R::ZERO;
+    match *c {
+        Constant::Bool(b) => ([if b { R::ONE } else { z }, z, z, z], 1),
+        Constant::Int(i) => ([R::from_f64(i as f64), z, z, z], 1),
+        Constant::Float(f) => ([R::from_f64(f), z, z, z], 1),
+        Constant::Vector { ty, c } => (c.map(R::from_f64), ty.width().clamp(1, 4)),
+        Constant::Texture(_) | Constant::Wrap(_) | Constant::Projector(_) => ([z; 4], 1),
     }
 }
 
 /// Evaluates `f` at every point (or once, when all operands are uniform).
-fn pointwise<R: Real>(
-    out: &mut Col<R>,
-    width: usize,
-    ops: &[&Col<R>],
-    len: usize,
-    f: impl Fn(usize, usize) -> [R; 4],
-) {
+fn pointwise<R: Real>(out: &mut Col<R>, width: usize, ops: &[&Col<R>], len: usize, f: impl Fn(usize, usize) -> [R; 4]) {
     let uniform = ops.iter().all(|c| c.uniform);
     let n = set_len(out, width, uniform, len);
     for i in 0..n {
@@ -361,15 +361,54 @@ fn pointwise<R: Real>(
 }
 
 /// Componentwise map over operands of the result's width.
-fn componentwise<R: Real, const K: usize>(out: &mut Col<R>, width: usize, ops: [&Col<R>; K], len: usize, f: impl Fn([R; K]) -> R) {
+///
+/// The loops are specialised on which operands vary, so that one or two
+/// operands (nearly every node) run over plain slices, without a branch on
+/// `uniform` or a bounds check per element.
+fn componentwise<R: Real, const K: usize>(
+    out: &mut Col<R>,
+    width: usize,
+    ops: [&Col<R>; K],
+    len: usize,
+    f: impl Fn([R; K]) -> R,
+) {
     let uniform = ops.iter().all(|c| c.uniform);
     let n = set_len(out, width, uniform, len);
     for c in 0..width {
-        for i in 0..n {
-            let args = std::array::from_fn(|k| ops[k].get(c, i, n));
-            out.data[c * n + i] = f(args);
+        let dst = &mut out.data[c * n..(c + 1) * n];
+        let varying = |k: usize| &ops[k].data[c * n..(c + 1) * n];
+        if uniform {
+            dst[0] = f(std::array::from_fn(|k| ops[k].data[c]));
+        } else if K == 1 {
+            for (o, &x) in dst.iter_mut().zip(varying(0)) {
+                *o = f([x; K]);
+            }
+        } else if K == 2 && !ops[0].uniform && !ops[1].uniform {
+            for ((o, &x), &y) in dst.iter_mut().zip(varying(0)).zip(varying(1)) {
+                *o = f(two(x, y));
+            }
+        } else if K == 2 && !ops[0].uniform {
+            let y = ops[1].data[c];
+            for (o, &x) in dst.iter_mut().zip(varying(0)) {
+                *o = f(two(x, y));
+            }
+        } else if K == 2 {
+            let x = ops[0].data[c];
+            for (o, &y) in dst.iter_mut().zip(varying(1)) {
+                *o = f(two(x, y));
+            }
+        } else {
+            for (i, o) in dst.iter_mut().enumerate() {
+                *o = f(std::array::from_fn(|k| ops[k].get(c, i, n)));
+            }
         }
     }
+}
+
+/// `[x, y]` as the operand array of a two-operand [`componentwise`].
+#[inline(always)]
+fn two<R: Copy, const K: usize>(x: R, y: R) -> [R; K] {
+    std::array::from_fn(|k| if k == 0 { x } else { y })
 }
 
 fn wrap_of(c: Option<&Constant>) -> texture::Wrap {
@@ -386,11 +425,7 @@ fn finite_or<R: Real>(x: R, fallback: R) -> R {
 
 /// Saturates to the largest finite value (the language never yields Inf).
 fn sat<R: Real>(x: R) -> R {
-    if x.is_nan() {
-        R::ZERO
-    } else {
-        x.clamp(-R::MAX, R::MAX)
-    }
+    if x.is_nan() { R::ZERO } else { x.clamp(-R::MAX, R::MAX) }
 }
 
 fn sin_reduced<R: Real>(x: R) -> R {
@@ -426,18 +461,15 @@ fn eval_node<R: Real>(
     let col = |id: shade_ir::NodeId| &cols[id.index()];
     match node {
         Node::Const(c) => {
-            let comps = constant_comps::<R>(c);
-            set_len(out, comps.len().max(1), true, len);
-            out.data.copy_from_slice(&comps);
-            if out.data.is_empty() {
-                out.data.push(R::ZERO);
-            }
+            let (comps, width) = constant_comps::<R>(c);
+            set_len(out, width, true, len);
+            out.data.copy_from_slice(&comps[..width]);
         }
         Node::Param(p) => {
             let c = env.params.get(p.index()).copied().unwrap_or_else(|| tree.params[p.index()].default);
-            let comps = constant_comps::<R>(&c);
+            let (comps, width) = constant_comps::<R>(&c);
             set_len(out, w, true, len);
-            for (k, x) in comps.iter().enumerate().take(w) {
+            for (k, x) in comps.iter().enumerate().take(w.min(width)) {
                 out.data[k] = *x;
             }
         }
@@ -467,27 +499,37 @@ fn eval_node<R: Real>(
             }
         }
         Node::Unary(UnaryOp::Neg, a) => componentwise(out, w, [col(*a)], len, |[x]| -x),
-        Node::Unary(UnaryOp::Not, a) => componentwise(out, 1, [col(*a)], len, |[x]| if x != R::ZERO { R::ZERO } else { R::ONE }),
+        Node::Unary(UnaryOp::Not, a) => {
+            componentwise(out, 1, [col(*a)], len, |[x]| if x != R::ZERO { R::ZERO } else { R::ONE })
+        }
         Node::Binary(op, a, b) => {
             let operand_ty = tree.types[a.index()];
             let int = operand_ty == Type::Int;
             let (a, b) = (col(*a), col(*b));
             let bool_of = |x: bool| if x { R::ONE } else { R::ZERO };
             match op {
-                BinaryOp::Add if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_add(q))),
-                BinaryOp::Sub if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_sub(q))),
-                BinaryOp::Mul if int => componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_mul(q))),
-                BinaryOp::Div if int => {
-                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| if q == 0 { p } else { p.wrapping_div(q) }))
+                BinaryOp::Add if int => {
+                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_add(q)))
                 }
-                BinaryOp::Rem if int => {
-                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| if q == 0 { 0 } else { p.wrapping_rem(q) }))
+                BinaryOp::Sub if int => {
+                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_sub(q)))
                 }
+                BinaryOp::Mul if int => {
+                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_mul(q)))
+                }
+                BinaryOp::Div if int => componentwise(out, 1, [a, b], len, |[x, y]| {
+                    int_op(x, y, |p, q| if q == 0 { p } else { p.wrapping_div(q) })
+                }),
+                BinaryOp::Rem if int => componentwise(out, 1, [a, b], len, |[x, y]| {
+                    int_op(x, y, |p, q| if q == 0 { 0 } else { p.wrapping_rem(q) })
+                }),
                 BinaryOp::Add => componentwise(out, w, [a, b], len, |[x, y]| sat(x + y)),
                 BinaryOp::Sub => componentwise(out, w, [a, b], len, |[x, y]| sat(x - y)),
                 BinaryOp::Mul => componentwise(out, w, [a, b], len, |[x, y]| sat(x * y)),
                 BinaryOp::Div => componentwise(out, w, [a, b], len, |[x, y]| safe_div(x, y)),
-                BinaryOp::Rem => componentwise(out, w, [a, b], len, |[x, y]| if y == R::ZERO { R::ZERO } else { sat(x % y) }),
+                BinaryOp::Rem => {
+                    componentwise(out, w, [a, b], len, |[x, y]| if y == R::ZERO { R::ZERO } else { sat(x % y) })
+                }
                 BinaryOp::Lt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x < y)),
                 BinaryOp::Le => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x <= y)),
                 BinaryOp::Gt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x > y)),
@@ -514,7 +556,11 @@ fn eval_node<R: Real>(
             let a = col(*a);
             match (from, ty) {
                 (Type::Float, Type::Int) => componentwise(out, 1, [a], len, |[x]| {
-                    if x.is_nan() { R::ZERO } else { x.trunc().clamp(R::from_f64(-2147483648.0), R::from_f64(2147483520.0)) }
+                    if x.is_nan() {
+                        R::ZERO
+                    } else {
+                        x.trunc().clamp(R::from_f64(-2147483648.0), R::from_f64(2147483520.0))
+                    }
                 }),
                 _ => componentwise(out, w, [a], len, |[x]| x),
             }
@@ -529,11 +575,10 @@ fn eval_node<R: Real>(
             }
         }
         Node::Compose(parts) => {
-            let cs: Vec<&Col<R>> = parts.iter().map(|p| col(*p)).collect();
-            let uniform = cs.iter().all(|c| c.uniform);
+            let uniform = parts.iter().all(|p| col(*p).uniform);
             let n = set_len(out, w, uniform, len);
             let mut k = 0;
-            for c in cs {
+            for c in parts.iter().map(|p| col(*p)) {
                 for j in 0..c.width {
                     for i in 0..n {
                         out.data[k * n + i] = c.get(j, i, n);
@@ -552,9 +597,25 @@ fn eval_node<R: Real>(
             }
         }
         Node::Call(op, args) => {
-            let a: Vec<&Col<R>> = args.iter().map(|x| col(*x)).collect();
-            let arg_ty: Vec<Type> = args.iter().map(|x| tree.types[x.index()]).collect();
-            call(*op, ty, w, &a, &arg_ty, args, out, env, batch, len, tree);
+            // Operands on the stack for the usual arities: no allocation per node.
+            const INLINE: usize = 8;
+            match args.first() {
+                Some(first) if args.len() <= INLINE => {
+                    let mut a = [col(*first); INLINE];
+                    let mut arg_ty = [Type::Float; INLINE];
+                    for (k, x) in args.iter().enumerate() {
+                        a[k] = col(*x);
+                        arg_ty[k] = tree.types[x.index()];
+                    }
+                    let k = args.len();
+                    call(*op, ty, w, &a[..k], &arg_ty[..k], args, out, env, batch, len, tree);
+                }
+                _ => {
+                    let a: Vec<&Col<R>> = args.iter().map(|x| col(*x)).collect();
+                    let arg_ty: Vec<Type> = args.iter().map(|x| tree.types[x.index()]).collect();
+                    call(*op, ty, w, &a, &arg_ty, args, out, env, batch, len, tree);
+                }
+            }
         }
     }
 }
@@ -567,11 +628,7 @@ fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
 /// Division that saturates instead of producing Inf, and gives 0 for 0/0.
 fn safe_div<R: Real>(x: R, y: R) -> R {
     let q = x / y;
-    if q.is_nan() {
-        R::ZERO
-    } else {
-        sat(q)
-    }
+    if q.is_nan() { R::ZERO } else { sat(q) }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -614,22 +671,34 @@ fn call<R: Real>(
         Op::InverseSqrt => cw1!(|x: R| if x > R::ZERO { sat(R::ONE / x.sqrt()) } else { R::MAX }),
         Op::Exp => cw1!(|x: R| sat(x.exp())),
         Op::Exp2 => cw1!(|x: R| sat(x.exp2())),
-        Op::Log => cw1!(|x: R| x.max(R::MIN_POSITIVE).ln()),
-        Op::Log2 => cw1!(|x: R| x.max(R::MIN_POSITIVE).log2()),
+        // The smallest normal f32 (2^-126) in both precisions, as documented
+        // (log(0) = -87.34, log2(0) = -126) and as the WGSL library does.
+        Op::Log => cw1!(|x: R| x.max(r(shading::TINY)).ln()),
+        Op::Log2 => cw1!(|x: R| x.max(r(shading::TINY)).log2()),
         Op::Sin => cw1!(sin_reduced),
         Op::Cos => cw1!(cos_reduced),
         Op::Tan => cw1!(|x: R| sat(finite_or(sin_reduced(x) / cos_reduced(x), R::ZERO))),
         Op::Asin => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).asin()),
         Op::Acos => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).acos()),
         Op::Atan => cw1!(|x: R| x.atan()),
-        Op::Sign => cw1!(|x: R| if x > R::ZERO { R::ONE } else if x < R::ZERO { -R::ONE } else { R::ZERO }),
+        Op::Sign => cw1!(|x: R| if x > R::ZERO {
+            R::ONE
+        } else if x < R::ZERO {
+            -R::ONE
+        } else {
+            R::ZERO
+        }),
         Op::Radians => cw1!(|x: R| x * r(std::f64::consts::PI / 180.0)),
         Op::Degrees => cw1!(|x: R| sat(x * r(180.0 / std::f64::consts::PI))),
         Op::Saturate => cw1!(|x: R| x.clamp(R::ZERO, R::ONE)),
         Op::Min => cw2!(|x: R, y: R| x.min(y)),
         Op::Max => cw2!(|x: R, y: R| x.max(y)),
-        Op::Pow => cw2!(|x: R, y: R| if x < R::ZERO || x.is_nan() { R::ZERO } else { sat(finite_or(x.powf(y), R::ZERO)) }),
-        Op::Mod => cw2!(|x: R, y: R| if y == R::ZERO || !x.is_finite() { R::ZERO } else { pattern::fmod_floored(x, y) }),
+        // An overflow saturates (`sat` also sends NaN to 0): pow(2, 200) and
+        // pow(0, -1) give the largest finite value, as documented.
+        Op::Pow => cw2!(|x: R, y: R| if x < R::ZERO || x.is_nan() { R::ZERO } else { sat(x.powf(y)) }),
+        Op::Mod => {
+            cw2!(|x: R, y: R| if y == R::ZERO || !x.is_finite() { R::ZERO } else { pattern::fmod_floored(x, y) })
+        }
         Op::Step => cw2!(|e: R, x: R| pattern::step(e, x)),
         Op::Atan2 => cw2!(|y: R, x: R| if x == R::ZERO && y == R::ZERO { R::ZERO } else { y.atan2(x) }),
         Op::Clamp => cw3!(|x: R, lo: R, hi: R| x.max(lo).min(hi)),
@@ -670,7 +739,9 @@ fn call<R: Real>(
             let v = shading::reflect_unit(a[0].v3(i, n), a[1].v3(i, n));
             [v.x, v.y, v.z, R::ZERO]
         }),
-        Op::Luminance => pointwise(out, 1, a, len, |i, n| [shading::luminance(a[0].v3(i, n)), R::ZERO, R::ZERO, R::ZERO]),
+        Op::Luminance => {
+            pointwise(out, 1, a, len, |i, n| [shading::luminance(a[0].v3(i, n)), R::ZERO, R::ZERO, R::ZERO])
+        }
         Op::Noise | Op::UNoise => {
             let dim = arg_ty[0].width();
             let signed = op == Op::Noise;
@@ -738,18 +809,60 @@ fn call<R: Real>(
             [x, y, R::ZERO, R::ZERO]
         }),
         Op::Spline => {
-            let knots = a.len() - 1;
+            // The knots go into one buffer (on the stack for up to 16), read
+            // once per batch when they are uniform (parameters, constants:
+            // the usual case), else once per point; no allocation per point.
+            const INLINE: usize = 16;
+            let knots = &a[1..];
+            let fixed = knots.iter().all(|c| c.uniform);
+            let uniform = a.iter().all(|c| c.uniform);
             if ty == Type::Float {
-                pointwise(out, 1, a, len, |i, n| {
-                    let ks: Vec<R> = (0..knots).map(|k| a[k + 1].get(0, i, n)).collect();
-                    [pattern::spline(a[0].get(0, i, n), &ks), R::ZERO, R::ZERO, R::ZERO]
-                })
+                let (mut stack, mut heap) = ([R::ZERO; INLINE], Vec::new());
+                let ks: &mut [R] = if knots.len() <= INLINE {
+                    &mut stack[..knots.len()]
+                } else {
+                    heap.resize(knots.len(), R::ZERO);
+                    &mut heap
+                };
+                if fixed {
+                    for (k, c) in ks.iter_mut().zip(knots) {
+                        *k = c.data[0];
+                    }
+                }
+                let n = set_len(out, 1, uniform, len);
+                for i in 0..n {
+                    if !fixed {
+                        for (k, c) in ks.iter_mut().zip(knots) {
+                            *k = c.get(0, i, n);
+                        }
+                    }
+                    out.data[i] = pattern::spline(a[0].get(0, i, n), ks);
+                }
             } else {
-                pointwise(out, 3, a, len, |i, n| {
-                    let ks: Vec<V3<R>> = (0..knots).map(|k| a[k + 1].v3(i, n)).collect();
-                    let v = pattern::spline3(a[0].get(0, i, n), &ks);
-                    [v.x, v.y, v.z, R::ZERO]
-                })
+                let (mut stack, mut heap) = ([V3::splat(R::ZERO); INLINE], Vec::new());
+                let ks: &mut [V3<R>] = if knots.len() <= INLINE {
+                    &mut stack[..knots.len()]
+                } else {
+                    heap.resize(knots.len(), V3::splat(R::ZERO));
+                    &mut heap
+                };
+                if fixed {
+                    for (k, c) in ks.iter_mut().zip(knots) {
+                        *k = c.v3(0, 1);
+                    }
+                }
+                let n = set_len(out, 3, uniform, len);
+                for i in 0..n {
+                    if !fixed {
+                        for (k, c) in ks.iter_mut().zip(knots) {
+                            *k = c.v3(i, n);
+                        }
+                    }
+                    let v = pattern::spline3(a[0].get(0, i, n), ks);
+                    out.data[i] = v.x;
+                    out.data[n + i] = v.y;
+                    out.data[2 * n + i] = v.z;
+                }
             }
         }
         Op::Sample | Op::SampleNormal => {

@@ -73,7 +73,8 @@ impl Builder {
         let ops = node.operands();
         let folded = {
             let consts: Vec<Option<Constant>> = ops.iter().map(|o| self.constant(*o)).collect();
-            if consts.iter().all(|c| c.is_some()) && !matches!(node, Node::Const(_) | Node::Global(_) | Node::Param(_)) {
+            if consts.iter().all(|c| c.is_some()) && !matches!(node, Node::Const(_) | Node::Global(_) | Node::Param(_))
+            {
                 fold(&node, ty, &|i| consts[i])
             } else {
                 Ok(None)

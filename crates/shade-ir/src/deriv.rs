@@ -461,7 +461,15 @@ impl Expander<'_> {
     }
 
     /// `(f(a + h da) - f(a)) / h`, with h = 1 for screen directions.
-    fn difference(&mut self, i: usize, op: Op, args: &[NodeId], ds: &[Option<NodeId>], na: &[NodeId], d: Dir) -> Option<NodeId> {
+    fn difference(
+        &mut self,
+        i: usize,
+        op: Op,
+        args: &[NodeId],
+        ds: &[Option<NodeId>],
+        na: &[NodeId],
+        d: Dir,
+    ) -> Option<NodeId> {
         let ty = self.tree.types[i];
         let f = self.map[i];
         let h = self.step(d, i);

@@ -190,7 +190,15 @@ fn fold_call(op: Op, cs: &[Constant], ty: Type) -> Option<Constant> {
         Op::Exp2 => unary(f64::exp2),
         Op::Sin => unary(f64::sin),
         Op::Cos => unary(f64::cos),
-        Op::Sign => unary(|x| if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }),
+        Op::Sign => unary(|x| {
+            if x > 0.0 {
+                1.0
+            } else if x < 0.0 {
+                -1.0
+            } else {
+                0.0
+            }
+        }),
         Op::Radians => unary(f64::to_radians),
         Op::Degrees => unary(f64::to_degrees),
         Op::Saturate => unary(|x| x.clamp(0.0, 1.0)),

@@ -44,7 +44,10 @@ pub enum Constant {
     Int(i32),
     Float(f64),
     /// `vec2..4` or `color`: the first `ty.width()` components are used.
-    Vector { ty: Type, c: [f64; 4] },
+    Vector {
+        ty: Type,
+        c: [f64; 4],
+    },
     Texture(TextureId),
     Wrap(Wrap),
     Projector(ProjectorId),
@@ -208,7 +211,11 @@ pub enum Node {
     Unary(UnaryOp, NodeId),
     Binary(BinaryOp, NodeId, NodeId),
     /// `cond ? accept : reject`; both sides are computed.
-    Select { cond: NodeId, accept: NodeId, reject: NodeId },
+    Select {
+        cond: NodeId,
+        accept: NodeId,
+        reject: NodeId,
+    },
     /// Numeric conversion to the node's type: int -> float, float -> int
     /// (truncating, saturating), bool -> int/float, vec3 <-> color.
     Convert(NodeId),
@@ -242,7 +249,9 @@ impl Node {
             Node::Splat(a) => Node::Splat(f(*a)),
             Node::Swizzle(a, s) => Node::Swizzle(f(*a), *s),
             Node::Binary(op, a, b) => Node::Binary(*op, f(*a), f(*b)),
-            Node::Select { cond, accept, reject } => Node::Select { cond: f(*cond), accept: f(*accept), reject: f(*reject) },
+            Node::Select { cond, accept, reject } => {
+                Node::Select { cond: f(*cond), accept: f(*accept), reject: f(*reject) }
+            }
             Node::Compose(xs) => Node::Compose(xs.iter().map(|x| f(*x)).collect()),
             Node::Call(op, xs) => Node::Call(*op, xs.iter().map(|x| f(*x)).collect()),
         }

@@ -36,9 +36,18 @@ pub fn onb(n: DVec3) -> (DVec3, DVec3) {
 
 #[derive(Clone, Debug)]
 pub enum Shape {
-    Sphere { center: DVec3, radius: f64 },
+    Sphere {
+        center: DVec3,
+        radius: f64,
+    },
     /// An infinite plane; uv are coordinates along `u` and `v` divided by `scale`.
-    Plane { point: DVec3, normal: DVec3, u: DVec3, v: DVec3, scale: f64 },
+    Plane {
+        point: DVec3,
+        normal: DVec3,
+        u: DVec3,
+        v: DVec3,
+        scale: f64,
+    },
     Mesh(Box<Mesh>),
 }
 
@@ -134,7 +143,13 @@ impl Mesh {
     /// Builds a mesh; missing normals are taken from faces, missing uvs are
     /// zero, and tangents come from the uv layout with a fallback basis for
     /// zero-area uv triangles.
-    pub fn new(positions: Vec<DVec3>, object_positions: Vec<DVec3>, normals: Vec<DVec3>, uvs: Vec<DVec2>, indices: Vec<[u32; 3]>) -> Mesh {
+    pub fn new(
+        positions: Vec<DVec3>,
+        object_positions: Vec<DVec3>,
+        normals: Vec<DVec3>,
+        uvs: Vec<DVec2>,
+        indices: Vec<[u32; 3]>,
+    ) -> Mesh {
         let nv = positions.len();
         let mut m = Mesh { positions, object_positions, normals, uvs, indices, ..Mesh::default() };
         let valid = |i: u32| (i as usize) < nv;
@@ -228,7 +243,13 @@ impl Mesh {
             }
             let count = end - start;
             let extent = chi - clo;
-            let axis = if extent.x >= extent.y && extent.x >= extent.z { 0 } else if extent.y >= extent.z { 1 } else { 2 };
+            let axis = if extent.x >= extent.y && extent.x >= extent.z {
+                0
+            } else if extent.y >= extent.z {
+                1
+            } else {
+                2
+            };
             if count <= 4 || extent[axis] <= 0.0 {
                 self.bvh[node] = BvhNode { lo, hi, start: start as u32, count: count as u32 };
                 continue;

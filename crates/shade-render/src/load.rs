@@ -74,7 +74,6 @@ pub mod codes {
     pub const CANNOT_READ: Code = Code("E0608");
     pub const BAD_MESH: Code = Code("E0609");
     pub const UNKNOWN_PROJECTOR: Code = Code("E0610");
-    pub const SHADER_ERRORS: Code = Code("E0611");
 }
 
 /// Where assets may be read from.
@@ -99,7 +98,10 @@ impl Sandbox {
     pub fn resolve(&self, base: &Path, written: &str) -> Result<PathBuf, String> {
         let p = Path::new(written);
         if p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_) | Component::RootDir)) {
-            return Err(format!("absolute paths are not allowed; write a path relative to the file (root: {})", self.root.display()));
+            return Err(format!(
+                "absolute paths are not allowed; write a path relative to the file (root: {})",
+                self.root.display()
+            ));
         }
         let joined = base.join(p);
         let real = std::fs::canonicalize(&joined).map_err(|e| format!("{e} ({})", joined.display()))?;
@@ -171,7 +173,8 @@ pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene,
             } else {
                 codes::SYNTAX
             };
-            let mut d = Diagnostic::error(code, format!("invalid scene: {msg}")).with_primary(Span::new(file, span), "here");
+            let mut d =
+                Diagnostic::error(code, format!("invalid scene: {msg}")).with_primary(Span::new(file, span), "here");
             if let Some(h) = unknown_field_help(&msg) {
                 d = d.with_help(h);
             }
@@ -255,7 +258,12 @@ fn unknown_field_help(msg: &str) -> Option<String> {
 
 fn require<T: Copy>(cx: &mut Cx<'_>, v: Option<T>, key: &str, shape: &str, at: &std::ops::Range<usize>) -> Option<T> {
     if v.is_none() {
-        cx.error(codes::MISSING_KEY, format!("a {shape} needs `{key}`"), at.clone(), format!("this {shape} has no `{key}`"));
+        cx.error(
+            codes::MISSING_KEY,
+            format!("a {shape} needs `{key}`"),
+            at.clone(),
+            format!("this {shape} has no `{key}`"),
+        );
     }
     v
 }
@@ -271,7 +279,12 @@ fn load_object(
         "sphere" => {
             let radius = o.radius.unwrap_or(1.0);
             if !(radius > 0.0 && radius.is_finite()) {
-                cx.error(codes::BAD_VALUE, "a sphere's radius must be positive", at.clone(), format!("radius = {radius}"));
+                cx.error(
+                    codes::BAD_VALUE,
+                    "a sphere's radius must be positive",
+                    at.clone(),
+                    format!("radius = {radius}"),
+                );
                 return None;
             }
             Shape::Sphere { center: o.center.map(v3).unwrap_or(DVec3::ZERO), radius }
@@ -319,7 +332,9 @@ fn load_object(
             let mut d = Diagnostic::error(codes::BAD_VALUE, format!("unknown shape `{other}`"))
                 .with_primary(cx.span(o.shape.span()), "not a shape")
                 .with_note("shapes: sphere, plane, quad, box, mesh");
-            if let Some(best) = known.iter().max_by(|a, b| strsim::jaro_winkler(other, a).total_cmp(&strsim::jaro_winkler(other, b))) {
+            if let Some(best) =
+                known.iter().max_by(|a, b| strsim::jaro_winkler(other, a).total_cmp(&strsim::jaro_winkler(other, b)))
+            {
                 if strsim::jaro_winkler(other, best) > 0.7 {
                     d = d.with_help(format!("did you mean `{best}`?"));
                 }
@@ -331,7 +346,12 @@ fn load_object(
     let shader_path = match cx.sandbox.resolve(&cx.dir, o.shader.get_ref()) {
         Ok(p) => p,
         Err(why) => {
-            cx.error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use shader `{}`", o.shader.get_ref()), o.shader.span(), why);
+            cx.error(
+                PATH_OUTSIDE_ROOT_OR_READ(&why),
+                format!("cannot use shader `{}`", o.shader.get_ref()),
+                o.shader.span(),
+                why,
+            );
             return None;
         }
     };
@@ -341,9 +361,12 @@ fn load_object(
         Some(name) => match checked.program.surface(name.get_ref()) {
             Some(t) => t,
             None => {
-                let mut d = Diagnostic::error(codes::UNKNOWN_SURFACE, format!("no surface `{}` in `{}`", name.get_ref(), o.shader.get_ref()))
-                    .with_primary(cx.span(name.span()), "unknown surface")
-                    .with_note(format!("it defines: {}", names.join(", ")));
+                let mut d = Diagnostic::error(
+                    codes::UNKNOWN_SURFACE,
+                    format!("no surface `{}` in `{}`", name.get_ref(), o.shader.get_ref()),
+                )
+                .with_primary(cx.span(name.span()), "unknown surface")
+                .with_note(format!("it defines: {}", names.join(", ")));
                 if let Some(best) = shade_like_best(name.get_ref(), &names) {
                     d = d.with_help(format!("did you mean `{best}`?"));
                 }
@@ -367,7 +390,12 @@ fn load_object(
     let surface = match Surface::new(tree) {
         Ok(s) => Arc::new(s),
         Err(e) => {
-            cx.error(Code("E9001"), format!("internal compiler error: {e}"), o.shader.span(), "while preparing this surface");
+            cx.error(
+                Code("E9001"),
+                format!("internal compiler error: {e}"),
+                o.shader.span(),
+                "while preparing this surface",
+            );
             return None;
         }
     };
@@ -382,7 +410,8 @@ fn load_object(
                 Ok(real) => texture_paths[k] = Some(real),
                 Err(why) => unresolved.push((
                     k,
-                    Diagnostic::error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use texture `{p}`")).with_primary(t.span, why),
+                    Diagnostic::error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use texture `{p}`"))
+                        .with_primary(t.span, why),
                 )),
             }
         }
@@ -404,15 +433,23 @@ fn load_object(
             match value.get_ref().as_str() {
                 Some(p) => match cx.sandbox.resolve(&cx.dir, p) {
                     Ok(real) => texture_paths[k] = Some(real),
-                    Err(why) => cx.error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`"), value.span(), why),
+                    Err(why) => {
+                        cx.error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`"), value.span(), why)
+                    }
                 },
-                None => cx.error(codes::PARAMETER_TYPE, format!("`{name}` is a texture"), value.span(), "expected a file name (a string)"),
+                None => cx.error(
+                    codes::PARAMETER_TYPE,
+                    format!("`{name}` is a texture"),
+                    value.span(),
+                    "expected a file name (a string)",
+                ),
             }
         } else {
             let mut known: Vec<&str> = st.params.iter().map(|p| p.name.as_str()).collect();
             known.extend(st.textures.iter().map(|t| t.name.as_str()));
-            let mut d = Diagnostic::error(codes::UNKNOWN_PARAMETER, format!("surface `{}` has no parameter `{name}`", st.name))
-                .with_primary(cx.span(key.span()), "unknown parameter");
+            let mut d =
+                Diagnostic::error(codes::UNKNOWN_PARAMETER, format!("surface `{}` has no parameter `{name}`", st.name))
+                    .with_primary(cx.span(key.span()), "unknown parameter");
             if let Some(best) = shade_like_best(name, &known) {
                 d = d.with_help(format!("did you mean `{best}`?"));
             } else if !known.is_empty() {
@@ -423,11 +460,8 @@ fn load_object(
     }
     let failed: Vec<usize> = unresolved.iter().map(|(k, _)| *k).collect();
     let used = shade_eval::interp::texture_usage(st);
-    let mut group: Vec<Diagnostic> = unresolved
-        .into_iter()
-        .filter(|(k, _)| used.get(*k).is_some_and(|u| u.0 || u.1))
-        .map(|(_, d)| d)
-        .collect();
+    let mut group: Vec<Diagnostic> =
+        unresolved.into_iter().filter(|(k, _)| used.get(*k).is_some_and(|u| u.0 || u.1)).map(|(_, d)| d).collect();
     let textures = match cx.textures.load_for(st, &texture_paths) {
         Ok(t) if group.is_empty() => t,
         Ok(_) => {
@@ -435,16 +469,26 @@ fn load_object(
             return None;
         }
         Err(errors) => {
-            group.extend(errors
-                .iter()
-                .filter(|e| !failed.contains(&e.slot.index()) && texture_paths[e.slot.index()].as_ref().is_none_or(|p| !p.as_os_str().is_empty()))
-                .map(|e| match (&e.path, &e.error) {
-                    (Some(p), Some(err)) => Diagnostic::error(codes::CANNOT_READ, format!("cannot load texture `{}`", p.display()))
-                        .with_primary(e.span, err.to_string()),
-                    _ => Diagnostic::error(codes::MISSING_KEY, "texture has no file")
-                        .with_primary(e.span, "sampled, but no file is given")
-                        .with_help(format!("set it in the scene: `params.{} = \"file.png\"`", st.textures[e.slot.index()].name)),
-                }));
+            group.extend(
+                errors
+                    .iter()
+                    .filter(|e| {
+                        !failed.contains(&e.slot.index())
+                            && texture_paths[e.slot.index()].as_ref().is_none_or(|p| !p.as_os_str().is_empty())
+                    })
+                    .map(|e| match (&e.path, &e.error) {
+                        (Some(p), Some(err)) => {
+                            Diagnostic::error(codes::CANNOT_READ, format!("cannot load texture `{}`", p.display()))
+                                .with_primary(e.span, err.to_string())
+                        }
+                        _ => Diagnostic::error(codes::MISSING_KEY, "texture has no file")
+                            .with_primary(e.span, "sampled, but no file is given")
+                            .with_help(format!(
+                                "set it in the scene: `params.{} = \"file.png\"`",
+                                st.textures[e.slot.index()].name
+                            )),
+                    }),
+            );
             if !group.is_empty() {
                 cx.other.push((group, checked.sources.clone()));
             }
@@ -457,9 +501,12 @@ fn load_object(
             Some((_, m, _)) => proj.push(*m),
             None => {
                 let known: Vec<&str> = projectors.iter().map(|(n, _, _)| n.as_str()).collect();
-                let mut d = Diagnostic::error(codes::UNKNOWN_PROJECTOR, format!("surface `{}` projects from `{name}`, which the scene does not define", st.name))
-                    .with_primary(cx.span(o.shader.span()), "worn here")
-                    .with_help(format!("add a [[projector]] with name = \"{name}\""));
+                let mut d = Diagnostic::error(
+                    codes::UNKNOWN_PROJECTOR,
+                    format!("surface `{}` projects from `{name}`, which the scene does not define", st.name),
+                )
+                .with_primary(cx.span(o.shader.span()), "worn here")
+                .with_help(format!("add a [[projector]] with name = \"{name}\""));
                 if let Some(best) = shade_like_best(name, &known) {
                     d = d.with_help(format!("did you mean `{best}`?"));
                 }
@@ -549,7 +596,12 @@ fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, sc
     let path = match cx.sandbox.resolve(&cx.dir, file.get_ref()) {
         Ok(p) => p,
         Err(why) => {
-            cx.error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use mesh `{}`", file.get_ref()), file.span(), why);
+            cx.error(
+                PATH_OUTSIDE_ROOT_OR_READ(&why),
+                format!("cannot use mesh `{}`", file.get_ref()),
+                file.span(),
+                why,
+            );
             return None;
         }
     };
@@ -572,11 +624,19 @@ fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, sc
         let base = pos.len() as u32;
         let nv = mesh.positions.len() / 3;
         for k in 0..nv {
-            pos.push(DVec3::new(mesh.positions[3 * k] as f64, mesh.positions[3 * k + 1] as f64, mesh.positions[3 * k + 2] as f64));
+            pos.push(DVec3::new(
+                mesh.positions[3 * k] as f64,
+                mesh.positions[3 * k + 1] as f64,
+                mesh.positions[3 * k + 2] as f64,
+            ));
         }
         if mesh.normals.len() == 3 * nv {
             for k in 0..nv {
-                nrm.push(DVec3::new(mesh.normals[3 * k] as f64, mesh.normals[3 * k + 1] as f64, mesh.normals[3 * k + 2] as f64));
+                nrm.push(DVec3::new(
+                    mesh.normals[3 * k] as f64,
+                    mesh.normals[3 * k + 1] as f64,
+                    mesh.normals[3 * k + 2] as f64,
+                ));
             }
         } else {
             all_normals = false;
@@ -597,7 +657,12 @@ fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, sc
         return None;
     }
     if !pos.iter().all(|p| p.is_finite()) {
-        cx.error(codes::BAD_MESH, format!("mesh `{}` has non-finite vertices", file.get_ref()), file.span(), "bad vertex data");
+        cx.error(
+            codes::BAD_MESH,
+            format!("mesh `{}` has non-finite vertices", file.get_ref()),
+            file.span(),
+            "bad vertex data",
+        );
         return None;
     }
     let world: Vec<DVec3> = pos.iter().map(|p| *p * scale + translate).collect();

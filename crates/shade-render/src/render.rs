@@ -70,11 +70,16 @@ const TILE: u32 = 16;
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Image {
     let (w, h) = opts.size.unwrap_or((scene.camera.width, scene.camera.height));
     let (w, h) = (w.max(1), h.max(1));
-    let tiles: Vec<(u32, u32)> = (0..h.div_ceil(TILE)).flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty))).collect();
+    let tiles: Vec<(u32, u32)> =
+        (0..h.div_ceil(TILE)).flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty))).collect();
     let results: Vec<((u32, u32), Vec<[f64; 3]>)> = tiles
         .par_iter()
         .map(|&(tx, ty)| {
-            let px = if opts.f64 { render_tile::<f64>(scene, opts, w, h, tx, ty) } else { render_tile::<f32>(scene, opts, w, h, tx, ty) };
+            let px = if opts.f64 {
+                render_tile::<f64>(scene, opts, w, h, tx, ty)
+            } else {
+                render_tile::<f32>(scene, opts, w, h, tx, ty)
+            };
             progress(1);
             ((tx, ty), px)
         })
@@ -121,7 +126,8 @@ fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx:
     let aspect = w as f64 / h as f64;
     let n = (opts.spp.max(1) as f64).sqrt().ceil() as u32;
     let weight = 1.0 / (n * n) as f64;
-    let mut pending: Vec<Pending<R>> = scene.objects.iter().map(|_| Pending { batch: Batch::new(), target: Vec::new() }).collect();
+    let mut pending: Vec<Pending<R>> =
+        scene.objects.iter().map(|_| Pending { batch: Batch::new(), target: Vec::new() }).collect();
     // Screen-space steps of the direction for one pixel (and per sample).
     let sx = 2.0 * cam.tan_half_fov * aspect / w as f64;
     let sy = 2.0 * cam.tan_half_fov / h as f64;
@@ -137,7 +143,8 @@ fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx:
                 let (jx, jy) = if n > 1 { (hash01(seed), hash01(seed ^ 0x9e3779b97f4a7c15)) } else { (0.5, 0.5) };
                 let fx = (px as f64 + (a + jx) / n as f64) / w as f64;
                 let fy = (py as f64 + (b + jy) / n as f64) / h as f64;
-                let dir = cam.forward + cam.right * ((2.0 * fx - 1.0) * cam.tan_half_fov * aspect)
+                let dir = cam.forward
+                    + cam.right * ((2.0 * fx - 1.0) * cam.tan_half_fov * aspect)
                     + cam.up * ((1.0 - 2.0 * fy) * cam.tan_half_fov);
                 let ray = Ray { o: cam.position, d: dir };
                 match nearest(scene, &ray, f64::INFINITY) {
@@ -226,7 +233,14 @@ fn uv_derivative(dp: DVec3, dpdu: DVec3, dpdv: DVec3) -> DVec2 {
     if d.is_finite() { d } else { DVec2::ZERO }
 }
 
-fn shading_point<R: Real>(scene: &Scene, opts: &RenderOptions, ray: &Ray, ddx: DVec3, ddy: DVec3, hit: &Hit) -> ShadingPoint<R> {
+fn shading_point<R: Real>(
+    scene: &Scene,
+    opts: &RenderOptions,
+    ray: &Ray,
+    ddx: DVec3,
+    ddy: DVec3,
+    hit: &Hit,
+) -> ShadingPoint<R> {
     let dir = ray.d.normalize();
     // Two-sided shading: normals face the viewer.
     let flip = hit.ng.dot(dir) > 0.0;
@@ -235,7 +249,8 @@ fn shading_point<R: Real>(scene: &Scene, opts: &RenderOptions, ray: &Ray, ddx: D
     if n.dot(ng) <= 0.0 {
         n = ng;
     }
-    let (dpdx, dpdy) = match (plane_offset(ray.o, ray.d + ddx, hit.p, ng), plane_offset(ray.o, ray.d + ddy, hit.p, ng)) {
+    let (dpdx, dpdy) = match (plane_offset(ray.o, ray.d + ddx, hit.p, ng), plane_offset(ray.o, ray.d + ddy, hit.p, ng))
+    {
         (Some(px), Some(py)) => (px - hit.p, py - hit.p),
         _ => (DVec3::ZERO, DVec3::ZERO),
     };
@@ -277,4 +292,3 @@ fn shading_point<R: Real>(scene: &Scene, opts: &RenderOptions, ray: &Ray, ddx: D
         visible,
     }
 }
-

@@ -143,17 +143,19 @@ pub struct Binding {
 }
 
 /// One member of a surface's uniform block.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ParamLayout {
     pub name: String,
     /// WGSL type of the member (`bool` parameters are `u32`, 0 or 1).
     pub wgsl_type: &'static str,
     pub offset: u32,
     pub size: u32,
+    /// The parameter's default (its components; `true` is 1).
+    pub default: Vec<f64>,
 }
 
 /// Per-surface facts about the module.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceStats {
     pub name: String,
     /// The surface function's name in the WGSL (`shade_<surface>`; naga
@@ -224,8 +226,9 @@ fn internal(surface: Option<&str>, message: impl Into<String>) -> Error {
     Error::Internal { surface: surface.map(str::to_string), message: message.into() }
 }
 
-/// The name naga's writers give an identifier `base` (it appends `_` to a
-/// name ending in a digit and collapses `__`).
+/// The name naga's WGSL writer gives an identifier `base` (it collapses
+/// `__`, and appends `_` to a name that ends in a digit or is a WGSL keyword
+/// or built-in), before any suffix that keeps names unique.
 pub fn written_name(base: &str) -> String {
     let mut s = String::new();
     for c in base.chars() {
@@ -236,7 +239,9 @@ pub fn written_name(base: &str) -> String {
     while s.ends_with('_') {
         s.pop();
     }
-    if s.ends_with(|c: char| c.is_ascii_digit()) {
+    let keyword = naga::keywords::wgsl::RESERVED.contains(&s.as_str())
+        || naga::keywords::wgsl::BUILTIN_IDENTIFIERS.contains(&s.as_str());
+    if s.ends_with(|c: char| c.is_ascii_digit()) || keyword {
         s.push('_');
     }
     s
@@ -272,11 +277,7 @@ pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
 }
 
 fn wgsl_bytes(built: &lower::Built, target: Target, code: &Code) -> Result<usize, Error> {
-    if target == Target::Wgsl {
-        Ok(code.as_bytes().len())
-    } else {
-        Ok(write(built, Target::Wgsl)?.as_bytes().len())
-    }
+    if target == Target::Wgsl { Ok(code.as_bytes().len()) } else { Ok(write(built, Target::Wgsl)?.as_bytes().len()) }
 }
 
 fn select<'p>(program: &'p Program, options: &Options) -> Result<Vec<&'p ShadeTree>, Error> {
@@ -304,9 +305,13 @@ fn expand_all(trees: &[&ShadeTree]) -> Result<Vec<ShadeTree>, Error> {
         .iter()
         .map(|t| {
             let e = shade_ir::deriv::expand(t);
-            shade_ir::verify(&e).map_err(|err| internal(Some(&t.name), format!("expanded tree fails to verify: {err}")))?;
+            shade_ir::verify(&e)
+                .map_err(|err| internal(Some(&t.name), format!("expanded tree fails to verify: {err}")))?;
             if !shade_ir::deriv::is_expanded(&e) {
-                return Err(internal(Some(&t.name), "derivative expansion left a filtering call without its footprint"));
+                return Err(internal(
+                    Some(&t.name),
+                    "derivative expansion left a filtering call without its footprint",
+                ));
             }
             Ok(e)
         })
@@ -330,7 +335,8 @@ fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
     let info = Validator::new(ValidationFlags::all(), Capabilities::default())
         .validate(module)
         .map_err(|e| internal(None, format!("naga rejects the generated module: {}", chain(e.as_inner()))))?;
-    let backend = |e: &dyn std::error::Error| internal(None, format!("naga's {} writer failed: {}", target.name(), chain(e)));
+    let backend =
+        |e: &dyn std::error::Error| internal(None, format!("naga's {} writer failed: {}", target.name(), chain(e)));
     match target {
         Target::Wgsl => {
             let text = naga::back::wgsl::write_string(module, &info, naga::back::wgsl::WriterFlags::empty())
@@ -343,14 +349,11 @@ fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
             Ok(Code::Binary(words.iter().flat_map(|w| w.to_le_bytes()).collect()))
         }
         Target::Glsl => {
-            let ep = module
-                .entry_points
-                .first()
-                .ok_or_else(|| Error::Unsupported("GLSL needs an entry point: use --entry compute or fragment".into()))?;
-            let options = naga::back::glsl::Options {
-                version: naga::back::glsl::Version::Desktop(450),
-                ..Default::default()
-            };
+            let ep = module.entry_points.first().ok_or_else(|| {
+                Error::Unsupported("GLSL needs an entry point: use --entry compute or fragment".into())
+            })?;
+            let options =
+                naga::back::glsl::Options { version: naga::back::glsl::Version::Desktop(450), ..Default::default() };
             let pipeline = naga::back::glsl::PipelineOptions {
                 shader_stage: ep.stage,
                 entry_point: ep.name.clone(),

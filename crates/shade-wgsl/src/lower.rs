@@ -6,8 +6,8 @@ use std::num::NonZeroU32;
 
 use naga::{
     AddressSpace, ArraySize, BinaryOperator, Block, Expression, Function, FunctionArgument, FunctionResult,
-    GlobalVariable, Handle, Literal, MathFunction, Module, ResourceBinding, ScalarKind, Span, Statement,
-    StructMember, SwizzleComponent, TypeInner, UnaryOperator, VectorSize,
+    GlobalVariable, Handle, Literal, MathFunction, Module, ResourceBinding, ScalarKind, Span, Statement, StructMember,
+    SwizzleComponent, TypeInner, UnaryOperator, VectorSize,
 };
 use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp, Wrap};
 
@@ -41,15 +41,32 @@ enum Plan {
     Clamp,
     Radians,
     /// A library function taking the operands in order.
-    Helper { key: Key, name: String },
+    Helper {
+        key: Key,
+        name: String,
+    },
     /// `sh_splineN_T(t, array(k0, ..))`.
-    Spline { key: Key, name: String, elem: Type },
+    Spline {
+        key: Key,
+        name: String,
+        elem: Type,
+    },
     /// `sh_sample(tex, st, filter, wrap)`.
-    Sample { key: Key, name: String, linear: bool },
+    Sample {
+        key: Key,
+        name: String,
+        linear: bool,
+    },
     /// `sh_project(sh_projectors[k], p)`.
-    Project { key: Key, name: String },
+    Project {
+        key: Key,
+        name: String,
+    },
     /// `sh_phong(ka, kd, ks, q, normal, P, I)`.
-    Phong { key: Key, name: String },
+    Phong {
+        key: Key,
+        name: String,
+    },
     Identity,
 }
 
@@ -375,6 +392,8 @@ struct Lowerer<'a> {
     input: Handle<Expression>,
     values: Vec<Option<Handle<Expression>>>,
     globals: BTreeMap<Global, Handle<Expression>>,
+    /// Loaded projector matrices, by index.
+    matrices: BTreeMap<u32, Handle<Expression>>,
     depth: Vec<u32>,
 }
 
@@ -392,7 +411,11 @@ impl Lowerer<'_> {
     }
 
     fn function(&self, i: usize, name: &str) -> Result<Handle<Function>, Error> {
-        self.shared.functions.get(name).copied().ok_or_else(|| self.err(i, format!("library function `{name}` is missing")))
+        self.shared
+            .functions
+            .get(name)
+            .copied()
+            .ok_or_else(|| self.err(i, format!("library function `{name}` is missing")))
     }
 
     fn global(&mut self, g: Global) -> Handle<Expression> {
@@ -444,7 +467,6 @@ impl Lowerer<'_> {
         let tree = self.tree;
         let node = &tree.nodes[i];
         let ty = tree.types[i];
-        let ops = node.operands();
         Ok(Some(match node {
             Node::Const(c) => return self.constant(i, c),
             Node::Global(g) => self.global(*g),
@@ -547,10 +569,6 @@ impl Lowerer<'_> {
                 return self.lower_call(i, &plan, args).map(Some);
             }
         }))
-        .map(|h| {
-            let _ = ops;
-            h
-        })
     }
 
     fn lower_call(&mut self, i: usize, plan: &Plan, args: &[shade_ir::NodeId]) -> Result<Handle<Expression>, Error> {
@@ -605,7 +623,8 @@ impl Lowerer<'_> {
                     _ => return Err(self.err(i, "wrap operand is not a constant")),
                 };
                 let (color, data) = self.vars.textures.get(slot).copied().unwrap_or((None, None));
-                let var = if *linear { data } else { color }.ok_or_else(|| self.err(i, "texture slot has no variable"))?;
+                let var =
+                    if *linear { data } else { color }.ok_or_else(|| self.err(i, "texture slot has no variable"))?;
                 let tex = self.b.expr(Expression::GlobalVariable(var));
                 let st = self.value(i, args[1])?;
                 let filter = self.value(i, args[3])?;
@@ -620,10 +639,18 @@ impl Lowerer<'_> {
                 }
                 .ok_or_else(|| self.err(i, "projector operand is not a projector"))?;
                 let k = *self.shared.projector_index.get(&pname).ok_or_else(|| self.err(i, "unknown projector"))?;
-                let var = self.shared.projectors.ok_or_else(|| self.err(i, "no projector array"))?;
-                let base = self.b.expr(Expression::GlobalVariable(var));
-                let ptr = self.b.expr(Expression::AccessIndex { base, index: k });
-                let m = self.b.expr(Expression::Load { pointer: ptr });
+                let m = match self.matrices.get(&k) {
+                    Some(m) => *m,
+                    None => {
+                        let var = self.shared.projectors.ok_or_else(|| self.err(i, "no projector array"))?;
+                        let base = self.b.expr(Expression::GlobalVariable(var));
+                        let ptr = self.b.expr(Expression::AccessIndex { base, index: k });
+                        let m = self.b.expr(Expression::Load { pointer: ptr });
+                        self.b.name(m, written_name(&format!("projector_{pname}")));
+                        self.matrices.insert(k, m);
+                        m
+                    }
+                };
                 let p = self.value(i, args[0])?;
                 self.b.call(f, vec![m, p])
             }
@@ -813,7 +840,8 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
             align = align.max(a);
             let t = ty(&mut module, inner);
             members.push(StructMember { name: Some(p.name.clone()), ty: t, binding: None, offset });
-            layout.push(ParamLayout { name: p.name.clone(), wgsl_type: wgsl, offset, size });
+            let default = p.default.components().unwrap_or_default();
+            layout.push(ParamLayout { name: p.name.clone(), wgsl_type: wgsl, offset, size, default });
             offset += size;
         }
         let params_size = if members.is_empty() { 0 } else { round_up(offset, align) };
@@ -857,7 +885,8 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
                     continue;
                 }
                 let both = usage.0 && usage.1;
-                let base = if linear && both { format!("tex_{}_linear", info.name) } else { format!("tex_{}", info.name) };
+                let base =
+                    if linear && both { format!("tex_{}_linear", info.name) } else { format!("tex_{}", info.name) };
                 let name = if taken_names.contains(&written_name(&base)) {
                     base.replacen("tex_", &format!("tex_{}_", tree.name), 1)
                 } else {
@@ -905,6 +934,7 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
             input,
             values: vec![None; tree.len()],
             globals: BTreeMap::new(),
+            matrices: BTreeMap::new(),
             depth: vec![0; tree.len()],
         };
         let function = lowerer.run()?;
@@ -945,7 +975,18 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
             }
             library::closure(&k).map_err(|m| internal(Some(&tree.name), m))?.1
         };
-        header_surfaces.push(format!("{} -> {}", tree.name, written_name(&fname)));
+        header_surfaces.push(format!("surface {} -> {}", tree.name, written_name(&fname)));
+        for l in &layout {
+            let vals: Vec<String> = l.default.iter().map(|x| format!("{}", *x as f32)).collect();
+            header_surfaces.push(format!(
+                "  {}.{}: {} at byte {} = {}",
+                written_name(&format!("params_{}", tree.name)),
+                written_name(&l.name),
+                l.wgsl_type,
+                l.offset,
+                vals.join(", ")
+            ));
+        }
         stats.push(SurfaceStats {
             name: tree.name.clone(),
             function: written_name(&fname),
@@ -960,15 +1001,26 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
     }
     if let Some((_, _)) = entry_io {
         bindings.push(Binding { group: GROUP_ENTRY, binding: 0, name: "sh_inputs".into(), resource: Resource::Inputs });
-        bindings.push(Binding { group: GROUP_ENTRY, binding: 1, name: "sh_outputs".into(), resource: Resource::Outputs });
+        bindings.push(Binding {
+            group: GROUP_ENTRY,
+            binding: 1,
+            name: "sh_outputs".into(),
+            resource: Resource::Outputs,
+        });
     }
     bindings.sort_by_key(|b| (b.group, b.binding));
     let mut header = String::from("// Generated by shadec; interface: docs/wgsl-interface.md.\n");
     for s in &header_surfaces {
-        header.push_str(&format!("// surface {s}\n"));
+        header.push_str(&format!("// {s}\n"));
     }
     for b in &bindings {
-        header.push_str(&format!("// @group({}) @binding({}) {}: {}\n", b.group, b.binding, b.name, describe(&b.resource)));
+        header.push_str(&format!(
+            "// @group({}) @binding({}) {}: {}\n",
+            b.group,
+            b.binding,
+            b.name,
+            describe(&b.resource)
+        ));
     }
     header.push('\n');
     Ok(Built { module, stats, bindings, header })
@@ -979,7 +1031,9 @@ fn describe(r: &Resource) -> String {
         Resource::Scene => "Scene (uniform)".into(),
         Resource::Lights => "array<Light> (storage, read)".into(),
         Resource::Projectors(names) => format!("array<mat4x4<f32>, {}> (uniform): {}", names.len(), names.join(", ")),
-        Resource::Params { surface, size } => format!("Params_{surface} (uniform, {size} bytes)"),
+        Resource::Params { surface, size } => {
+            format!("{} (uniform, {size} bytes)", written_name(&format!("Params_{surface}")))
+        }
         Resource::Texture { param, linear, .. } => {
             format!("texture_2d<f32> `{param}`, {}", if *linear { "linear data" } else { "colour, sRGB decoded" })
         }

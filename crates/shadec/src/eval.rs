@@ -117,11 +117,7 @@ pub fn run(args: &EvalArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    if args.f64 {
-        evaluate::<f64>(args, &surface, textures)
-    } else {
-        evaluate::<f32>(args, &surface, textures)
-    }
+    if args.f64 { evaluate::<f64>(args, &surface, textures) } else { evaluate::<f32>(args, &surface, textures) }
 }
 
 /// A texture that could not be loaded, as a diagnostic at the `.shade`
@@ -129,9 +125,11 @@ pub fn run(args: &EvalArgs) -> ExitCode {
 pub fn texture_diagnostic(e: &shade_eval::textures::TextureLoadError) -> Diagnostic {
     let span: Span = e.span;
     match (&e.path, &e.error) {
-        (Some(path), Some(err)) => Diagnostic::error(Code("E0501"), format!("cannot load texture `{}`", path.display()))
-            .with_primary(span, err.to_string())
-            .with_note("texture paths are relative to the .shade file that names them"),
+        (Some(path), Some(err)) => {
+            Diagnostic::error(Code("E0501"), format!("cannot load texture `{}`", path.display()))
+                .with_primary(span, err.to_string())
+                .with_note("texture paths are relative to the .shade file that names them")
+        }
         _ => Diagnostic::error(Code("E0502"), "texture has no file")
             .with_primary(span, "sampled here, but no file was given")
             .with_help("give the parameter a default (`texture t = \"file.png\"`) or set it in the scene"),

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+mod compile;
 mod eval;
 mod render;
 use shade_check::{Checked, FsLoader};
@@ -48,7 +49,9 @@ enum ColorChoice {
 enum Command {
     /// Render a scene with the reference ray caster (the built-in default
     /// scene when none is given).
-    #[command(after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png")]
+    #[command(
+        after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png"
+    )]
     Render {
         /// The scene file (TOML, see docs/scenes.md).
         scene: Option<PathBuf>,
@@ -89,7 +92,9 @@ enum Command {
     /// Each input line holds the numbers of the --columns, in order (by
     /// default `x y z` of P). Globals not given take the values of a point
     /// on a plane facing +z seen from +z, with no footprint.
-    #[command(after_help = "Examples:\n  echo '0.5 0.5 0.5' | shadec eval 'noise(P)' --precision f64\n  shadec eval 'marble()' --import examples/shaders/marble.shade --columns P,N < points.txt")]
+    #[command(
+        after_help = "Examples:\n  echo '0.5 0.5 0.5' | shadec eval 'noise(P)' --precision f64\n  shadec eval 'marble()' --import examples/shaders/marble.shade --columns P,N < points.txt"
+    )]
     Eval {
         /// The expression, e.g. 'noise(P * 4.0)' or 'marble(scale: 2.0)'.
         expr: String,
@@ -125,6 +130,32 @@ enum Command {
         #[arg(long)]
         deny_warnings: bool,
         /// Colour the human output.
+        #[arg(long, value_enum, default_value = "auto")]
+        color: ColorChoice,
+    },
+    /// Compile surfaces to WGSL (or SPIR-V, GLSL, MSL, HLSL) through naga.
+    #[command(after_help = compile::AFTER_HELP)]
+    Compile {
+        file: PathBuf,
+        /// Output file (`-` or none: standard output).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Only this surface (repeatable; default: every surface).
+        #[arg(long = "surface")]
+        surfaces: Vec<String>,
+        /// Override a uniform parameter's default: NAME=VALUE with VALUE
+        /// `0.5`, `3`, `true` or `1,0.5,0.2` (repeatable).
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        sets: Vec<String>,
+        #[arg(long, value_enum, default_value = "wgsl")]
+        target: compile::TargetArg,
+        /// Entry points to add (GLSL needs one: `none` gives `compute` there).
+        #[arg(long, value_enum, default_value = "none")]
+        entry: compile::EntryArg,
+        /// Print per surface: nodes, built-in functions, bindings, WGSL bytes
+        /// (on stderr).
+        #[arg(long)]
+        stats: bool,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -165,6 +196,9 @@ fn main() -> ExitCode {
             eval_command(expr, precision, imports, columns, lights, ambient, color)
         }
         Command::Check { files, format, deny_warnings, color } => check(&files, format, deny_warnings, color),
+        Command::Compile { file, output, surfaces, sets, target, entry, stats, color } => {
+            compile::run(compile::Args { file, output, surfaces, sets, target, entry, stats, color: use_color(color) })
+        }
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
 }
@@ -230,7 +264,46 @@ fn use_color(choice: ColorChoice) -> bool {
 fn load(path: &Path) -> Result<Checked, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
     let name = path.display().to_string();
-    Ok(shade_check::check_source(&name, path, text, &mut FsLoader))
+    let mut checked = shade_check::check_source(&name, path, text, &mut FsLoader);
+    confine_textures(&mut checked);
+    Ok(checked)
+}
+
+/// The rule scenes follow, applied to texture defaults: a path is relative
+/// to its `.shade` file and stays inside the asset root (here, the current
+/// directory). A file that does not exist is a warning: a scene may set it.
+fn confine_textures(checked: &mut Checked) {
+    let sandbox = shade_render::load::Sandbox::new(Path::new("."));
+    let mut seen = std::collections::BTreeSet::new();
+    let mut found = Vec::new();
+    for tree in &checked.program.surfaces {
+        for t in &tree.textures {
+            let Some(written) = &t.default_path else { continue };
+            if !seen.insert((t.span.file, t.span.start)) {
+                continue;
+            }
+            match sandbox.resolve(&t.base_dir, written) {
+                Ok(_) => {}
+                Err(why) if why.contains("absolute") || why.contains("leaves") => found.push(
+                    shade_diag::Diagnostic::error(
+                        shade_diag::Code("E0607"),
+                        format!("texture path `{written}` is not allowed"),
+                    )
+                    .with_primary(t.span, why),
+                ),
+                Err(why) => found.push(
+                    shade_diag::Diagnostic::warning(
+                        shade_diag::Code("W0005"),
+                        format!("texture file `{written}` not found"),
+                    )
+                    .with_primary(t.span, why)
+                    .with_note("a scene may still set this texture; rendering without it is an error"),
+                ),
+            }
+        }
+    }
+    checked.diagnostics.extend(found);
+    checked.diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
 }
 
 fn report(checked: &Checked, format: Format, color: bool) {

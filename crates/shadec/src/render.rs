@@ -81,7 +81,10 @@ fn write_default_scene() -> Result<PathBuf, String> {
 pub fn run(args: &RenderArgs) -> ExitCode {
     let ext = args.output.extension().map(|e| e.to_string_lossy().to_lowercase()).unwrap_or_default();
     if !matches!(ext.as_str(), "png" | "hdr") {
-        eprintln!("error: cannot write `{}`: the output must end in .png (8-bit sRGB) or .hdr (linear Radiance HDR)", args.output.display());
+        eprintln!(
+            "error: cannot write `{}`: the output must end in .png (8-bit sRGB) or .hdr (linear Radiance HDR)",
+            args.output.display()
+        );
         return ExitCode::from(2);
     }
     let (scene_path, temp) = match &args.scene {
@@ -118,7 +121,9 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
     };
     let frames: Vec<(u32, f64, PathBuf)> = match args.frames {
         None => vec![(0, args.time, args.output.clone())],
-        Some((a, b)) => (a..=b).map(|f| (f, args.time + f as f64 / args.fps.max(1e-9), frame_path(&args.output, f))).collect(),
+        Some((a, b)) => {
+            (a..=b).map(|f| (f, args.time + f as f64 / args.fps.max(1e-9), frame_path(&args.output, f))).collect()
+        }
     };
     let show = !args.quiet && std::io::stderr().is_terminal();
     for (frame, time, path) in frames {
@@ -154,7 +159,14 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             return ExitCode::from(2);
         }
         if !args.quiet {
-            eprintln!("wrote {} ({}x{}, {} spp, {:.2} s)", path.display(), image.width, image.height, args.spp.max(1), start.elapsed().as_secs_f64());
+            eprintln!(
+                "wrote {} ({}x{}, {} spp, {:.2} s)",
+                path.display(),
+                image.width,
+                image.height,
+                args.spp.max(1),
+                start.elapsed().as_secs_f64()
+            );
         }
     }
     ExitCode::SUCCESS

@@ -54,11 +54,7 @@ pub fn examples() -> Vec<Example> {
         let text = std::fs::read_to_string(&path).expect("example is readable");
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let checked = shade_check::check_source(&name, &path, text, &mut shade_check::FsLoader);
-        assert!(
-            !checked.has_errors(),
-            "{}",
-            shade_diag::render(&checked.diagnostics, &checked.sources, false)
-        );
+        assert!(!checked.has_errors(), "{}", shade_diag::render(&checked.diagnostics, &checked.sources, false));
         let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
         for tree in &checked.program.surfaces {
             out.push(Example { file: stem.clone(), surface: Surface::new(tree).expect("verifies") });
@@ -92,7 +88,13 @@ pub fn env<R: Real>(surface: &Surface, cache: &mut TextureCache) -> Env<R> {
     });
     let r = R::from_f64;
     env.projectors = vec![
-        projector_matrix(V3::new(r(0.0), r(0.0), r(4.0)), V3::splat(r(0.0)), V3::new(r(0.0), r(1.0), r(0.0)), r(0.6), r(1.0));
+        projector_matrix(
+            V3::new(r(0.0), r(0.0), r(4.0)),
+            V3::splat(r(0.0)),
+            V3::new(r(0.0), r(1.0), r(0.0)),
+            r(0.6),
+            r(1.0)
+        );
         tree.projectors.len()
     ];
     env.lights = lights();
@@ -131,6 +133,7 @@ pub fn grid<R: Real>(n: usize) -> Vec<ShadingPoint<R>> {
             duvdy: V2::new(r(0.0), r(h / 3.1)),
             dpdu: t * r(6.28),
             dpdv: b3 * r(3.14),
+            visible: u64::MAX,
         });
     }
     out
@@ -196,13 +199,17 @@ fn footprint<R: Real>(dpdx: V3<R>, dpdy: V3<R>, scale: R) -> R {
 }
 
 /// `phong(ka, kd, ks, q)` with shading normal `n` at point `i` of `batch`:
-/// ambient plus the sum over the lights, as the interpreter's `Phong`.
+/// ambient plus the sum over the visible lights, as the interpreter's `Phong`.
 #[allow(clippy::too_many_arguments)]
 #[inline]
-fn phong<R: Real>(env: &Env<R>, p: V3<R>, i: V3<R>, ka: V3<R>, kd: V3<R>, ks: V3<R>, q: R, n: V3<R>) -> V3<R> {
-    let v = -i;
+fn phong<R: Real>(env: &Env<R>, batch: &Batch<R>, i: usize, ka: V3<R>, kd: V3<R>, ks: V3<R>, q: R, n: V3<R>) -> V3<R> {
+    let (p, v) = (batch.p[i], -batch.i[i]);
+    let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
     let mut sum = ka * env.ambient;
-    for light in &env.lights {
+    for (k, light) in env.lights.iter().enumerate() {
+        if k < 64 && mask & (1u64 << k) == 0 {
+            continue;
+        }
         let d = light.position - p;
         sum = sum + shading::phong_light(n, v, d, ka, kd, ks, q, light.color, d.dot(d));
     }
@@ -252,7 +259,7 @@ impl<R: Real> Marble<R> {
         let s = R::HALF + R::HALF * sin(self.scale * p.x + self.gain * t);
         let (a, b, c) = (self.stone, self.cloud, self.vein);
         let kd = pattern::spline3(s, &[a, a, a, b, c, c]);
-        phong(env, p, batch.i[i], V3::splat(R::ZERO), kd, V3::splat(r(0.35)), r(60.0), batch.n[i])
+        phong(env, batch, i, V3::splat(R::ZERO), kd, V3::splat(r(0.35)), r(60.0), batch.n[i])
     }
 
     /// Radiance of every point of `batch` into `out`.
@@ -304,10 +311,10 @@ impl<R: Real> Wood<R> {
         let (l, d) = (self.light, self.dark);
         let kd = pattern::spline3(t, &[l, l, l, d, d]);
         let along = a * p.dot(a);
-        let w = (p - along) * r(40.0) + along * r(4.0);
+        let w = (p - along) * V3::splat(r(40.0)) + along * V3::splat(r(4.0));
         let pores = noise::unoise3(w.x, w.y, w.z);
         let kd = kd * (R::ONE - self.grain * pores);
-        phong(env, p, batch.i[i], V3::splat(R::ZERO), kd, V3::splat(r(0.12)), r(25.0), batch.n[i])
+        phong(env, batch, i, V3::splat(R::ZERO), kd, V3::splat(r(0.12)), r(25.0), batch.n[i])
     }
 
     pub fn shade(&self, env: &Env<R>, batch: &Batch<R>, out: &mut [V3<R>]) {
@@ -390,7 +397,7 @@ impl<R: Real> Bricks<R> {
         let zero = V3::splat(R::ZERO);
         let bricks = V2::new(r(4.0), r(8.0));
         for (i, o) in out.iter_mut().enumerate().take(batch.len()) {
-            let (p, n, view) = (batch.p[i], batch.n[i], batch.i[i]);
+            let (p, n) = (batch.p[i], batch.n[i]);
             let st = batch.uv[i] * self.repeats;
             let (sx, sy) = (batch.duvdx[i] * self.repeats, batch.duvdy[i] * self.repeats);
             let cells = st * bricks;
@@ -400,8 +407,8 @@ impl<R: Real> Bricks<R> {
             let kd = albedo.sample(st.x, st.y, fw.x, fw.y, Wrap::Repeat).xyz();
             let ts = texture::decode_normal(bumps.sample(st.x, st.y, fw.x, fw.y, Wrap::Repeat).xyz());
             let bent = shading::tangent_space_normal(ts, n, batch.t[i], batch.b[i]);
-            let brick = phong(env, p, view, zero, kd, V3::splat(r(0.05)), r(8.0), bent);
-            let joint = phong(env, p, view, zero, self.mortar_color, V3::splat(r(0.02)), r(4.0), n);
+            let brick = phong(env, batch, i, zero, kd, V3::splat(r(0.05)), r(8.0), bent);
+            let joint = phong(env, batch, i, zero, self.mortar_color, V3::splat(r(0.02)), r(4.0), n);
             let wall = mix(brick, joint, mortar);
             let up = pattern::smoothstep(r(0.3), r(0.9), n.y);
             let q = p * self.dust_scale;
@@ -409,7 +416,7 @@ impl<R: Real> Bricks<R> {
             let f = noise::fbm3(q.x, q.y, q.z, 5, R::TWO, R::HALF, Some(fp));
             let patches = pattern::smoothstep(r(0.45), r(0.65), R::HALF + R::HALF * f);
             let dust = self.dust_amount * up * patches;
-            let dusty = phong(env, p, view, zero, self.dust_color, zero, r(5.0), n);
+            let dusty = phong(env, batch, i, zero, self.dust_color, zero, r(5.0), n);
             *o = mix(wall, dusty, dust);
         }
     }

@@ -5,9 +5,9 @@
 mod real;
 pub use real::Real;
 
-pub mod vec;
+pub mod mapping;
 pub mod noise;
 pub mod pattern;
 pub mod shading;
 pub mod texture;
-pub mod mapping;
+pub mod vec;

@@ -865,7 +865,7 @@ mod tests {
             assert_eq!(f32_, v32 - v32.floor(), "{v32}");
         }
         // From 2^63 on every float is a multiple of 2^11: index 0.
-        for v in [3e38f64, -3e38, f64::MAX, -f64::MAX, 1e300, 9.223372036854775808e18, -9.3e18, 1e19 + 4096.0] {
+        for v in [3e38f64, -3e38, f64::MAX, -f64::MAX, 1e300, 9223372036854775808.0, -9.3e18, 1e19 + 4096.0] {
             assert_eq!(lattice(v), (0, 0.0), "{v}");
             assert_eq!(float_index(v), 0, "{v}");
         }

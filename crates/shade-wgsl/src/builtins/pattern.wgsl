@@ -90,12 +90,12 @@ fn sh_pulse_train_box(x: f32, h_in: f32, w_in: f32) -> f32 {
 
 //@ brick_mortar uses parity pulse_train
 // Mortar of a running-bond wall of 1 x 1 bricks (odd rows shifted by 1/2):
-// 1 in the mortar, 0 on bricks, box-filtered by the widths `filter`.
-fn sh_brick_mortar(st: vec2<f32>, mortar_width: f32, filter: vec2<f32>) -> f32 {
+// 1 in the mortar, 0 on bricks, box-filtered by the widths `fw`.
+fn sh_brick_mortar(st: vec2<f32>, mortar_width: f32, fw: vec2<f32>) -> f32 {
     let odd = sh_floor_parity(st.y);
     let s_row = st.x - 0.5 * odd;
-    let mt = sh_pulse_train_box(st.y, mortar_width, filter.y);
-    let ms = sh_pulse_train_box(s_row, mortar_width, filter.x);
+    let mt = sh_pulse_train_box(st.y, mortar_width, fw.y);
+    let ms = sh_pulse_train_box(s_row, mortar_width, fw.x);
     return clamp(ms + mt - ms * mt, 0.0, 1.0);
 }
 

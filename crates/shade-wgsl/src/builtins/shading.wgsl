@@ -9,11 +9,11 @@ struct ShBasis {
 }
 
 fn sh_onb(n: vec3<f32>) -> ShBasis {
-    let sign = select(-1.0, 1.0, n.z >= 0.0);
-    let a = -1.0 / (sign + n.z);
+    let sg = select(-1.0, 1.0, n.z >= 0.0);
+    let a = -1.0 / (sg + n.z);
     let c = n.x * n.y * a;
-    let t = vec3<f32>(1.0 + sign * n.x * n.x * a, sign * c, -sign * n.x);
-    let b = vec3<f32>(c, sign + n.y * n.y * a, -n.y);
+    let t = vec3<f32>(1.0 + sg * n.x * n.x * a, sg * c, -sg * n.x);
+    let b = vec3<f32>(c, sg + n.y * n.y * a, -n.y);
     return ShBasis(t, b);
 }
 

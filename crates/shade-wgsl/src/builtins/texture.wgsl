@@ -78,8 +78,8 @@ fn sh_tex_mip_level(tex: texture_2d<f32>, width_s: f32, width_t: f32) -> f32 {
 }
 
 // Trilinear lookup: bilinear in the two levels around the mip level, blended.
-fn sh_tex_sample(tex: texture_2d<f32>, st: vec2<f32>, filter: vec2<f32>, wrap: u32) -> vec4<f32> {
-    let lambda = sh_tex_mip_level(tex, filter.x, filter.y);
+fn sh_tex_sample(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> vec4<f32> {
+    let lambda = sh_tex_mip_level(tex, fw.x, fw.y);
     let l0 = floor(lambda);
     let f = lambda - l0;
     let level = i32(l0);
@@ -93,12 +93,12 @@ fn sh_tex_sample(tex: texture_2d<f32>, st: vec2<f32>, filter: vec2<f32>, wrap: u
 
 //@ sample uses texture
 // sample(): the linear colour (rgb) of a texture that the host decoded from sRGB.
-fn sh_sample(tex: texture_2d<f32>, st: vec2<f32>, filter: vec2<f32>, wrap: u32) -> vec3<f32> {
-    return sh_tex_sample(tex, st, filter, wrap).xyz;
+fn sh_sample(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> vec3<f32> {
+    return sh_tex_sample(tex, st, fw, wrap).xyz;
 }
 
 //@ sample_normal uses texture
 // sample_normal(): a texel of a linear (data) texture decoded as 2 rgb - 1.
-fn sh_sample_normal(tex: texture_2d<f32>, st: vec2<f32>, filter: vec2<f32>, wrap: u32) -> vec3<f32> {
-    return sh_tex_sample(tex, st, filter, wrap).xyz * 2.0 - vec3<f32>(1.0);
+fn sh_sample_normal(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> vec3<f32> {
+    return sh_tex_sample(tex, st, fw, wrap).xyz * 2.0 - vec3<f32>(1.0);
 }

@@ -1,0 +1,40 @@
+//! The docs tell the truth about the built-in table.
+
+use shade_ir::builtins::{Lowering, table};
+
+use crate::common::root;
+
+#[test]
+fn language_reference_lists_every_builtin_signature() {
+    let doc = std::fs::read_to_string(root().join("docs/language.md")).expect("docs/language.md");
+    let missing: Vec<String> = table()
+        .iter()
+        .filter(|o| o.lowering != Lowering::Internal)
+        .map(|o| o.signature())
+        .filter(|sig| !doc.contains(sig.as_str()))
+        .collect();
+    assert!(missing.is_empty(), "docs/language.md lacks these signatures:\n{}", missing.join("\n"));
+}
+
+#[test]
+fn diagnostics_reference_lists_every_code() {
+    let doc = std::fs::read_to_string(root().join("docs/diagnostics.md")).expect("docs/diagnostics.md");
+    let mut codes = Vec::new();
+    for dir in ["crates/shade-check/src", "crates/shade-syntax/src", "crates/shade-render/src", "crates/shadec/src"] {
+        for entry in std::fs::read_dir(root().join(dir)).expect("source dir").flatten() {
+            let text = std::fs::read_to_string(entry.path()).unwrap_or_default();
+            for piece in text.split("Code(\"").skip(1) {
+                if let Some(code) = piece.get(..5) {
+                    if code.starts_with('E') || code.starts_with('W') {
+                        codes.push(code.to_string());
+                    }
+                }
+            }
+        }
+    }
+    codes.sort();
+    codes.dedup();
+    assert!(codes.len() > 30, "found only {} codes", codes.len());
+    let missing: Vec<&String> = codes.iter().filter(|c| !doc.contains(c.as_str())).collect();
+    assert!(missing.is_empty(), "docs/diagnostics.md lacks: {missing:?}");
+}
