@@ -16,12 +16,13 @@
 //!
 //! The f32 run gets the f64 inputs rounded to f32, as a GPU would. So the
 //! difference includes the rounding of the inputs, and where a result
-//! amplifies it (`sin(1e4 x)`, noise and marble at 1e4, a filter a thousand
-//! times narrower than ulp(x)) the bound is ulp(input) times the derivative,
-//! computed per point, not a small constant that pretends otherwise. Bounds
-//! marked "analysis" are derived in the comments; "WGSL" ones quote the
-//! spec's accuracy rules; "exact" means both precisions give the same value
-//! bit for bit by construction.
+//! amplifies it (`sin(1e4 x)`, noise and marble at 1e4, a filter narrower
+//! than ulp(x)) the bound is ulp(input) times the derivative, computed per
+//! point, not a small constant that pretends otherwise. Bounds marked
+//! "analysis" are derived in the comments (from input rounding, noise's
+//! Lipschitz constant, the f32 functions' ulp accuracy and the kernels' own
+//! stated bounds); "exact" means both precisions give the same value bit
+//! for bit by construction.
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 use std::path::{Path, PathBuf};

@@ -95,23 +95,50 @@ impl Sandbox {
 
     /// Resolves `written` relative to `base`; refuses absolute paths and
     /// anything that leaves the root (through `..` or a symbolic link).
-    pub fn resolve(&self, base: &Path, written: &str) -> Result<PathBuf, String> {
+    pub fn resolve(&self, base: &Path, written: &str) -> Result<PathBuf, PathError> {
         let p = Path::new(written);
         if p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_) | Component::RootDir)) {
-            return Err(format!(
-                "absolute paths are not allowed; write a path relative to the file (root: {})",
-                self.root.display()
-            ));
+            return Err(PathError {
+                code: codes::PATH_OUTSIDE_ROOT,
+                message: format!(
+                    "absolute paths are not allowed; write a path relative to the file (root: {})",
+                    self.root.display()
+                ),
+            });
         }
         let joined = base.join(p);
-        let real = std::fs::canonicalize(&joined).map_err(|e| format!("{e} ({})", joined.display()))?;
+        let real = std::fs::canonicalize(&joined)
+            .map_err(|e| PathError { code: codes::CANNOT_READ, message: format!("{e} ({})", joined.display()) })?;
         if !real.starts_with(&self.root) {
-            return Err(format!(
-                "`{written}` leaves the asset root {}; widen it with `root = \"..\"` in the scene or `--root DIR`",
-                self.root.display()
-            ));
+            return Err(PathError {
+                code: codes::PATH_OUTSIDE_ROOT,
+                message: format!(
+                    "`{written}` resolves to {}, outside the asset root {}; widen the root with `root = \"..\"` in the scene or `--root DIR`",
+                    real.display(),
+                    self.root.display()
+                ),
+            });
         }
         Ok(real)
+    }
+}
+
+/// Why a path cannot be used: outside the root (E0607) or unreadable (E0608).
+#[derive(Clone, Debug)]
+pub struct PathError {
+    pub code: Code,
+    pub message: String,
+}
+
+impl From<PathError> for String {
+    fn from(e: PathError) -> String {
+        e.message
+    }
+}
+
+impl std::fmt::Display for PathError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
     }
 }
 
@@ -143,6 +170,7 @@ struct Cx<'a> {
     dir: PathBuf,
     shaders: HashMap<PathBuf, Option<Arc<shade_check::Checked>>>,
     textures: TextureCache,
+    specialize: bool,
 }
 
 impl Cx<'_> {
@@ -158,6 +186,12 @@ impl Cx<'_> {
 /// Loads a scene. `root` overrides the asset root (by default the scene's
 /// directory, or its `root` key).
 pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene, LoadError> {
+    load_scene_with(path, text, root, true)
+}
+
+/// [`load_scene`], choosing whether each surface is specialized for the
+/// scene (its parameter values folded in; see shade-opt).
+pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize: bool) -> Result<Scene, LoadError> {
     let mut map = SourceMap::new();
     let file = map.add(path.display().to_string(), path, text);
     let parsed: Result<SceneFile, toml::de::Error> = toml::from_str(text);
@@ -198,6 +232,7 @@ pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene,
         dir: dir.clone(),
         shaders: HashMap::new(),
         textures: TextureCache::new(),
+        specialize,
     };
     let cam = &scene.camera;
     let position = v3(cam.position);
@@ -346,12 +381,7 @@ fn load_object(
     let shader_path = match cx.sandbox.resolve(&cx.dir, o.shader.get_ref()) {
         Ok(p) => p,
         Err(why) => {
-            cx.error(
-                PATH_OUTSIDE_ROOT_OR_READ(&why),
-                format!("cannot use shader `{}`", o.shader.get_ref()),
-                o.shader.span(),
-                why,
-            );
+            cx.error(why.code, format!("cannot use shader `{}`", o.shader.get_ref()), o.shader.span(), why);
             return None;
         }
     };
@@ -410,8 +440,7 @@ fn load_object(
                 Ok(real) => texture_paths[k] = Some(real),
                 Err(why) => unresolved.push((
                     k,
-                    Diagnostic::error(PATH_OUTSIDE_ROOT_OR_READ(&why), format!("cannot use texture `{p}`"))
-                        .with_primary(t.span, why),
+                    Diagnostic::error(why.code, format!("cannot use texture `{p}`")).with_primary(t.span, why),
                 )),
             }
         }
@@ -431,12 +460,17 @@ fn load_object(
             }
         } else if let Some(k) = st.textures.iter().position(|t| &t.name == name) {
             match value.get_ref().as_str() {
-                Some(p) => match cx.sandbox.resolve(&cx.dir, p) {
-                    Ok(real) => texture_paths[k] = Some(real),
-                    Err(why) => {
-                        cx.error(codes::PATH_OUTSIDE_ROOT, format!("cannot use texture `{p}`"), value.span(), why)
+                Some(p) => {
+                    // The scene's file replaces the default, broken or not.
+                    unresolved.retain(|(slot, _)| *slot != k);
+                    match cx.sandbox.resolve(&cx.dir, p) {
+                        Ok(real) => texture_paths[k] = Some(real),
+                        Err(why) => {
+                            cx.error(why.code, format!("cannot use texture `{p}`"), value.span(), why);
+                            texture_paths[k] = Some(PathBuf::new());
+                        }
                     }
-                },
+                }
                 None => cx.error(
                     codes::PARAMETER_TYPE,
                     format!("`{name}` is a texture"),
@@ -514,12 +548,48 @@ fn load_object(
             }
         }
     }
+    if !cx.specialize {
+        return Some(Object { shape, surface, params, textures, projectors: proj });
+    }
+    // Fold the scene's parameter values into the tree (shade-opt).
+    let spec = shade_opt::Specialization { fixed: params.iter().map(|c| Some(*c)).collect() };
+    let special = match shade_opt::specialize(st, &spec) {
+        Ok((t, _)) => t,
+        Err(diags) => {
+            cx.other.push((diags, checked.sources.clone()));
+            return None;
+        }
+    };
+    let textures = special
+        .textures
+        .iter()
+        .map(|t| {
+            let k = st.textures.iter().position(|o| o.name == t.name && o.span == t.span).unwrap_or(0);
+            textures.get(k).cloned().unwrap_or_default()
+        })
+        .collect();
+    let proj = special
+        .projectors
+        .iter()
+        .map(|name| {
+            let k = st.projectors.iter().position(|o| o == name).unwrap_or(0);
+            proj.get(k).copied().unwrap_or([[0.0; 4]; 4])
+        })
+        .collect();
+    let params = special.params.iter().map(|p| p.default).collect();
+    let surface = match Surface::new(&special) {
+        Ok(s) => Arc::new(s),
+        Err(e) => {
+            cx.error(
+                Code("E9001"),
+                format!("internal compiler error: {e}"),
+                o.shader.span(),
+                "while specializing this surface",
+            );
+            return None;
+        }
+    };
     Some(Object { shape, surface, params, textures, projectors: proj })
-}
-
-#[allow(non_snake_case)]
-fn PATH_OUTSIDE_ROOT_OR_READ(why: &str) -> Code {
-    if why.contains("root") || why.contains("absolute") { codes::PATH_OUTSIDE_ROOT } else { codes::CANNOT_READ }
 }
 
 fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {
@@ -596,12 +666,7 @@ fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, sc
     let path = match cx.sandbox.resolve(&cx.dir, file.get_ref()) {
         Ok(p) => p,
         Err(why) => {
-            cx.error(
-                PATH_OUTSIDE_ROOT_OR_READ(&why),
-                format!("cannot use mesh `{}`", file.get_ref()),
-                file.span(),
-                why,
-            );
+            cx.error(why.code, format!("cannot use mesh `{}`", file.get_ref()), file.span(), why);
             return None;
         }
     };

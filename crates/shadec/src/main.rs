@@ -284,7 +284,7 @@ fn confine_textures(checked: &mut Checked) {
             }
             match sandbox.resolve(&t.base_dir, written) {
                 Ok(_) => {}
-                Err(why) if why.contains("absolute") || why.contains("leaves") => found.push(
+                Err(why) if why.code == shade_render::load::codes::PATH_OUTSIDE_ROOT => found.push(
                     shade_diag::Diagnostic::error(
                         shade_diag::Code("E0607"),
                         format!("texture path `{written}` is not allowed"),

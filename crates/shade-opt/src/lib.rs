@@ -1,0 +1,199 @@
+//! Specialization: leave out what a scene does not need.
+//!
+//! [`specialize`] rebuilds a shade tree with the parameters a scene (or
+//! `--set`) fixes turned into constants, folds every node whose operands are
+//! then constant, prunes `mix`/`layer`/`checker` children whose weight is
+//! constantly 0 or 1 (and selects with a constant condition), drops the
+//! nodes nothing uses, and renumbers the parameters, texture slots and
+//! projectors that remain. A fold that would produce Inf or NaN is never
+//! made: it becomes a diagnostic. Both back ends run the same pass.
+
+use shade_diag::{Code, Diagnostic};
+use shade_ir::builder::Builder;
+use shade_ir::{Constant, Node, NodeId, Op, ParamId, ProjectorId, ShadeTree, TextureId, Type};
+
+/// What the scene fixes.
+#[derive(Clone, Debug, Default)]
+pub struct Specialization {
+    /// Per parameter of the tree: its value, if the scene fixes it.
+    pub fixed: Vec<Option<Constant>>,
+}
+
+impl Specialization {
+    /// Fixes every parameter to its default (a scene that sets nothing else).
+    pub fn all_defaults(tree: &ShadeTree) -> Specialization {
+        Specialization { fixed: tree.params.iter().map(|p| Some(p.default)).collect() }
+    }
+}
+
+/// What specialization removed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Stats {
+    pub nodes_before: usize,
+    pub nodes_after: usize,
+    pub params_before: usize,
+    pub params_after: usize,
+    pub textures_before: usize,
+    pub textures_after: usize,
+    /// Distinct built-in operations called.
+    pub ops_before: usize,
+    pub ops_after: usize,
+}
+
+/// The code of a constant that would not be finite after specialization.
+pub const NON_FINITE: Code = Code("E0701");
+
+fn distinct_ops(tree: &ShadeTree) -> usize {
+    let mut ops: Vec<Op> =
+        tree.nodes.iter().filter_map(|n| if let Node::Call(op, _) = n { Some(*op) } else { None }).collect();
+    ops.sort();
+    ops.dedup();
+    ops.len()
+}
+
+fn is_const_weight(c: Option<Constant>, value: f64) -> bool {
+    match c.and_then(|c| c.components()) {
+        Some(cs) => !cs.is_empty() && cs.iter().all(|x| *x == value),
+        None => false,
+    }
+}
+
+/// Specializes `tree`; errors are constants that would be infinite or NaN.
+pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree, Stats), Vec<Diagnostic>> {
+    let mut b = Builder::new();
+    b.params = tree.params.clone();
+    b.textures = tree.textures.clone();
+    b.projectors = tree.projectors.clone();
+    let mut map: Vec<NodeId> = Vec::with_capacity(tree.nodes.len());
+    let mut errors = Vec::new();
+    for (i, node) in tree.nodes.iter().enumerate() {
+        let ty = tree.types[i];
+        let span = tree.spans[i];
+        let node = node.map_operands(|o| map[o.index()]);
+        let id = match node {
+            Node::Param(p) => match spec.fixed.get(p.index()).copied().flatten() {
+                Some(c) if c.ty() == ty && c.is_finite() => b.constant_node(c, span),
+                _ => b.add(Node::Param(p), ty, span).0,
+            },
+            Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 0.0) => args[0],
+            Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 1.0) => args[1],
+            Node::Call(Op::Mix | Op::MixMaterial, ref args) if args[0] == args[1] => args[0],
+            node => {
+                let (id, err) = b.add(node, ty, span);
+                if let Some(e) = err {
+                    errors.push(
+                        Diagnostic::error(NON_FINITE, e.message())
+                            .with_primary(span, "with the scene's parameters, this is infinite, NaN or an overflow")
+                            .with_note(
+                                "WGSL rejects constants that are not finite; change the parameter or the expression",
+                            ),
+                    );
+                }
+                id
+            }
+        };
+        map.push(id);
+    }
+    if !errors.is_empty() {
+        errors.dedup();
+        return Err(errors);
+    }
+    let root = map[tree.root.index()];
+    let mut out = b.finish(tree.name.clone(), tree.span, tree.docs.clone(), root);
+    renumber(&mut out);
+    let stats = Stats {
+        nodes_before: tree.nodes.len(),
+        nodes_after: out.nodes.len(),
+        params_before: tree.params.len(),
+        params_after: out.params.len(),
+        textures_before: tree.textures.len(),
+        textures_after: out.textures.len(),
+        ops_before: distinct_ops(tree),
+        ops_after: distinct_ops(&out),
+    };
+    Ok((out, stats))
+}
+
+/// Keeps only the parameters, texture slots and projectors still used.
+fn renumber(tree: &mut ShadeTree) {
+    let mut params = vec![None; tree.params.len()];
+    let mut textures = vec![None; tree.textures.len()];
+    let mut projectors = vec![None; tree.projectors.len()];
+    let (mut np, mut nt, mut nj) = (0u32, 0u32, 0u32);
+    for node in &tree.nodes {
+        match node {
+            Node::Param(p) if params[p.index()].is_none() => {
+                params[p.index()] = Some(np);
+                np += 1;
+            }
+            Node::Const(Constant::Texture(t)) if textures[t.index()].is_none() => {
+                textures[t.index()] = Some(nt);
+                nt += 1;
+            }
+            Node::Const(Constant::Projector(p)) if projectors[p.index()].is_none() => {
+                projectors[p.index()] = Some(nj);
+                nj += 1;
+            }
+            _ => {}
+        }
+    }
+    for node in &mut tree.nodes {
+        match node {
+            Node::Param(p) => *p = ParamId(params[p.index()].unwrap_or(0)),
+            Node::Const(Constant::Texture(t)) => *t = TextureId(textures[t.index()].unwrap_or(0)),
+            Node::Const(Constant::Projector(p)) => *p = ProjectorId(projectors[p.index()].unwrap_or(0)),
+            _ => {}
+        }
+    }
+    let keep = |v: &[Option<u32>], n: u32| -> Vec<usize> {
+        let mut order = vec![0usize; n as usize];
+        for (old, new) in v.iter().enumerate() {
+            if let Some(new) = new {
+                order[*new as usize] = old;
+            }
+        }
+        order
+    };
+    tree.params = keep(&params, np).into_iter().map(|k| tree.params[k].clone()).collect();
+    tree.textures = keep(&textures, nt).into_iter().map(|k| tree.textures[k].clone()).collect();
+    tree.projectors = keep(&projectors, nj).into_iter().map(|k| tree.projectors[k].clone()).collect();
+}
+
+/// Whether any node of `tree` has type `ty`'s noise operations (for tests
+/// and statistics: "no noise code for a scene whose surfaces use no noise").
+pub fn uses_noise(tree: &ShadeTree) -> bool {
+    let _ = Type::Float;
+    tree.nodes
+        .iter()
+        .any(|n| matches!(n, Node::Call(Op::Noise | Op::UNoise | Op::VNoise | Op::Fbm | Op::Turbulence, _)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_parameters_fold_and_prune() {
+        use shade_ir::{ParamInfo, Type};
+        let span = shade_diag::Span::new(shade_diag::FileId(0), 0..0);
+        let mut b = Builder::new();
+        b.params.push(ParamInfo { name: "w".into(), ty: Type::Float, default: Constant::Float(0.3), span });
+        let black = b.constant_node(Constant::from_components(Type::Color, &[0.0; 4]), span);
+        let a = b.add(Node::Call(Op::Emission, vec![black]), Type::Material, span).0;
+        let p = b.add(Node::Global(shade_ir::Global::P), Type::Vec3, span).0;
+        let n = b.add(Node::Call(Op::Noise, vec![p]), Type::Float, span).0;
+        let c = b.add(Node::Splat(n), Type::Color, span).0;
+        let m = b.add(Node::Call(Op::Emission, vec![c]), Type::Material, span).0;
+        let w = b.add(Node::Param(ParamId(0)), Type::Float, span).0;
+        let root = b.add(Node::Call(Op::MixMaterial, vec![a, m, w]), Type::Material, span).0;
+        let tree = b.finish("t".into(), span, Vec::new(), root);
+        assert!(uses_noise(&tree));
+        let (free, _) = specialize(&tree, &Specialization { fixed: vec![None] }).expect("ok");
+        assert_eq!(free.params.len(), 1);
+        let (zero, stats) = specialize(&tree, &Specialization { fixed: vec![Some(Constant::Float(0.0))] }).expect("ok");
+        assert!(!uses_noise(&zero), "weight 0 prunes the noisy side");
+        assert_eq!(zero.params.len(), 0);
+        assert!(stats.nodes_after < stats.nodes_before);
+        shade_ir::verify(&zero).expect("verifies");
+    }
+}
