@@ -1546,14 +1546,15 @@ fn extreme_range_limits_in_f32_and_f64() {
         ("log(P.x)", [1e-40, 0.0, 0.0], tiny_ln, tiny_ln),
         ("log2(P.x)", [-1.0, 0.0, 0.0], -126.0, -126.0),
         ("log2(P.x)", [1e-40, 0.0, 0.0], -126.0, -126.0),
-        // Documented: pow saturates at the largest finite float.
-        ("pow(P.x, 200.0)", [2.0, 0.0, 0.0], 2f64.powi(200), f32::MAX as f64),
-        ("pow(P.x, -1.0)", [0.0, 0.0, 0.0], f64::MAX, f32::MAX as f64),
+        // Documented: results saturate at the largest finite f32, in both
+        // precisions (the f64 reference keeps the GPU's range).
+        ("pow(P.x, 200.0)", [2.0, 0.0, 0.0], f32::MAX as f64, f32::MAX as f64),
+        ("pow(P.x, -1.0)", [0.0, 0.0, 0.0], f32::MAX as f64, f32::MAX as f64),
         // The WGSL library gives 2^126 here (it clamps x to 2^-126).
-        ("pow(P.x, -1.0)", [1e-40, 0.0, 0.0], 1e40, f32::MAX as f64),
-        ("inversesqrt(P.x)", [0.0, 0.0, 0.0], f64::MAX, f32::MAX as f64),
-        ("1.0 / P.x", [1e-40, 0.0, 0.0], 1e40, f32::MAX as f64),
-        ("length(P)", [3e38, 3e38, 3e38], 3e38 * 3f64.sqrt(), f32::MAX as f64),
+        ("pow(P.x, -1.0)", [1e-40, 0.0, 0.0], f32::MAX as f64, f32::MAX as f64),
+        ("inversesqrt(P.x)", [0.0, 0.0, 0.0], f32::MAX as f64, f32::MAX as f64),
+        ("1.0 / P.x", [1e-40, 0.0, 0.0], f32::MAX as f64, f32::MAX as f64),
+        ("length(P)", [3e38, 3e38, 3e38], f32::MAX as f64, f32::MAX as f64),
     ];
     let mut cache = TextureCache::new();
     let mut failures = Vec::new();

@@ -425,7 +425,10 @@ fn finite_or<R: Real>(x: R, fallback: R) -> R {
 
 /// Saturates to the largest finite value (the language never yields Inf).
 fn sat<R: Real>(x: R) -> R {
-    if x.is_nan() { R::ZERO } else { x.clamp(-R::MAX, R::MAX) }
+    // The language's range is f32's in both precisions, so that the f64
+    // reference and the GPU saturate at the same value.
+    let big = R::from_f64(f32::MAX as f64);
+    if x.is_nan() { R::ZERO } else { x.clamp(-big, big) }
 }
 
 fn sin_reduced<R: Real>(x: R) -> R {
@@ -668,7 +671,7 @@ fn call<R: Real>(
         Op::Ceil => cw1!(|x: R| x.ceil()),
         Op::Fract => cw1!(|x: R| if x.is_finite() { pattern::fract(x) } else { R::ZERO }),
         Op::Sqrt => cw1!(|x: R| x.max(R::ZERO).sqrt()),
-        Op::InverseSqrt => cw1!(|x: R| if x > R::ZERO { sat(R::ONE / x.sqrt()) } else { R::MAX }),
+        Op::InverseSqrt => cw1!(|x: R| if x > R::ZERO { sat(R::ONE / x.sqrt()) } else { sat(R::MAX) }),
         Op::Exp => cw1!(|x: R| sat(x.exp())),
         Op::Exp2 => cw1!(|x: R| sat(x.exp2())),
         // The smallest normal f32 (2^-126) in both precisions, as documented
@@ -978,7 +981,7 @@ fn call<R: Real>(
 fn length<R: Real>(v: &[R]) -> R {
     let m = v.iter().fold(R::ZERO, |m, x| m.max(x.abs()));
     if !(m > R::ZERO) || !m.is_finite() {
-        return if m.is_finite() { R::ZERO } else { R::MAX };
+        return if m.is_finite() { R::ZERO } else { sat(R::MAX) };
     }
     let s = v.iter().fold(R::ZERO, |s, x| {
         let y = *x / m;
