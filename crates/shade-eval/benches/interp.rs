@@ -94,6 +94,9 @@ fn benches(c: &mut Criterion) {
     check_natives::<f32>(&examples, &mut cache, "f32");
     check_natives::<f64>(&examples, &mut cache, "f64");
     for ex in &examples {
+        eprintln!("{} ({}.shade): {} nodes after expansion", ex.name(), ex.file, ex.surface.tree().nodes.len());
+    }
+    for ex in &examples {
         bench_surface::<f32>(c, ex, &mut cache, "f32");
         bench_surface::<f64>(c, ex, &mut cache, "f64");
     }

@@ -355,8 +355,25 @@ fn literal_f32(x: f64) -> Result<Literal, String> {
     if v.is_finite() { Ok(Literal::F32(v)) } else { Err(format!("constant {x} does not fit in f32")) }
 }
 
+/// The member of `ShadeInput` (interface.wgsl) that holds a global.
 fn global_member(g: Global) -> u32 {
-    Global::ALL.iter().position(|x| *x == g).unwrap_or(0) as u32
+    match g {
+        Global::P => 0,
+        Global::Po => 1,
+        Global::N => 2,
+        Global::Ng => 3,
+        Global::Uv => 4,
+        Global::T => 5,
+        Global::B => 6,
+        Global::I => 7,
+        Global::Time => 8,
+        Global::DPdx => 9,
+        Global::DPdy => 10,
+        Global::DUvdx => 11,
+        Global::DUvdy => 12,
+        Global::DPdu => 13,
+        Global::DPdv => 14,
+    }
 }
 
 fn wrap_code(w: Wrap) -> u32 {
@@ -375,11 +392,14 @@ struct Shared {
     projector_index: BTreeMap<String, u32>,
 }
 
+/// A texture slot's variables: read as colour, read as linear data.
+type SlotVars = (Option<Handle<GlobalVariable>>, Option<Handle<GlobalVariable>>);
+
 /// A surface's resources, made before its function.
 struct SurfaceVars {
     params: Option<Handle<GlobalVariable>>,
     /// Per slot: the colour and the linear texture variable.
-    textures: Vec<(Option<Handle<GlobalVariable>>, Option<Handle<GlobalVariable>>)>,
+    textures: Vec<SlotVars>,
 }
 
 struct Lowerer<'a> {
@@ -588,7 +608,7 @@ impl Lowerer<'_> {
             }
             Plan::Radians => {
                 let v = vals(self)?;
-                let k = self.literal(Literal::F32(std::f64::consts::PI as f32 / 180.0));
+                let k = self.literal(Literal::F32((std::f64::consts::PI / 180.0) as f32));
                 let k = if tree.ty(args[0]).is_vector() {
                     self.b.expr(Expression::Splat { size: vector_size(tree.ty(args[0]).width()), value: k })
                 } else {
@@ -825,10 +845,8 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
         if n.phong {
             surface_bindings.push(bindings[1].clone());
         }
-        if n.project {
-            if let Some(b) = bindings.iter().find(|b| matches!(b.resource, Resource::Projectors(_))) {
-                surface_bindings.push(b.clone());
-            }
+        if let Some(b) = bindings.iter().find(|b| n.project && matches!(b.resource, Resource::Projectors(_))) {
+            surface_bindings.push(b.clone());
         }
         // The uniform block.
         let mut layout = Vec::new();

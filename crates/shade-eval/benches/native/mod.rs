@@ -11,7 +11,8 @@
 //! skip is what a compiled shader would skip: the interpreter's saturation
 //! of every intermediate (a no-op on finite values) and its per-node loops.
 
-#![allow(dead_code)]
+// `!(x > y)` is deliberate: it is true for NaN, as in the interpreter.
+#![allow(dead_code, clippy::neg_cmp_op_on_partial_ord)]
 
 use std::path::{Path, PathBuf};
 
@@ -103,7 +104,9 @@ pub fn env<R: Real>(surface: &Surface, cache: &mut TextureCache) -> Env<R> {
 }
 
 /// Points on a unit sphere seen from +z, with a footprint like a 64-pixel
-/// render's (the grid of tests/eval.rs).
+/// render's (the grid of tests/eval.rs; 6.28 and 3.14 are its uv scales,
+/// not approximations of tau and pi).
+#[allow(clippy::approx_constant)]
 pub fn grid<R: Real>(n: usize) -> Vec<ShadingPoint<R>> {
     let side = (n as f64).sqrt().ceil() as usize;
     let mut out = Vec::new();
