@@ -4,8 +4,11 @@
 // 256 in float), never by converting a huge coordinate to an integer.
 
 //@ perm
-// Perlin's permutation of 0..=255 (the Java reference's table).
-const SH_PERM = array<u32, 256>(
+// Perlin's permutation of 0..=255 (the Java reference's table). A private
+// variable, not a `const`: indexing a constant array with a run-time index
+// makes naga's SPIR-V writer copy the whole array into a local at every
+// lookup.
+var<private> SH_PERM: array<u32, 256> = array<u32, 256>(
     151u, 160u, 137u, 91u, 90u, 15u, 131u, 13u, 201u, 95u, 96u, 53u, 194u, 233u, 7u, 225u,
     140u, 36u, 103u, 30u, 69u, 142u, 8u, 99u, 37u, 240u, 21u, 10u, 23u, 190u, 6u, 148u,
     247u, 120u, 234u, 75u, 0u, 26u, 197u, 62u, 94u, 252u, 219u, 203u, 117u, 35u, 11u, 32u,

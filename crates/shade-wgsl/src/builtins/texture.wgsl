@@ -43,7 +43,8 @@ fn sh_tex_wrap_index(i_in: f32, n: u32, wrap: u32) -> i32 {
 // Bilinear lookup in one level: x = s w - 1/2, texels floor(x) and
 // floor(x) + 1 wrapped, weight x - floor(x); the same along t.
 fn sh_tex_bilinear(tex: texture_2d<f32>, level: i32, st: vec2<f32>, wrap: u32) -> vec4<f32> {
-    let size = textureDimensions(tex, level);
+    // The level's size, max(1, size0 >> level), as the CPU's chain has it.
+    let size = max(textureDimensions(tex) >> vec2<u32>(u32(level)), vec2<u32>(1u));
     let xs = sh_tex_reduce(st.x, wrap) * f32(size.x) - 0.5;
     let x0 = floor(xs);
     let fx = clamp(xs - x0, 0.0, 1.0);
