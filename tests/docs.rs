@@ -20,7 +20,13 @@ fn language_reference_lists_every_builtin_signature() {
 fn diagnostics_reference_lists_every_code() {
     let doc = std::fs::read_to_string(root().join("docs/diagnostics.md")).expect("docs/diagnostics.md");
     let mut codes = Vec::new();
-    for dir in ["crates/shade-check/src", "crates/shade-syntax/src", "crates/shade-render/src", "crates/shadec/src"] {
+    for dir in [
+        "crates/shade-check/src",
+        "crates/shade-syntax/src",
+        "crates/shade-render/src",
+        "crates/shade-opt/src",
+        "crates/shadec/src",
+    ] {
         for entry in std::fs::read_dir(root().join(dir)).expect("source dir").flatten() {
             let text = std::fs::read_to_string(entry.path()).unwrap_or_default();
             for piece in text.split("Code(\"").skip(1) {

@@ -52,7 +52,8 @@ pub enum Op {
     Distance,
     Dot,
     Cross,
-    /// Unit vector; the zero vector gives (0, 0, 1)-like fallback (see docs).
+    /// Unit vector, scaled by its largest component first; the zero vector
+    /// (or one below the smallest normal f32) gives the zero vector.
     Normalize,
     Reflect,
     Luminance,

@@ -124,7 +124,8 @@ fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx:
     let mut accum = vec![[0f64; 3]; (tw * th) as usize];
     let cam = &scene.camera;
     let aspect = w as f64 / h as f64;
-    let n = (opts.spp.max(1) as f64).sqrt().ceil() as u32;
+    // At most 256 x 256 = 65,536 strata a pixel (keeps n * n in range).
+    let n = ((opts.spp.max(1) as f64).sqrt().ceil() as u32).min(256);
     let weight = 1.0 / (n * n) as f64;
     let mut pending: Vec<Pending<R>> =
         scene.objects.iter().map(|_| Pending { batch: Batch::new(), target: Vec::new() }).collect();

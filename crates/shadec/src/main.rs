@@ -58,7 +58,8 @@ enum Command {
         /// Output image: .png (8-bit sRGB) or .hdr (linear).
         #[arg(short, long, default_value = "out.png")]
         output: PathBuf,
-        /// Samples per pixel (stratified; rounded up to a square number).
+        /// Samples per pixel (stratified; rounded up to a square number, at
+        /// most 65,536).
         #[arg(long, default_value_t = 1)]
         spp: u32,
         /// Image size WIDTHxHEIGHT (default: the scene's).
