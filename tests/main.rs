@@ -10,6 +10,8 @@
 //! - `wgsl`: the WGSL back end and `shadec compile`: snapshots of every
 //!   example's WGSL, re-parsing and validation, determinism, every target,
 //!   a corpus calling every built-in overload.
+//! - `wgsl_corpus`: 1,000 generated well-typed programs compile to WGSL,
+//!   plain and specialized, and validate.
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
@@ -28,3 +30,4 @@ mod extreme;
 mod fuzz;
 mod render;
 mod wgsl;
+mod wgsl_corpus;

@@ -169,3 +169,39 @@ fn frames_render_a_numbered_sequence() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Octave clamping by the scene's footprints changes no pixel of a render
+/// made with the same options, and does clamp something on scenes seen
+/// from afar.
+#[test]
+fn octave_clamping_by_footprint_changes_no_pixel() {
+    let mut clamped = 0;
+    for name in ["marble_far", "turbulence", "bricks", "default"] {
+        let path = root().join(format!("examples/scenes/{name}.toml"));
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let mut scene = load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)));
+        for spp in [1, 4] {
+            let opts = RenderOptions { size: Some((64, 48)), spp, ..RenderOptions::default() };
+            let before = render(&scene, &opts, &|_| {});
+            let demand = shade_render::render::octave_demand(&scene, &opts);
+            let originals: Vec<_> = scene.objects.iter().map(|o| o.surface.clone()).collect();
+            for (o, d) in scene.objects.iter_mut().zip(&demand) {
+                let Some(d) = d else { continue };
+                let tree = o.surface.tree();
+                let spec = shade_opt::Specialization {
+                    fixed: vec![None; tree.params.len()],
+                    max_octaves: Some(d.ceil() as i32),
+                };
+                let (special, stats) = shade_opt::specialize(tree, &spec).expect("specializes");
+                clamped += stats.octaves_clamped;
+                o.surface = std::sync::Arc::new(shade_eval::Surface::new(&special).expect("verifies"));
+            }
+            let after = render(&scene, &opts, &|_| {});
+            assert!(before.pixels == after.pixels, "{name} at {spp} spp: clamping octaves changed the picture");
+            for (o, s) in scene.objects.iter_mut().zip(originals) {
+                o.surface = s;
+            }
+        }
+    }
+    assert!(clamped > 0, "no fbm was clamped");
+}

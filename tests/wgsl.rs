@@ -392,14 +392,15 @@ fn cli_compile() {
     assert!(out.is_empty());
     assert_eq!(&std::fs::read(&file).unwrap()[..4], &0x0723_0203u32.to_le_bytes());
     let _ = std::fs::remove_dir_all(&dir);
-    // --set changes the documented default, and checks the value.
-    let (code, out, _) =
-        shadec(&["compile", marble, "--set", "scale=4", "--set", "stone=0.5,0.25,1", "--set", "octaves=3"]);
-    assert_eq!(code, 0);
+    // --set fixes a parameter: it is folded into the code and leaves the
+    // uniform block; the others keep their layout rules.
+    let (code, out, err) =
+        shadec(&["compile", marble, "--set", "scale=4", "--set", "stone=0.5,0.25,1", "--set", "octaves=3", "--stats"]);
+    assert_eq!(code, 0, "{err}");
     let text = String::from_utf8(out).unwrap();
-    assert!(text.contains("params_marble.scale: f32 at byte 44 = 4\n"), "{text}");
-    assert!(text.contains("params_marble.stone: vec3<f32> at byte 0 = 0.5, 0.25, 1\n"));
-    assert!(text.contains("params_marble.octaves: i32 at byte 52 = 3\n"));
+    assert!(!text.contains("params_marble.scale") && !text.contains("params_marble.stone"), "{text}");
+    assert!(text.contains("params_marble.cloud: vec3<f32> at byte 0 = "), "{text}");
+    assert!(err.contains("6 -> 3 uniform parameters"), "{err}");
     let (code, _, err) = shadec(&["compile", marble, "--set", "octaves=2.5"]);
     assert_eq!(code, 2);
     assert!(err.contains("`octaves` is a int: `2.5` is not an int"), "{err}");
@@ -423,4 +424,50 @@ fn cli_compile() {
     let (code, _, err) = shadec(&["compile", "no/such/file.shade"]);
     assert_eq!(code, 2);
     assert!(err.contains("cannot read"), "{err}");
+}
+
+/// `A -> B` pairs of a `--stats` line, by the word that follows them.
+fn before_after(stats: &str, what: &str) -> (usize, usize) {
+    let at = stats.find(what).unwrap_or_else(|| panic!("no `{what}` in {stats}"));
+    let head = stats[..at].trim_end();
+    let pair = head.rsplit(", ").next().unwrap().rsplit(": ").next().unwrap();
+    let (a, b) = pair.split_once(" -> ").unwrap_or_else(|| panic!("no pair before `{what}` in {stats}"));
+    (a.trim().parse().unwrap(), b.trim().parse().unwrap())
+}
+
+#[test]
+fn compile_for_a_scene() {
+    let bricks = "examples/shaders/bricks.shade";
+    // A scene whose objects set dust to 0: the dust layer and every noise
+    // function are left out.
+    let (code, out, err) = shadec(&["compile", bricks, "--scene", "tests/data/scenes/bricks_no_dust.toml", "--stats"]);
+    assert_eq!(code, 0, "{err}");
+    let text = String::from_utf8(out).unwrap();
+    reparse(&text, "bricks for bricks_no_dust");
+    assert!(!text.contains("noise") && !text.contains("SH_PERM"), "noise code left in:\n{text}");
+    let (nodes, funcs) = (before_after(&err, " nodes"), before_after(&err, " built-in functions"));
+    assert!(nodes.1 < nodes.0 && funcs.1 < funcs.0, "{err}");
+    let (plain_code, plain, _) = shadec(&["compile", bricks]);
+    assert_eq!(plain_code, 0);
+    assert!(String::from_utf8(plain).unwrap().contains("fn sh_noise3d("));
+    // The gallery scene: parameters on which the three objects agree are
+    // folded, the others stay uniforms.
+    let (code, _, err) = shadec(&["compile", bricks, "--scene", "examples/scenes/bricks.toml", "--stats"]);
+    assert_eq!(code, 0, "{err}");
+    let params = before_after(&err, " uniform parameters");
+    assert_eq!(params, (6, 3), "{err}");
+    // Corona's fbm is clamped to the octaves the scene's footprints resolve.
+    let (code, _, err) =
+        shadec(&["compile", "examples/shaders/corona.shade", "--scene", "examples/scenes/corona.toml", "--stats"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("corona: 1 fbm call(s) clamped to the octaves"), "{err}");
+    // A scene that wears nothing of the file.
+    let (code, _, err) =
+        shadec(&["compile", "examples/shaders/marble.shade", "--scene", "examples/scenes/bricks.toml"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("wears a surface of"), "{err}");
+    // A fixed value that makes a constant infinite is the user's error (E0701).
+    let (code, _, err) = shadec(&["compile", "--color", "never", "tests/data/wgsl/overflow.shade", "--set", "k=1e30"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("E0701"), "{err}");
 }

@@ -291,6 +291,30 @@ impl Surface {
         &self.tree
     }
 
+    /// The most octaves any `fbm` of the tree takes over `batch`
+    /// (`kernels::noise::fbm_octave_count` of each call at each point: the
+    /// footprint rule of pbrt-v4), or `None` when the tree has no `fbm`.
+    /// Evaluates the tree into `ws`.
+    pub fn octave_demand<R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &mut Workspace<R>) -> Option<f64> {
+        let len = batch.len();
+        self.eval(env, batch, ws);
+        let mut most: Option<f64> = None;
+        for node in &self.tree.nodes {
+            let Node::Call(Op::Fbm, args) = node else { continue };
+            let col = |k: usize| args.get(k).map(|a| &ws.cols[a.index()]);
+            let (Some(oct), Some(lac)) = (col(1), col(2)) else { continue };
+            let fp = col(4);
+            for i in 0..len {
+                let octaves = oct.get(0, i, len).to_f64().clamp(0.0, 64.0) as i32;
+                let n =
+                    crate::kernels::noise::fbm_octave_count(octaves, lac.get(0, i, len), fp.map(|c| c.get(0, i, len)))
+                        .to_f64();
+                most = Some(most.map_or(n, |m: f64| m.max(n)));
+            }
+        }
+        most
+    }
+
     /// Evaluates the tree over `batch`; returns the root's column (for a
     /// surface: reflected radiance, width 3).
     pub fn eval<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {

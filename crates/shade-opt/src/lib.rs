@@ -10,19 +10,27 @@
 
 use shade_diag::{Code, Diagnostic};
 use shade_ir::builder::Builder;
-use shade_ir::{Constant, Node, NodeId, Op, ParamId, ProjectorId, ShadeTree, TextureId, Type};
+use shade_ir::{BinaryOp, Constant, Node, NodeId, Op, ParamId, ProjectorId, ShadeTree, TextureId, Type};
 
 /// What the scene fixes.
 #[derive(Clone, Debug, Default)]
 pub struct Specialization {
     /// Per parameter of the tree: its value, if the scene fixes it.
     pub fixed: Vec<Option<Constant>>,
+    /// The most octaves any `fbm` of the tree may take: a constant octave
+    /// count above it is lowered to it (`turbulence` is left alone: it adds
+    /// the mean of |noise| for every octave its footprint drops, so its
+    /// count matters even where the octaves are not resolved). Sound when it is at
+    /// least the ceiling of every point's footprint-clamped count (see
+    /// `shade_render::render::octave_demand`): the sum then takes the same
+    /// octaves at every point, so the result does not change.
+    pub max_octaves: Option<i32>,
 }
 
 impl Specialization {
     /// Fixes every parameter to its default (a scene that sets nothing else).
     pub fn all_defaults(tree: &ShadeTree) -> Specialization {
-        Specialization { fixed: tree.params.iter().map(|p| Some(p.default)).collect() }
+        Specialization { fixed: tree.params.iter().map(|p| Some(p.default)).collect(), max_octaves: None }
     }
 }
 
@@ -38,6 +46,8 @@ pub struct Stats {
     /// Distinct built-in operations called.
     pub ops_before: usize,
     pub ops_after: usize,
+    /// `fbm` calls whose octave count `max_octaves` lowered.
+    pub octaves_clamped: usize,
 }
 
 /// The code of a constant that would not be finite after specialization.
@@ -58,6 +68,51 @@ fn is_const_weight(c: Option<Constant>, value: f64) -> bool {
     }
 }
 
+enum Simplified {
+    Operand(NodeId),
+    Constant(Constant),
+}
+
+/// Identities that hold for every value a shade tree can compute (results
+/// are finite: both back ends saturate or stay in the f32 range, so
+/// `0 * x = 0`): `x * 0 = 0`, `x * 1 = x`, `x + 0 = x`, `x - 0 = x`,
+/// `x / 1 = x`, and `and`/`or` with a constant side. They let a weight
+/// that a scene sets to 0 reach the `mix`/`layer` it feeds.
+fn identity(b: &Builder, op: BinaryOp, x: NodeId, y: NodeId, ty: Type) -> Option<Simplified> {
+    let numeric = |t: Type| t.is_float_like() || t == Type::Int;
+    let all = |id: NodeId, v: f64| is_const_weight(b.constant(id), v) && numeric(b.ty(id));
+    let same = |id: NodeId| b.ty(id) == ty;
+    match op {
+        BinaryOp::Mul if numeric(ty) && (all(x, 0.0) || all(y, 0.0)) => Some(Simplified::Constant(zero(ty)?)),
+        BinaryOp::Mul if all(x, 1.0) && same(y) => Some(Simplified::Operand(y)),
+        BinaryOp::Mul | BinaryOp::Div if all(y, 1.0) && same(x) => Some(Simplified::Operand(x)),
+        BinaryOp::Add if all(x, 0.0) && same(y) => Some(Simplified::Operand(y)),
+        BinaryOp::Add | BinaryOp::Sub if all(y, 0.0) && same(x) => Some(Simplified::Operand(x)),
+        BinaryOp::And | BinaryOp::Or if ty == Type::Bool => {
+            let (c, other) = match (b.constant(x).and_then(|c| c.as_bool()), b.constant(y).and_then(|c| c.as_bool())) {
+                (Some(c), _) => (c, y),
+                (None, Some(c)) => (c, x),
+                (None, None) => return None,
+            };
+            Some(match (op, c) {
+                (BinaryOp::And, false) => Simplified::Constant(Constant::Bool(false)),
+                (BinaryOp::Or, true) => Simplified::Constant(Constant::Bool(true)),
+                _ => Simplified::Operand(other),
+            })
+        }
+        _ => None,
+    }
+}
+
+fn zero(ty: Type) -> Option<Constant> {
+    match ty {
+        Type::Int => Some(Constant::Int(0)),
+        Type::Float => Some(Constant::Float(0.0)),
+        t if t.is_vector() => Some(Constant::from_components(t, &[0.0; 4])),
+        _ => None,
+    }
+}
+
 /// Specializes `tree`; errors are constants that would be infinite or NaN.
 pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree, Stats), Vec<Diagnostic>> {
     let mut b = Builder::new();
@@ -66,10 +121,21 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
     b.projectors = tree.projectors.clone();
     let mut map: Vec<NodeId> = Vec::with_capacity(tree.nodes.len());
     let mut errors = Vec::new();
+    let mut octaves_clamped = 0;
     for (i, node) in tree.nodes.iter().enumerate() {
         let ty = tree.types[i];
         let span = tree.spans[i];
-        let node = node.map_operands(|o| map[o.index()]);
+        let mut node = node.map_operands(|o| map[o.index()]);
+        // Only fbm: turbulence stands in the mean of |noise| for each octave
+        // its footprint drops, so lowering its count would change it.
+        if let (Node::Call(Op::Fbm, args), Some(cap)) = (&mut node, spec.max_octaves) {
+            if let Some(Constant::Int(octaves)) = args.get(1).and_then(|a| b.constant(*a)) {
+                if octaves > cap.max(0) {
+                    args[1] = b.constant_node(Constant::Int(cap.max(0)), span);
+                    octaves_clamped += 1;
+                }
+            }
+        }
         let id = match node {
             Node::Param(p) => match spec.fixed.get(p.index()).copied().flatten() {
                 Some(c) if c.ty() == ty && c.is_finite() => b.constant_node(c, span),
@@ -78,6 +144,11 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 0.0) => args[0],
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 1.0) => args[1],
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if args[0] == args[1] => args[0],
+            Node::Binary(op, x, y) if identity(&b, op, x, y, ty).is_some() => match identity(&b, op, x, y, ty) {
+                Some(Simplified::Operand(id)) => id,
+                Some(Simplified::Constant(c)) => b.constant_node(c, span),
+                None => unreachable!("guarded"),
+            },
             node => {
                 let (id, err) = b.add(node, ty, span);
                 if let Some(e) = err {
@@ -101,6 +172,20 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
     let root = map[tree.root.index()];
     let mut out = b.finish(tree.name.clone(), tree.span, tree.docs.clone(), root);
     renumber(&mut out);
+    if let Some(cap) = spec.max_octaves {
+        // Count only the clamped sums that survived pruning.
+        let live = out
+            .nodes
+            .iter()
+            .filter(|n| match n {
+                Node::Call(Op::Fbm, args) => {
+                    matches!(args.get(1).and_then(|a| out.constant(*a)), Some(Constant::Int(o)) if *o == cap.max(0))
+                }
+                _ => false,
+            })
+            .count();
+        octaves_clamped = octaves_clamped.min(live);
+    }
     let stats = Stats {
         nodes_before: tree.nodes.len(),
         nodes_after: out.nodes.len(),
@@ -110,6 +195,7 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
         textures_after: out.textures.len(),
         ops_before: distinct_ops(tree),
         ops_after: distinct_ops(&out),
+        octaves_clamped,
     };
     Ok((out, stats))
 }
@@ -188,9 +274,11 @@ mod tests {
         let root = b.add(Node::Call(Op::MixMaterial, vec![a, m, w]), Type::Material, span).0;
         let tree = b.finish("t".into(), span, Vec::new(), root);
         assert!(uses_noise(&tree));
-        let (free, _) = specialize(&tree, &Specialization { fixed: vec![None] }).expect("ok");
+        let (free, _) = specialize(&tree, &Specialization { fixed: vec![None], max_octaves: None }).expect("ok");
         assert_eq!(free.params.len(), 1);
-        let (zero, stats) = specialize(&tree, &Specialization { fixed: vec![Some(Constant::Float(0.0))] }).expect("ok");
+        let (zero, stats) =
+            specialize(&tree, &Specialization { fixed: vec![Some(Constant::Float(0.0))], max_octaves: None })
+                .expect("ok");
         assert!(!uses_noise(&zero), "weight 0 prunes the noisy side");
         assert_eq!(zero.params.len(), 0);
         assert!(stats.nodes_after < stats.nodes_before);

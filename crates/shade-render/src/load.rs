@@ -42,6 +42,8 @@ pub struct CameraSetup {
 /// One object with its compiled surface and everything the surface reads.
 pub struct Object {
     pub shape: Shape,
+    /// The `.shade` file the surface comes from, as resolved in the sandbox.
+    pub shader: PathBuf,
     pub surface: Arc<Surface>,
     pub params: Vec<Constant>,
     pub textures: Vec<SlotTextures>,
@@ -549,10 +551,10 @@ fn load_object(
         }
     }
     if !cx.specialize {
-        return Some(Object { shape, surface, params, textures, projectors: proj });
+        return Some(Object { shape, shader: shader_path, surface, params, textures, projectors: proj });
     }
     // Fold the scene's parameter values into the tree (shade-opt).
-    let spec = shade_opt::Specialization { fixed: params.iter().map(|c| Some(*c)).collect() };
+    let spec = shade_opt::Specialization { fixed: params.iter().map(|c| Some(*c)).collect(), max_octaves: None };
     let special = match shade_opt::specialize(st, &spec) {
         Ok((t, _)) => t,
         Err(diags) => {
@@ -589,7 +591,7 @@ fn load_object(
             return None;
         }
     };
-    Some(Object { shape, surface, params, textures, projectors: proj })
+    Some(Object { shape, shader: shader_path, surface, params, textures, projectors: proj })
 }
 
 fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {

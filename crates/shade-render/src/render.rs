@@ -119,6 +119,75 @@ struct Pending<R> {
 }
 
 fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx: u32, ty: u32) -> Vec<[f64; 3]> {
+    let (mut accum, pending) = trace_tile::<R>(scene, opts, w, h, tx, ty);
+    let mut ws = Workspace::new();
+    for (k, p) in pending.iter().enumerate() {
+        if p.batch.is_empty() {
+            continue;
+        }
+        let env = env_for::<R>(scene, &scene.objects[k]);
+        let col = scene.objects[k].surface.eval(&env, &p.batch, &mut ws);
+        let len = p.batch.len();
+        for (e, (local, wgt)) in p.target.iter().enumerate() {
+            for c in 0..3 {
+                let v = if col.width > c { col.get(c, e, len).to_f64() } else { 0.0 };
+                accum[*local][c] += if v.is_finite() { v } else { 0.0 } * wgt;
+            }
+        }
+    }
+    accum
+}
+
+/// The most octaves each object's `fbm` calls take over every sample of a
+/// render with `opts` (see `Surface::octave_demand`): `None` for an object
+/// that no sample hits or whose surface has no `fbm`.
+/// Specialization may clamp octave counts to this without changing the
+/// picture of such a render.
+pub fn octave_demand(scene: &Scene, opts: &RenderOptions) -> Vec<Option<f64>> {
+    let (w, h) = opts.size.unwrap_or((scene.camera.width, scene.camera.height));
+    let (w, h) = (w.max(1), h.max(1));
+    let tiles: Vec<(u32, u32)> =
+        (0..h.div_ceil(TILE)).flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty))).collect();
+    let per_tile: Vec<Vec<Option<f64>>> = tiles
+        .par_iter()
+        .map(|&(tx, ty)| {
+            let (_, pending) = trace_tile::<f64>(scene, opts, w, h, tx, ty);
+            let mut ws = Workspace::new();
+            pending
+                .iter()
+                .enumerate()
+                .map(|(k, p)| {
+                    if p.batch.is_empty() {
+                        return None;
+                    }
+                    let env = env_for::<f64>(scene, &scene.objects[k]);
+                    scene.objects[k].surface.octave_demand(&env, &p.batch, &mut ws)
+                })
+                .collect()
+        })
+        .collect();
+    let mut most = vec![None; scene.objects.len()];
+    for tile in per_tile {
+        for (m, d) in most.iter_mut().zip(tile) {
+            *m = match (*m, d) {
+                (Some(a), Some(b)) => Some(f64::max(a, b)),
+                (a, b) => a.or(b),
+            };
+        }
+    }
+    most
+}
+
+/// Casts the primary rays of one tile: the background's share of each
+/// pixel, and per object the shading points its samples hit.
+fn trace_tile<R: Real>(
+    scene: &Scene,
+    opts: &RenderOptions,
+    w: u32,
+    h: u32,
+    tx: u32,
+    ty: u32,
+) -> (Vec<[f64; 3]>, Vec<Pending<R>>) {
     let (x0, y0) = (tx * TILE, ty * TILE);
     let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
     let mut accum = vec![[0f64; 3]; (tw * th) as usize];
@@ -164,22 +233,7 @@ fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx:
             }
         }
     }
-    let mut ws = Workspace::new();
-    for (k, p) in pending.iter().enumerate() {
-        if p.batch.is_empty() {
-            continue;
-        }
-        let env = env_for::<R>(scene, &scene.objects[k]);
-        let col = scene.objects[k].surface.eval(&env, &p.batch, &mut ws);
-        let len = p.batch.len();
-        for (e, (local, wgt)) in p.target.iter().enumerate() {
-            for c in 0..3 {
-                let v = if col.width > c { col.get(c, e, len).to_f64() } else { 0.0 };
-                accum[*local][c] += if v.is_finite() { v } else { 0.0 } * wgt;
-            }
-        }
-    }
-    accum
+    (accum, pending)
 }
 
 fn env_for<R: Real>(scene: &Scene, obj: &Object) -> Env<R> {

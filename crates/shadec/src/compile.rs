@@ -13,6 +13,7 @@ Examples:
   shadec compile examples/shaders/marble.shade -o marble.wgsl
   shadec compile bricks.shade --surface bricks --entry compute --stats
   shadec compile marble.shade --set scale=4 --set stone=0.9,0.9,0.85
+  shadec compile examples/shaders/bricks.shade --scene examples/scenes/bricks.toml --stats
   shadec compile marble.shade --target spirv --entry fragment -o marble.spv
 
 The interface (structs, groups, bindings, byte layouts) is described in
@@ -43,6 +44,9 @@ pub struct Args {
     pub file: PathBuf,
     pub output: Option<PathBuf>,
     pub surfaces: Vec<String>,
+    pub scene: Option<PathBuf>,
+    pub root: Option<PathBuf>,
+    pub spp: u32,
     pub sets: Vec<String>,
     pub target: TargetArg,
     pub entry: EntryArg,
@@ -62,31 +66,77 @@ pub fn run(args: Args) -> ExitCode {
     if checked.has_errors() {
         return ExitCode::from(1);
     }
-    let mut program = checked.program.clone();
+    let program = checked.program.clone();
     if program.surfaces.is_empty() {
         eprintln!("error: `{}` defines no surface that can be shaded on its own", args.file.display());
         return ExitCode::from(1);
     }
-    let selected: Vec<String> = if args.surfaces.is_empty() {
-        program.surfaces.iter().map(|s| s.name.clone()).collect()
-    } else {
-        args.surfaces.clone()
-    };
-    for name in &selected {
+    for name in &args.surfaces {
         if program.surface(name).is_none() {
             let names: Vec<&str> = program.surfaces.iter().map(|s| s.name.as_str()).collect();
             eprintln!("error: no surface `{name}` in `{}` (it has: {})", args.file.display(), names.join(", "));
             return ExitCode::from(2);
         }
     }
+    // What the scene (if any) fixes: per surface of the file it uses, the
+    // parameters on whose values all its objects agree.
+    let mut fixed: Vec<Vec<Option<Constant>>> = program.surfaces.iter().map(|t| vec![None; t.params.len()]).collect();
+    let mut selected: Vec<String> = args.surfaces.clone();
+    let mut octave_caps: Vec<Option<i32>> = vec![None; program.surfaces.len()];
+    if let Some(scene) = &args.scene {
+        match scene_uses(&args.file, scene, args.root.as_deref(), args.spp, &program, args.color) {
+            Ok((uses, caps)) => {
+                octave_caps = caps;
+                if uses.iter().all(|u| u.is_none()) {
+                    eprintln!("error: no object of `{}` wears a surface of `{}`", scene.display(), args.file.display());
+                    return ExitCode::from(1);
+                }
+                for (k, u) in uses.into_iter().enumerate() {
+                    if let Some(values) = u {
+                        fixed[k] = values;
+                        if args.surfaces.is_empty() {
+                            selected.push(program.surfaces[k].name.clone());
+                        }
+                    }
+                }
+            }
+            Err(code) => return code,
+        }
+    } else if selected.is_empty() {
+        selected = program.surfaces.iter().map(|s| s.name.clone()).collect();
+    }
     for set in &args.sets {
-        if let Err(msg) = apply_set(&mut program, &selected, set) {
+        if let Err(msg) = apply_set(&program, &selected, &mut fixed, set) {
             eprintln!("error: --set {set}: {msg}");
             return ExitCode::from(2);
         }
     }
+    let specializing = args.scene.is_some() || !args.sets.is_empty();
+    let mut special = Program { surfaces: Vec::new() };
+    let mut spec_stats = Vec::new();
+    let mut errors = Vec::new();
+    for name in &selected {
+        let k = program.surfaces.iter().position(|t| &t.name == name).expect("selected surfaces exist");
+        let tree = &program.surfaces[k];
+        if !specializing {
+            special.surfaces.push(tree.clone());
+            continue;
+        }
+        let spec = shade_opt::Specialization { fixed: fixed[k].clone(), max_octaves: octave_caps[k] };
+        match shade_opt::specialize(tree, &spec) {
+            Ok((t, st)) => {
+                special.surfaces.push(t);
+                spec_stats.push(st);
+            }
+            Err(diags) => errors.extend(diags),
+        }
+    }
+    if !errors.is_empty() {
+        eprint!("{}", shade_diag::render(&errors, &checked.sources, args.color));
+        return ExitCode::from(1);
+    }
     let options = shade_wgsl::Options {
-        surfaces: (!args.surfaces.is_empty()).then(|| args.surfaces.clone()),
+        surfaces: Some(selected.clone()),
         target: match args.target {
             TargetArg::Wgsl => shade_wgsl::Target::Wgsl,
             TargetArg::Spirv => shade_wgsl::Target::SpirV,
@@ -100,25 +150,86 @@ pub fn run(args: Args) -> ExitCode {
             EntryArg::Fragment => shade_wgsl::Entry::Fragment,
         },
     };
-    let out = match shade_wgsl::compile(&program, &options) {
+    let out = match compile_or_report(&special, &options) {
         Ok(out) => out,
-        Err(e @ shade_wgsl::Error::Internal { .. }) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(3);
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(code) => return code,
     };
     if let Err(msg) = write_output(args.output.as_deref(), out.code.as_bytes()) {
         eprintln!("error: {msg}");
         return ExitCode::from(2);
     }
     if args.stats {
-        eprint!("{}", stats_text(&out));
+        if specializing {
+            // The same surfaces, every parameter a uniform: what the scene saved.
+            let plain = match compile_or_report(&program, &options) {
+                Ok(out) => out,
+                Err(code) => return code,
+            };
+            eprint!("{}", stats_comparison(&plain, &out, &spec_stats));
+        } else {
+            eprint!("{}", stats_text(&out));
+        }
     }
     ExitCode::SUCCESS
+}
+
+fn compile_or_report(program: &Program, options: &shade_wgsl::Options) -> Result<shade_wgsl::Output, ExitCode> {
+    match shade_wgsl::compile(program, options) {
+        Ok(out) => Ok(out),
+        Err(e @ shade_wgsl::Error::Internal { .. }) => {
+            eprintln!("error: {e}");
+            Err(ExitCode::from(3))
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            Err(ExitCode::from(2))
+        }
+    }
+}
+
+/// Fixed parameter values per surface of `program`, in order: `None` when
+/// no object of the scene wears it, else per parameter the value every such
+/// object gives it (`None` where they differ: it stays a uniform). With
+/// them, per surface, the most octaves its `fbm` calls take anywhere in a
+/// render of the scene at its resolution and `spp` samples per pixel.
+#[allow(clippy::type_complexity)]
+fn scene_uses(
+    file: &Path,
+    scene: &Path,
+    root: Option<&Path>,
+    spp: u32,
+    program: &Program,
+    color: bool,
+) -> Result<(Vec<Option<Vec<Option<Constant>>>>, Vec<Option<i32>>), ExitCode> {
+    let text = std::fs::read_to_string(scene).map_err(|e| {
+        eprintln!("error: cannot read `{}`: {e}", scene.display());
+        ExitCode::from(2)
+    })?;
+    let loaded = shade_render::load::load_scene_with(scene, &text, root, false).map_err(|e| {
+        eprint!("{}", e.render(color));
+        ExitCode::from(1)
+    })?;
+    let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let file = canonical(file);
+    let mut uses: Vec<Option<Vec<Option<Constant>>>> = vec![None; program.surfaces.len()];
+    let mut caps: Vec<Option<i32>> = vec![None; program.surfaces.len()];
+    let options = shade_render::RenderOptions { spp, ..Default::default() };
+    let demand = shade_render::render::octave_demand(&loaded, &options);
+    for (object, demand) in loaded.objects.iter().zip(demand).filter(|(o, _)| canonical(&o.shader) == file) {
+        let name = &object.surface.tree().name;
+        let Some(k) = program.surfaces.iter().position(|t| &t.name == name) else { continue };
+        // An object no sample hits needs no octaves (and keeps the others').
+        if let Some(n) = demand {
+            let n = n.ceil().clamp(0.0, 64.0) as i32;
+            caps[k] = Some(caps[k].map_or(n, |c| c.max(n)));
+        }
+        let values: Vec<Option<Constant>> = object.params.iter().map(|c| Some(*c)).collect();
+        uses[k] = Some(match uses[k].take() {
+            None => values,
+            Some(agreed) => agreed.into_iter().zip(values).map(|(a, b)| if a == b { a } else { None }).collect(),
+        });
+    }
+    Ok((uses, caps))
 }
 
 fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), String> {
@@ -150,15 +261,20 @@ pub fn stats_text(out: &shade_wgsl::Output) -> String {
     s
 }
 
-/// `--set name=value`: replaces the default of parameter `name` in every
-/// selected surface that has one (it stays a uniform).
-fn apply_set(program: &mut Program, selected: &[String], set: &str) -> Result<(), String> {
+/// `--set name=value`: fixes parameter `name` of every selected surface
+/// that has one to `value` (specialization folds it into the code).
+fn apply_set(
+    program: &Program,
+    selected: &[String],
+    fixed: &mut [Vec<Option<Constant>>],
+    set: &str,
+) -> Result<(), String> {
     let (name, value) = set.split_once('=').ok_or("expected NAME=VALUE")?;
     let (name, value) = (name.trim(), value.trim());
     let mut found = false;
-    for tree in program.surfaces.iter_mut().filter(|t| selected.contains(&t.name)) {
-        for p in tree.params.iter_mut().filter(|p| p.name == name) {
-            p.default = parse_value(value, p.ty).map_err(|m| format!("`{name}` is a {}: {m}", p.ty))?;
+    for (k, tree) in program.surfaces.iter().enumerate().filter(|(_, t)| selected.contains(&t.name)) {
+        for (i, p) in tree.params.iter().enumerate().filter(|(_, p)| p.name == name) {
+            fixed[k][i] = Some(parse_value(value, p.ty).map_err(|m| format!("`{name}` is a {}: {m}", p.ty))?);
             found = true;
         }
     }
@@ -179,6 +295,38 @@ fn apply_set(program: &mut Program, selected: &[String], set: &str) -> Result<()
             format!("no parameter `{name}` (there are: {})", names.join(", "))
         })
     }
+}
+
+/// Per surface: what specialization left of the generic module.
+pub fn stats_comparison(plain: &shade_wgsl::Output, special: &shade_wgsl::Output, spec: &[shade_opt::Stats]) -> String {
+    let mut s = String::new();
+    for (k, (a, b)) in plain.surfaces.iter().zip(&special.surfaces).enumerate() {
+        let params = spec.get(k).map(|st| (st.params_before, st.params_after)).unwrap_or_default();
+        s.push_str(&format!(
+            "{}: {} -> {} nodes, {} -> {} built-in functions, {} -> {} bindings, {} -> {} uniform parameters, {} -> {} bytes of WGSL\n",
+            a.name,
+            a.nodes,
+            b.nodes,
+            a.functions,
+            b.functions,
+            a.bindings.len(),
+            b.bindings.len(),
+            params.0,
+            params.1,
+            a.bytes,
+            b.bytes
+        ));
+    }
+    for (a, st) in special.surfaces.iter().zip(spec) {
+        if st.octaves_clamped > 0 {
+            s.push_str(&format!(
+                "{}: {} fbm call(s) clamped to the octaves the scene's footprints resolve\n",
+                a.name, st.octaves_clamped
+            ));
+        }
+    }
+    s.push_str(&format!("module: {} -> {} bytes\n", plain.code.as_bytes().len(), special.code.as_bytes().len()));
+    s
 }
 
 /// A literal of type `ty`: `true`/`false`, an integer, a number, or a

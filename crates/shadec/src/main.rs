@@ -141,11 +141,27 @@ enum Command {
         /// Output file (`-` or none: standard output).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Only this surface (repeatable; default: every surface).
+        /// Only this surface (repeatable; default: every surface, or with
+        /// --scene every surface the scene's objects wear).
         #[arg(long = "surface")]
         surfaces: Vec<String>,
-        /// Override a uniform parameter's default: NAME=VALUE with VALUE
-        /// `0.5`, `3`, `true` or `1,0.5,0.2` (repeatable).
+        /// Specialize for a scene (TOML): parameters on which all objects
+        /// wearing a surface agree are folded into the code, surfaces the
+        /// scene does not use are left out.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// Directory the scene's assets may be read from (default: the
+        /// scene's directory, or its `root` key).
+        #[arg(long, requires = "scene")]
+        root: Option<PathBuf>,
+        /// Samples per pixel the scene will be rendered with: with --scene,
+        /// octave counts are clamped to what the footprints of such a render
+        /// resolve (more samples, smaller footprints, more octaves).
+        #[arg(long, default_value_t = 1, requires = "scene")]
+        spp: u32,
+        /// Fix a parameter: NAME=VALUE with VALUE `0.5`, `3`, `true` or
+        /// `1,0.5,0.2` (repeatable); it is folded into the code and leaves
+        /// the uniform block.
         #[arg(long = "set", value_name = "NAME=VALUE")]
         sets: Vec<String>,
         #[arg(long, value_enum, default_value = "wgsl")]
@@ -154,7 +170,7 @@ enum Command {
         #[arg(long, value_enum, default_value = "none")]
         entry: compile::EntryArg,
         /// Print per surface: nodes, built-in functions, bindings, WGSL bytes
-        /// (on stderr).
+        /// (on stderr); with --scene or --set, before and after specializing.
         #[arg(long)]
         stats: bool,
         #[arg(long, value_enum, default_value = "auto")]
@@ -197,8 +213,20 @@ fn main() -> ExitCode {
             eval_command(expr, precision, imports, columns, lights, ambient, color)
         }
         Command::Check { files, format, deny_warnings, color } => check(&files, format, deny_warnings, color),
-        Command::Compile { file, output, surfaces, sets, target, entry, stats, color } => {
-            compile::run(compile::Args { file, output, surfaces, sets, target, entry, stats, color: use_color(color) })
+        Command::Compile { file, output, surfaces, scene, root, spp, sets, target, entry, stats, color } => {
+            compile::run(compile::Args {
+                file,
+                output,
+                surfaces,
+                scene,
+                root,
+                spp,
+                sets,
+                target,
+                entry,
+                stats,
+                color: use_color(color),
+            })
         }
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
