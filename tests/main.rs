@@ -27,4 +27,5 @@ mod examples;
 mod extreme;
 mod fuzz;
 mod render;
+mod report;
 mod wgsl;

@@ -22,11 +22,16 @@ pub struct RenderOptions {
     pub time: f64,
     /// Cast shadow rays.
     pub shadows: bool,
+    /// Analytic filtering: ray differentials give each shading point its
+    /// footprint (filtered patterns, octave clamping, mip-mapping). When
+    /// false every footprint is 0 (point sampling; only supersampling
+    /// anti-aliases).
+    pub filter: bool,
 }
 
 impl Default for RenderOptions {
     fn default() -> Self {
-        RenderOptions { spp: 1, size: None, f64: false, time: 0.0, shadows: true }
+        RenderOptions { spp: 1, size: None, f64: false, time: 0.0, shadows: true, filter: true }
     }
 }
 
@@ -255,6 +260,7 @@ fn shading_point<R: Real>(
         (Some(px), Some(py)) => (px - hit.p, py - hit.p),
         _ => (DVec3::ZERO, DVec3::ZERO),
     };
+    let (dpdx, dpdy) = if opts.filter { (dpdx, dpdy) } else { (DVec3::ZERO, DVec3::ZERO) };
     let duvdx = uv_derivative(dpdx, hit.dpdu, hit.dpdv);
     let duvdy = uv_derivative(dpdy, hit.dpdu, hit.dpdv);
     let mut visible = u64::MAX;

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 mod compile;
 mod eval;
 mod render;
+mod report;
 use shade_check::{Checked, FsLoader};
 use shade_diag::Severity;
 
@@ -77,6 +78,45 @@ enum Command {
         frames: Option<(u32, u32)>,
         #[arg(long, default_value_t = 24.0)]
         fps: f64,
+        /// Directory assets may be read from (default: the scene's directory,
+        /// or its `root` key).
+        #[arg(long)]
+        root: Option<PathBuf>,
+        /// No progress bar or summary.
+        #[arg(long, short)]
+        quiet: bool,
+        #[arg(long, value_enum, default_value = "auto")]
+        color: ColorChoice,
+    },
+    /// Measure error against run time for each way of rendering a scene:
+    /// supersampling, analytic filtering, f32/f64, specialization; writes
+    /// report.csv, report.md and report.svg.
+    #[command(after_help = report::AFTER_HELP)]
+    Report {
+        /// The scene file (TOML, see docs/scenes.md).
+        scene: PathBuf,
+        /// Output directory (also holds the cached reference).
+        #[arg(short, long, default_value = "report")]
+        output: PathBuf,
+        /// Image size WIDTHxHEIGHT (default: the scene's).
+        #[arg(long, value_parser = render::parse_size)]
+        size: Option<(u32, u32)>,
+        /// Highest samples per pixel of the supersampling levels.
+        #[arg(long, default_value_t = 256)]
+        max_spp: u32,
+        /// Only these strategies (comma-separated; see below).
+        #[arg(long, value_delimiter = ',')]
+        strategies: Option<Vec<String>>,
+        /// Cap on the reference's samples per pixel.
+        #[arg(long, default_value_t = 4096)]
+        reference_spp: u32,
+        /// The reference has converged when the RMSE between two successive
+        /// estimates (linear radiance) is below this.
+        #[arg(long, default_value_t = 2e-3)]
+        reference_tol: f64,
+        /// Timed runs per setting (the median and min..max are reported).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
         /// Directory assets may be read from (default: the scene's directory,
         /// or its `root` key).
         #[arg(long)]
@@ -193,6 +233,31 @@ fn main() -> ExitCode {
                 color: use_color(color),
             })
         }
+        Command::Report {
+            scene,
+            output,
+            size,
+            max_spp,
+            strategies,
+            reference_spp,
+            reference_tol,
+            repeats,
+            root,
+            quiet,
+            color,
+        } => report::run(&report::ReportArgs {
+            scene,
+            out: output,
+            size,
+            max_spp,
+            strategies,
+            reference_spp,
+            reference_tol,
+            repeats,
+            root,
+            quiet,
+            color: use_color(color),
+        }),
         Command::Eval { expr, precision, imports, columns, lights, ambient, color } => {
             eval_command(expr, precision, imports, columns, lights, ambient, color)
         }

@@ -127,7 +127,7 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
     };
     let show = !args.quiet && std::io::stderr().is_terminal();
     for (frame, time, path) in frames {
-        let opts = RenderOptions { spp: args.spp, size: args.size, f64: args.f64, time, shadows: true };
+        let opts = RenderOptions { spp: args.spp, size: args.size, f64: args.f64, time, shadows: true, filter: true };
         let total = shade_render::render::tile_count(&scene, &opts);
         let bar = if show {
             let bar = indicatif::ProgressBar::new(total);
