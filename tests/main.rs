@@ -13,6 +13,8 @@
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
+//! - `report`: `shadec report` end to end on a tiny image (CSV columns and
+//!   values, the cached reference reused), bad input, the `filter` switch.
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 

@@ -329,6 +329,7 @@ pub fn plot_svg(path: &Path, title: &str, rows: &[Row]) -> Result<(), String> {
             .map_err(|e| err(&e))?;
         chart
             .configure_mesh()
+            .light_line_style(RGBColor(240, 240, 240))
             .x_desc("seconds (median of the repeats)")
             .y_desc(metric.name())
             .x_label_formatter(&|x| format!("{x:.2e}"))

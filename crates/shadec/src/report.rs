@@ -133,8 +133,9 @@ struct Reference {
 }
 
 fn cache_key(scene_text: &str, size: (u32, u32), args: &ReportArgs) -> u64 {
+    let root = args.root.as_ref().map(|r| r.to_string_lossy().into_owned()).unwrap_or_default();
     let key = format!(
-        "shadec-reference-v1\n{}x{}\ncap {}\ntol {:e}\n{}",
+        "shadec-reference-v1\n{}x{}\ncap {}\ntol {:e}\nroot {root}\n{}",
         size.0, size.1, args.reference_spp, args.reference_tol, scene_text
     );
     shade_report::fnv1a(key.as_bytes())
