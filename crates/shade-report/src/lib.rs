@@ -166,8 +166,8 @@ impl Metric {
 }
 
 /// The Pareto front of error against median time: the indices of the rows
-/// no other row beats on both (faster, or as fast, and with smaller error),
-/// from the fastest to the most accurate. For an error target `e`, the
+/// no other row beats on both (faster, or as fast, and with an error not
+/// 0.1% above), from the fastest to the most accurate. For an error target `e`, the
 /// first row of the front whose error is at most `e` is the cheapest way
 /// to reach it.
 pub fn pareto(rows: &[Row], metric: Metric) -> Vec<usize> {
@@ -179,7 +179,9 @@ pub fn pareto(rows: &[Row], metric: Metric) -> Vec<usize> {
     let mut best = f64::INFINITY;
     for i in order {
         let e = metric.of(&rows[i]);
-        if e < best {
+        // Better by more than 0.1%: the f32 and f64 images of one setting
+        // differ in the eighth digit, which is no reason to list both.
+        if e < best * (1.0 - 1e-3) {
             best = e;
             front.push(i);
         }
