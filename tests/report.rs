@@ -174,3 +174,36 @@ fn shade_report_rmse(a: &[[f32; 3]], b: &[[f32; 3]]) -> f64 {
     let s: f64 = a.iter().zip(b).flat_map(|(x, y)| (0..3).map(move |c| (x[c] as f64 - y[c] as f64).powi(2))).sum();
     (s / (3 * a.len()) as f64).sqrt()
 }
+
+#[test]
+fn a_reference_of_one_estimate_is_cached_too() {
+    // A cap of 4 spp allows a single estimate: nothing to compare it with,
+    // so it cannot converge, and it must still be reused.
+    let dir = temp_dir("one");
+    let out = dir.to_string_lossy().into_owned();
+    let args = [
+        "report",
+        "examples/scenes/turbulence.toml",
+        "-o",
+        &out,
+        "--size",
+        "16x12",
+        "--max-spp",
+        "1",
+        "--strategies",
+        "filtered",
+        "--reference-spp",
+        "4",
+        "--repeats",
+        "1",
+    ];
+    let (code, _, err) = shadec(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("reference: 4 spp, capped"), "{err}");
+    let (code, _, err) = shadec(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("from the cache"), "{err}");
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("not converged"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

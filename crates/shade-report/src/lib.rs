@@ -238,11 +238,15 @@ pub fn markdown(title: &str, size: (u32, u32), repeats: usize, reference: &Refer
             format!(" ({:.2} s to render)", reference.seconds)
         }
     );
-    let _ = writeln!(
-        md,
-        "Errors below about {:.1e} RMSE are within the reference's own noise.\n",
-        reference.last_delta / 2.0
-    );
+    if reference.last_delta.is_finite() {
+        let _ = writeln!(
+            md,
+            "Errors below about {:.1e} RMSE are within the reference's own noise.\n",
+            reference.last_delta / 2.0
+        );
+    } else {
+        md.push_str("The cap allowed a single estimate: the reference's own error is unknown.\n\n");
+    }
     md.push_str("| strategy | spp | precision | filtering | specialization | median s | min s | max s | RMSE | relMSE | FLIP |\n");
     md.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {

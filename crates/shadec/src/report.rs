@@ -154,7 +154,8 @@ fn read_reference(path: &Path, size: (u32, u32)) -> Option<Reference> {
     let pixels = floats.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let info = ReferenceInfo {
         spp: header["spp"].as_u64()? as u32,
-        last_delta: header["last_delta"].as_f64()?,
+        // Null when there was one estimate only (JSON has no infinity).
+        last_delta: header["last_delta"].as_f64().unwrap_or(f64::INFINITY),
         tolerance: header["tolerance"].as_f64()?,
         converged: header["converged"].as_bool()?,
         cached: true,
