@@ -305,6 +305,16 @@ impl Mesh {
         Some(self.hit(ray, t, tri, b1, b2))
     }
 
+    /// The surface point of triangle `tri` at barycentrics `(1 - b1 - b2, b1, b2)`
+    /// with the frame a ray hitting it there gets (interpolated normal,
+    /// tangents and uv); `t` is 0 and `p` the interpolated position.
+    pub fn surface_point(&self, tri: usize, b1: f64, b2: f64) -> Hit {
+        let idx = self.indices[tri];
+        let w = [1.0 - b1 - b2, b1, b2];
+        let p = idx.iter().zip(w).fold(DVec3::ZERO, |s, (&i, w)| s + self.positions[i as usize] * w);
+        self.hit(&Ray { o: p, d: DVec3::ZERO }, 0.0, tri as u32, b1, b2)
+    }
+
     /// Möller-Trumbore; returns (t, b1, b2).
     fn triangle(&self, tri: u32, ray: &Ray, t_max: f64) -> Option<(f64, f64, f64)> {
         let t = self.indices[tri as usize];
