@@ -18,6 +18,16 @@
 //!   outside as it does on the can and on a sphere. Both meshes have
 //!   right-handed uv frames: dP/du x dP/dv points out of the surface, so
 //!   tangent-space normal maps are not mirrored.
+//! * `low_sphere.obj`: a unit sphere of 24 x 12 latitude-longitude quads
+//!   (the pole rows triangles), uv as on the renderer's sphere (u around as
+//!   on the can, v = 0 at -y and 1 at +y), normals the unit directions: the
+//!   simple mesh of `examples/scenes/bake.toml`.
+//! * `bumpy_sphere.obj`: the detailed mesh of that scene: a unit sphere of
+//!   128 x 64 quads displaced along its normal by a sum of six sine waves
+//!   (a smooth stand-in for noise, amplitude up to 0.072), the seam and
+//!   poles shared, positions only (no `vt`, no `vn`): its normals are the
+//!   area-weighted face normals that the renderer computes, the same in the
+//!   render and in the bake.
 //!
 //! Every file is read back with `tobj` (as the renderer reads it) and
 //! checked before the program says it is done.
@@ -77,6 +87,24 @@ impl Obj {
         }
         s
     }
+
+    /// OBJ text with positions and faces only (`f i j k`).
+    fn to_obj_positions(&self, header: &str) -> String {
+        let mut s = String::new();
+        for line in header.lines() {
+            let _ = writeln!(s, "# {line}");
+        }
+        let _ = writeln!(s, "# {} vertices, {} triangles", self.vertices.len(), self.triangles.len());
+        let _ = writeln!(s, "o {}", header.lines().next().unwrap_or("mesh").split(':').next().unwrap_or("mesh"));
+        for v in &self.vertices {
+            let _ = writeln!(s, "v {} {} {}", num(v.p[0]), num(v.p[1]), num(v.p[2]));
+        }
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| i + 1);
+            let _ = writeln!(s, "f {a} {b} {c}");
+        }
+        s
+    }
 }
 
 /// Fixed 4 decimals, trailing zeros trimmed, no negative zero: the same
@@ -87,6 +115,85 @@ fn num(x: f64) -> String {
     let s = format!("{r:.4}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
     if s.is_empty() || s == "-" { "0".to_string() } else { s.to_string() }
+}
+
+/// A latitude-longitude sphere, radius `r(d)` along the unit direction `d`,
+/// normals `d`: `(segments + 1) x (rows + 1)` vertices (the seam split, each
+/// pole one vertex per column), quads a-b-c-d as on the can, the two pole
+/// rows triangles (no zero-area triangles).
+fn low_sphere(segments: u32, rows: u32) -> Obj {
+    let mut m = Obj::default();
+    for j in 0..=rows {
+        let v = j as f64 / rows as f64;
+        let theta = std::f64::consts::PI * (1.0 - v);
+        for i in 0..=segments {
+            let u = i as f64 / segments as f64;
+            let (x, z) = around(u, theta.sin());
+            let p = [x, theta.cos(), z];
+            m.vertex(p, [u, v], p);
+        }
+    }
+    let row = segments + 1;
+    for j in 0..rows {
+        for i in 0..segments {
+            let a = j * row + i;
+            if j > 0 {
+                m.triangles.push([a, a + 1, a + 1 + row]);
+            }
+            if j + 1 < rows {
+                m.triangles.push([a, a + 1 + row, a + row]);
+            }
+        }
+    }
+    m
+}
+
+/// The displacement of `bumpy_sphere.obj` at a unit direction: six plane
+/// waves of fixed directions, frequencies and phases.
+fn bumps(d: [f64; 3]) -> f64 {
+    const WAVES: [([f64; 3], f64); 6] = [
+        ([11.0, 4.0, 2.0], 0.3),
+        ([-3.0, 12.0, 4.0], 1.1),
+        ([4.0, -3.0, 12.5], 2.0),
+        ([-9.0, -7.0, 6.0], 0.7),
+        ([7.0, 8.0, -8.0], 2.6),
+        ([2.0, -11.0, -8.0], 1.9),
+    ];
+    WAVES.iter().map(|(w, ph)| (w[0] * d[0] + w[1] * d[1] + w[2] * d[2] + ph).sin()).sum::<f64>() * 0.012
+}
+
+/// A closed sphere displaced by [`bumps`], positions only: one vertex per
+/// pole, the seam shared.
+fn bumpy_sphere(segments: u32, rows: u32) -> Obj {
+    let mut m = Obj::default();
+    let dir = |i: u32, j: u32| {
+        let theta = std::f64::consts::PI * (1.0 - j as f64 / rows as f64);
+        let (x, z) = around(i as f64 / segments as f64, theta.sin());
+        [x, theta.cos(), z]
+    };
+    let mut push = |d: [f64; 3]| {
+        let r = 1.0 + bumps(d);
+        m.vertex([d[0] * r, d[1] * r, d[2] * r], [0.0, 0.0], d)
+    };
+    let south = push([0.0, -1.0, 0.0]);
+    let mut ring = Vec::new();
+    for j in 1..rows {
+        ring.push((0..segments).map(|i| push(dir(i, j))).collect::<Vec<u32>>());
+    }
+    let north = push([0.0, 1.0, 0.0]);
+    let s = segments as usize;
+    for i in 0..s {
+        let k = (i + 1) % s;
+        m.triangles.push([south, ring[0][k], ring[0][i]]);
+        let top = &ring[ring.len() - 1];
+        m.triangles.push([north, top[i], top[k]]);
+        for j in 0..ring.len() - 1 {
+            let (lo, hi) = (&ring[j], &ring[j + 1]);
+            m.triangles.push([lo[i], lo[k], hi[k]]);
+            m.triangles.push([lo[i], hi[k], hi[i]]);
+        }
+    }
+    m
 }
 
 /// The point at angle `u` (0..1) around the y axis at distance `r`, with
@@ -201,7 +308,7 @@ fn check_uv_frame(m: &Obj, name: &str) {
 }
 
 /// Reads the file back as the renderer does and compares counts.
-fn verify(path: &Path, m: &Obj) {
+fn verify(path: &Path, m: &Obj, attributes: bool) {
     let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
     let (models, _) =
         tobj::load_obj(path, &opts).unwrap_or_else(|e| panic!("{}: tobj cannot read it: {e}", path.display()));
@@ -209,8 +316,10 @@ fn verify(path: &Path, m: &Obj) {
     for model in &models {
         let mesh = &model.mesh;
         let nv = mesh.positions.len() / 3;
-        assert_eq!(mesh.texcoords.len(), 2 * nv, "{}: uvs missing", path.display());
-        assert_eq!(mesh.normals.len(), 3 * nv, "{}: normals missing", path.display());
+        if attributes {
+            assert_eq!(mesh.texcoords.len(), 2 * nv, "{}: uvs missing", path.display());
+            assert_eq!(mesh.normals.len(), 3 * nv, "{}: normals missing", path.display());
+        }
         tris += mesh.indices.len() / 3;
     }
     assert_eq!(tris, m.triangles.len(), "{}: triangle count", path.display());
@@ -239,14 +348,31 @@ fn main() {
              uv: u = atan2(x, z) / 2pi + 0.5 around the ring; v around the tube: 0 inner equator, 0.25 bottom, 0.5 outer equator, 0.75 top\n\
              written by crates/shade-render/examples/make_meshes.rs",
         ),
+        (
+            "low_sphere.obj",
+            low_sphere(24, 12),
+            "low_sphere: a unit sphere of 24 x 12 latitude-longitude quads, the simple mesh to bake normals into\n\
+             uv: u = atan2(x, z) / 2pi + 0.5 around, v = 0 at -y, 1 at +y; normals: the unit directions\n\
+             written by crates/shade-render/examples/make_meshes.rs",
+        ),
+        (
+            "bumpy_sphere.obj",
+            bumpy_sphere(128, 64),
+            "bumpy_sphere: a unit sphere of 128 x 64 quads displaced by a sum of six sine waves, the detailed mesh\n\
+             positions only: the renderer and shadec bake-normals take normals from the faces\n\
+             written by crates/shade-render/examples/make_meshes.rs",
+        ),
     ];
     for (name, mesh, header) in &meshes {
         check_winding(mesh, name);
-        check_uv_frame(mesh, name);
+        let attributes = *name != "bumpy_sphere.obj";
+        if attributes {
+            check_uv_frame(mesh, name);
+        }
         let path = out.join(name);
-        let text = mesh.to_obj(header);
+        let text = if attributes { mesh.to_obj(header) } else { mesh.to_obj_positions(header) };
         std::fs::write(&path, &text).unwrap_or_else(|e| panic!("cannot write {}: {e}", path.display()));
-        verify(&path, mesh);
+        verify(&path, mesh, attributes);
         println!(
             "{}: {} vertices, {} triangles, {} bytes",
             path.display(),

@@ -7,6 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 
+mod bake;
 mod compile;
 mod eval;
 mod render;
@@ -160,6 +161,10 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
+    /// Bake a normal map: the normals of a detailed mesh, stored in the uv
+    /// layout of a simplified one.
+    #[command(after_help = bake::AFTER_HELP)]
+    BakeNormals(bake::BakeArgs),
     /// Print the typed shade tree of each surface of a file.
     Tree {
         file: PathBuf,
@@ -200,6 +205,7 @@ fn main() -> ExitCode {
         Command::Compile { file, output, surfaces, sets, target, entry, stats, color } => {
             compile::run(compile::Args { file, output, surfaces, sets, target, entry, stats, color: use_color(color) })
         }
+        Command::BakeNormals(args) => bake::run(&args),
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
 }
