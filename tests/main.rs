@@ -14,11 +14,15 @@
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
 //!
+//! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
+//!   bad input, and the baked map rendered against the detailed mesh.
+//!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
 mod common;
 
 mod bad;
+mod bake;
 mod cli;
 mod deep;
 mod docs;

@@ -7,20 +7,16 @@ use shade_render::{RenderOptions, load_scene, render};
 use crate::common::root;
 
 /// Renders a scene file with default options.
-fn render_file(path: &Path) -> shade_render::Image {
+pub(crate) fn render_file(path: &Path) -> shade_render::Image {
     let text = std::fs::read_to_string(path).expect("scene");
     let scene = load_scene(path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)));
     render(&scene, &RenderOptions::default(), &|_| {})
 }
 
-/// The golden-image metric: over 8-bit sRGB channels, the RMSE must be at
-/// most 1.0 (of 255) and at most 0.5% of pixels may have a channel off by
-/// more than 8. Rendering is deterministic on one machine; the slack covers
-/// libm differences between machines.
-fn compare(name: &str, got: &image::RgbImage, want: &image::RgbImage) -> Result<(), String> {
-    if got.dimensions() != want.dimensions() {
-        return Err(format!("{name}: size {:?}, reference {:?}", got.dimensions(), want.dimensions()));
-    }
+/// How far one 8-bit sRGB image is from another: the RMSE over all channels
+/// (of 255), the share of pixels with a channel off by more than 8, and a
+/// difference image (x8).
+pub(crate) fn difference(got: &image::RgbImage, want: &image::RgbImage) -> (f64, f64, image::RgbImage) {
     let mut sq = 0.0;
     let mut off = 0usize;
     let mut diff = image::RgbImage::new(got.width(), got.height());
@@ -37,8 +33,18 @@ fn compare(name: &str, got: &image::RgbImage, want: &image::RgbImage) -> Result<
         }
     }
     let n = (got.width() * got.height()) as f64;
-    let rmse = (sq / (3.0 * n)).sqrt();
-    let share = off as f64 / n;
+    ((sq / (3.0 * n)).sqrt(), off as f64 / n, diff)
+}
+
+/// The golden-image metric: over 8-bit sRGB channels, the RMSE must be at
+/// most 1.0 (of 255) and at most 0.5% of pixels may have a channel off by
+/// more than 8. Rendering is deterministic on one machine; the slack covers
+/// libm differences between machines.
+pub(crate) fn compare(name: &str, got: &image::RgbImage, want: &image::RgbImage) -> Result<(), String> {
+    if got.dimensions() != want.dimensions() {
+        return Err(format!("{name}: size {:?}, reference {:?}", got.dimensions(), want.dimensions()));
+    }
+    let (rmse, share, diff) = difference(got, want);
     if rmse <= 1.0 && share <= 0.005 {
         return Ok(());
     }

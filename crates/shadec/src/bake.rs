@@ -140,6 +140,16 @@ pub fn run(args: &BakeArgs) -> ExitCode {
         eprintln!("error: the output `{}` must be a .png file", args.output.display());
         return ExitCode::from(2);
     }
+    if let Some(d) = args.max_distance
+        && !(d > 0.0 && d.is_finite())
+    {
+        eprintln!("error: --max-distance must be positive and finite, not {d}");
+        return ExitCode::from(2);
+    }
+    if !(1..=16384).contains(&args.size) {
+        eprintln!("error: --size {} is not in 1..=16384", args.size);
+        return ExitCode::from(2);
+    }
     let load = |p: &Path| {
         read_obj(p).map_err(|(code, msg)| {
             eprintln!("error: {msg}");
