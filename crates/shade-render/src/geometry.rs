@@ -443,6 +443,27 @@ mod tests {
     }
 
     #[test]
+    fn surface_point_is_what_a_ray_gets() {
+        let m = cuboid(DVec3::new(-1.0, -0.5, -0.7), DVec3::new(0.8, 0.9, 0.6));
+        let mut hits = 0;
+        for k in 0..50 {
+            let s = k as f64 * 0.173;
+            let ray =
+                Ray { o: DVec3::new(s.sin() * 3.0, s.cos() * 2.0, 4.0), d: DVec3::new(-s.sin(), -0.3 * s.cos(), -1.0) };
+            let Some(h) = m.intersect(&ray, f64::INFINITY) else { continue };
+            let (tri, (_, b1, b2)) = (0..m.indices.len() as u32)
+                .filter_map(|t| m.triangle(t, &ray, f64::INFINITY).map(|x| (t, x)))
+                .min_by(|a, b| a.1.0.total_cmp(&b.1.0))
+                .expect("a triangle");
+            let sp = m.surface_point(tri as usize, b1, b2);
+            assert!(sp.p.distance(h.p) < 1e-9 && sp.n == h.n && sp.uv == h.uv, "ray {k}");
+            assert!(sp.dpdu == h.dpdu && sp.dpdv == h.dpdv && sp.po == h.po, "ray {k}");
+            hits += 1;
+        }
+        assert!(hits > 25, "{hits} rays hit");
+    }
+
+    #[test]
     fn sphere_hit_and_frame() {
         let ray = Ray { o: DVec3::new(0.0, 0.0, 5.0), d: DVec3::new(0.0, 0.0, -1.0) };
         let h = sphere(DVec3::ZERO, 1.0, &ray, f64::INFINITY).expect("hit");
