@@ -18,11 +18,15 @@
 //! - `report`: `shadec report` end to end on a tiny image (CSV columns and
 //!   values, the cached reference reused), bad input, the `filter` switch.
 //!
+//! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
+//!   bad input, and the baked map rendered against the detailed mesh.
+//!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
 mod common;
 
 mod bad;
+mod bake;
 mod cli;
 mod deep;
 mod docs;
