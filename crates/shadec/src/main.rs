@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 mod compile;
 mod eval;
 mod render;
+mod stress;
 use shade_check::{Checked, FsLoader};
 use shade_diag::Severity;
 
@@ -160,6 +161,20 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
+    /// Run every built-in and example surface on extreme and stiff inputs
+    /// and compare f32 (and, with --gpu, the GPU) with the f64 interpreter.
+    #[command(after_help = stress::AFTER_HELP)]
+    Stress {
+        /// Also run the emitted WGSL on a wgpu adapter.
+        #[arg(long)]
+        gpu: bool,
+        /// One JSON object per case and line on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Directory of the example surfaces.
+        #[arg(long, default_value = "examples/shaders")]
+        examples: PathBuf,
+    },
     /// Print the typed shade tree of each surface of a file.
     Tree {
         file: PathBuf,
@@ -200,6 +215,7 @@ fn main() -> ExitCode {
         Command::Compile { file, output, surfaces, sets, target, entry, stats, color } => {
             compile::run(compile::Args { file, output, surfaces, sets, target, entry, stats, color: use_color(color) })
         }
+        Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
 }
