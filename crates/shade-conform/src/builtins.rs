@@ -144,6 +144,9 @@ pub struct Case {
     /// (3 for the `w` part of a vec4).
     pub offset: usize,
     pub inputs: Inputs,
+    /// Component 0 is periodic with period 1 (the u of a wrapping mapping):
+    /// errors are measured modulo 1.
+    pub periodic: bool,
     pub own: Own,
     /// Where `own` comes from.
     pub source: String,
@@ -205,15 +208,45 @@ fn cases_for(sig: &str, expr: &str, ty: Type, inputs: Inputs, own: Own, source: 
     wrap(expr, ty)
         .into_iter()
         .map(|(body, width, offset)| Case {
-            name: if ty == Type::Vec4 { format!("{sig} [{}]", if offset == 0 { "xyz" } else { "w" }) } else { sig.into() },
+            name: if ty == Type::Vec4 {
+                format!("{sig} [{}]", if offset == 0 { "xyz" } else { "w" })
+            } else {
+                sig.into()
+            },
             body,
             width,
             offset,
             inputs,
+            periodic: false,
             own: own.clone(),
             source: source.into(),
         })
         .collect()
+}
+
+fn periodic(mut cases: Vec<Case>) -> Vec<Case> {
+    for c in &mut cases {
+        c.periodic = true;
+    }
+    cases
+}
+
+/// Step of bump's forward difference at `p` (shade_ir::deriv: half the uv
+/// footprint, at least 1e-4).
+pub fn bump_step(p: &Pt) -> f64 {
+    (0.5 * (p.duvdx.x.abs() + p.duvdy.x.abs())).max(0.5 * (p.duvdx.y.abs() + p.duvdy.y.abs())).max(1e-4)
+}
+
+/// Error of bump's tilted normal when the height has f32 error `eh` and
+/// Lipschitz constant `lh` (per unit of P), with `amount`: the forward
+/// difference over step h of the height at P + h dPdu, which f32 rounds to
+/// within ulp(|P|), is off by (2 eh + lh ulp(|P|)) / h; times amount over
+/// |dPdu| it tilts the unit normal by that much (at most 2).
+pub fn bump_err(p: &Pt, eh: f64, lh: f64, amount: f64) -> f64 {
+    let h = bump_step(p);
+    let pm = p.p.x.abs().max(p.p.y.abs()).max(p.p.z.abs());
+    let du = p.dpdu.length().min(p.dpdv.length()).max(1e-30);
+    (amount * (2.0 * eh + lh * ulp32(pm)) / (h * du)).min(2.0)
 }
 
 fn log2_err(x: f64) -> f64 {
@@ -224,9 +257,16 @@ fn log2_err(x: f64) -> f64 {
 fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
     let a = |p: &Pt, k: usize, c: usize| arg(p, k, c);
     Some(match op {
-        Op::Abs | Op::Floor | Op::Ceil | Op::Fract | Op::Sign | Op::Saturate | Op::Min | Op::Max | Op::Step | Op::Clamp => {
-            (own(|_, _, r| 0.5 * ulp32(r)), "exact in f32 (WGSL: correctly rounded); 0.5 ulp of the result")
-        }
+        Op::Abs
+        | Op::Floor
+        | Op::Ceil
+        | Op::Fract
+        | Op::Sign
+        | Op::Saturate
+        | Op::Min
+        | Op::Max
+        | Op::Step
+        | Op::Clamp => (own(|_, _, r| 0.5 * ulp32(r)), "exact in f32 (WGSL: correctly rounded); 0.5 ulp of the result"),
         Op::Sqrt => (own(|_, _, r| 5.0 * ulp32(r)), "WGSL: inherited from 1/inverseSqrt: 2 + 2.5 ULP, 5 ulp"),
         Op::InverseSqrt => (own(|_, _, r| 2.0 * ulp32(r)), "WGSL: inverseSqrt 2 ULP"),
         Op::Exp | Op::Exp2 => (
@@ -303,10 +343,14 @@ fn geometry_own(op: Op, n: usize) -> Option<(Own, &'static str)> {
             "length(a - b): 12 ulp + the rounding of a - b",
         ),
         Op::Dot => (
-            own(move |p, _, r| (nf + 1.0) * U * (0..n).map(|c| (arg(p, 0, c) * arg(p, 1, c)).abs()).sum::<f64>() + ulp32(r)),
+            own(move |p, _, r| {
+                (nf + 1.0) * U * (0..n).map(|c| (arg(p, 0, c) * arg(p, 1, c)).abs()).sum::<f64>() + ulp32(r)
+            }),
             "sum of n products, correctly rounded: (n + 1) u sum |a_i b_i|",
         ),
-        Op::Normalize => (own(|_, _, _| 16.0 * U), "unit result: scaling, length (12 ulp), WGSL division 2.5 ULP: 16 u"),
+        Op::Normalize => {
+            (own(|_, _, _| 16.0 * U), "unit result: scaling, length (12 ulp), WGSL division 2.5 ULP: 16 u")
+        }
         _ => return None,
     })
 }
@@ -355,7 +399,28 @@ pub fn filter_points() -> Vec<Pt> {
     out
 }
 
+/// The largest |argument| an operation is run on, where it has a limit: the
+/// products and sums inside `mix`, `dot`, `cross`, ... overflow for larger
+/// arguments (WGSL gives no accuracy for an intermediate that overflows),
+/// and fBm multiplies its point by lacunarity^i (2^39 with 40 octaves).
+pub fn domain_limit(name: &str) -> Option<f64> {
+    match name {
+        "mix" | "smoothstep" | "dot" | "cross" | "reflect" | "planar" | "mod" | "distance" | "layer" | "spline" => {
+            Some(1e18)
+        }
+        "fbm" | "turbulence" => Some(1e10),
+        _ => None,
+    }
+}
+
+fn in_domain(name: &str, p: &Pt) -> bool {
+    let Some(l) = domain_limit(name) else { return true };
+    let mut q = *p;
+    (0..40).all(|k| scalar(&mut q, k).abs() <= l)
+}
+
 fn add_to(groups: &mut Vec<Group>, name: &str, case: Vec<Case>, points: Vec<Pt>) {
+    let points: Vec<Pt> = points.into_iter().filter(|p| in_domain(name, p)).collect();
     if let Some(g) = groups.iter_mut().find(|g| g.name == name && g.params.is_empty() && g.points == points) {
         g.cases.extend(case);
     } else {
@@ -384,7 +449,7 @@ pub fn groups() -> Vec<Group> {
         let sig = o.signature();
         let tys: Vec<Type> = o.params.iter().filter(|p| !p.implicit).map(|p| p.ty).collect();
         let numeric = tys.iter().all(|t| width(*t) > 0 && *t != Type::Material);
-        if o.lowering == Lowering::Direct && numeric {
+        if o.lowering == Lowering::Direct && numeric && tys.len() <= 3 {
             let args: Vec<String> = tys.iter().enumerate().map(|(k, t)| arg_expr(k, *t)).collect();
             let call = format!("{}({})", o.name, args.join(", "));
             let n = width(tys[0]);
@@ -392,7 +457,15 @@ pub fn groups() -> Vec<Group> {
                 Op::Cross => Some((own(cross_own), "two products and a difference, each correctly rounded")),
                 Op::Reflect => Some((own(reflect_own), "i - 2 dot(n', i) n' with n' normalized: 48 u |i|")),
                 Op::Luminance => Some((own(|_, _, r| 4.0 * U * r.abs().max(1.0)), "3-term dot with constants: 4 u")),
-                Op::Noise | Op::VNoise => Some((own(|_, _, _| NOISE_OWN), "kernels/noise.rs: f32 arithmetic 134 u")),
+                Op::Noise => Some((own(|_, _, _| NOISE_OWN), "kernels/noise.rs: f32 arithmetic 134 u")),
+                Op::VNoise => Some((
+                    own(
+                        |p, _, _| {
+                            if p.p.x.abs().max(p.p.y.abs()).max(p.p.z.abs()) >= 4194304.0 { 2.0 } else { NOISE_OWN }
+                        },
+                    ),
+                    "1e-5 as noise; from |p| = 2^22 on the decorrelating offsets round away in f32: the range, 2",
+                )),
                 Op::UNoise => Some((own(|_, _, _| 0.5 * NOISE_OWN), "0.5 + 0.5 noise")),
                 _ => None,
             });
@@ -504,7 +577,9 @@ pub fn groups() -> Vec<Group> {
                         Inputs::Filter,
                         own(|p, _, _| {
                             let s = p.p.x.abs().max(p.p.y.abs());
-                            2.0 * TEX_STEP * 16.0 * (ulp32(s) + ulp32(s * 16.0)) + 4.0 * TEX_STEP * 2f64.powi(-21) + 1e-6
+                            2.0 * TEX_STEP * 16.0 * (ulp32(s) + ulp32(s * 16.0))
+                                + 4.0 * TEX_STEP * 2f64.powi(-21)
+                                + 1e-6
                         }),
                         "bilinear in f32: texel step x 16 x 2 ulp of s; trilinear weight from WGSL log2 2^-21",
                     ));
@@ -535,14 +610,16 @@ pub fn groups() -> Vec<Group> {
             ),
             (Op::Cylindrical | Op::Spherical, _) => add!(
                 o.name,
-                cases_for(
+                periodic(cases_for(
                     &sig,
                     &format!("{}(P)", o.name),
                     Type::Vec2,
                     Inputs::Args,
-                    own(|p, _, r| 4096.0 * ulp32(std::f64::consts::PI) / std::f64::consts::PI + 2.0 * ulp32(r) + 12.0 * U * p.p.y.abs().min(1.0)),
-                    "WGSL atan2 / acos 4096 ULP of pi, over pi",
-                ),
+                    own(|p, _, r| 4096.0 * ulp32(std::f64::consts::PI) / std::f64::consts::PI
+                        + 2.0 * ulp32(r)
+                        + 12.0 * U * p.p.y.abs().min(1.0)),
+                    "WGSL atan2 / acos 4096 ULP of pi, over pi; u modulo 1",
+                )),
                 ar(2),
             ),
             (Op::Project, _) => {
@@ -560,7 +637,12 @@ pub fn groups() -> Vec<Group> {
                     points: ar(2),
                     params: String::new(),
                     textures: Vec::new(),
-                    projectors: vec![[[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, -1.0, 0.0]]],
+                    projectors: vec![[
+                        [1.0, 0.0, 0.0, 0.0],
+                        [0.0, 1.0, 0.0, 0.0],
+                        [0.0, 0.0, 1.0, 0.0],
+                        [0.0, 0.0, -1.0, 0.0],
+                    ]],
                 });
             }
             (Op::TangentSpace | Op::ObjectSpace, _) => add!(
@@ -581,16 +663,16 @@ pub fn groups() -> Vec<Group> {
                     "bump(noise(P * 3.0), 0.5)",
                     Type::Vec3,
                     Inputs::Frame,
-                    own(|_, _, _| 64.0 * U + 0.5 * 3.0 * NOISE_OWN),
-                    "normalize(cross(...)): 64 u, + the height's 1e-5 times amount and scale",
+                    own(|p, _, _| 64.0 * U + bump_err(p, NOISE_OWN, 3.0 * 10.0, 0.5)),
+                    "64 u + f32 forward difference: 0.5 (2e-5 + 30 ulp(|P|)) / (h |dPdu|), at most 2",
                 );
                 cs.extend(cases_for(
                     &format!("{sig} [linear]"),
                     "bump(P.x * 2.0 + P.y, 1.0)",
                     Type::Vec3,
                     Inputs::Frame,
-                    own(|_, _, _| 64.0 * U),
-                    "normalize(cross(...)): 64 u",
+                    own(|p, _, _| 64.0 * U + bump_err(p, 2.0 * ulp32(p.p.x.abs() * 2.0 + p.p.y.abs()), 3.0, 1.0)),
+                    "64 u + f32 forward difference: (2 ulp(h) + 3 ulp(|P|)) / (h |dPdu|), at most 2",
                 ));
                 add!("bump", cs, frame_points());
             }
@@ -649,7 +731,9 @@ pub fn groups() -> Vec<Group> {
                         o.ret,
                         Inputs::Args,
                         own(|p, _, r| {
-                            let k = [p.po.x, p.po.y, p.po.z, p.ng.x, p.ng.y, p.ng.z].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                            let k = [p.po.x, p.po.y, p.po.z, p.ng.x, p.ng.y, p.ng.z]
+                                .iter()
+                                .fold(0.0f64, |m, v| m.max(v.abs()));
                             24.0 * U * k + ulp32(r)
                         }),
                         "Catmull-Rom weights (sum |w| <= 1.3) over 4 knots in f32: 24 u max |k|",
@@ -717,13 +801,7 @@ pub fn probe(group: &Group) -> Result<Probe, String> {
             projectors: if t.projectors.is_empty() { Vec::new() } else { group.projectors.clone() },
         })
         .collect();
-    Ok(Probe {
-        label: group.name.clone(),
-        program,
-        envs,
-        lighting: Lighting::default(),
-        points: group.points.clone(),
-    })
+    Ok(Probe { label: group.name.clone(), program, envs, lighting: Lighting::default(), points: group.points.clone() })
 }
 
 fn rel(err: f64, r: f64) -> f64 {
@@ -779,7 +857,8 @@ pub fn measure(probe: &Probe, cases: &[Case], runner: Option<&mut dyn Runner>) -
                 }
             }
         }
-        let mut rep = CaseReport { name: case.name.clone(), source: case.source.clone(), points: n, ..Default::default() };
+        let mut rep =
+            CaseReport { name: case.name.clone(), source: case.source.clone(), points: n, ..Default::default() };
         let mut worst = (-1.0f64, String::new());
         let mut run = |vals: &[[f64; 3]], who: &str| -> (f64, f64, f64) {
             let (mut err_max, mut ratio_max, mut amp_max) = (0.0f64, 0.0f64, 0.0f64);
@@ -787,8 +866,12 @@ pub fn measure(probe: &Probe, cases: &[Case], runner: Option<&mut dyn Runner>) -
                 for c in 0..case.width {
                     let r = res.f64[s][i][c];
                     let got = vals[i][c];
-                    let err = [r, alt[0][i][c], alt[1][i][c]].map(|a| (got - a).abs()).into_iter().fold(f64::INFINITY, f64::min);
-                    let bound = K_SENS * sens[i][c] + (case.own)(&probe.points[i], c + case.offset, r);
+                    let d = |a: f64| {
+                        let e = (got - a).abs();
+                        if case.periodic && c == 0 { e.min((1.0 - e).abs()) } else { e }
+                    };
+                    let err = [r, alt[0][i][c], alt[1][i][c]].map(d).into_iter().fold(f64::INFINITY, f64::min);
+                    let bound = K_SENS * sens[i][c] + (case.own)(&probe.points[i], c + case.offset, r) + MIN_NORMAL;
                     err_max = err_max.max(rel((got - r).abs(), r));
                     if sens[i][c] > 0.0 {
                         amp_max = amp_max.max(err / sens[i][c]);

@@ -361,7 +361,8 @@ pub fn build_job(probe: &Probe, pts: &[ShadingPoint<f32>]) -> Result<(Job, usize
                         Constant::Bool(v) => bytes[off..off + 4].copy_from_slice(&(*v as u32).to_le_bytes()),
                         Constant::Int(v) => bytes[off..off + 4].copy_from_slice(&v.to_le_bytes()),
                         c => {
-                            let comps: Vec<f32> = c.components().unwrap_or_default().iter().map(|x| *x as f32).collect();
+                            let comps: Vec<f32> =
+                                c.components().unwrap_or_default().iter().map(|x| *x as f32).collect();
                             let n = (l.size as usize / 4).min(comps.len());
                             put(&mut bytes, off, &comps[..n]);
                         }

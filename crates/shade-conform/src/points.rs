@@ -53,7 +53,10 @@ pub fn values() -> Vec<f64> {
 
 /// A smaller list for three-argument built-ins (the product has |v|^3 points).
 pub fn values_small() -> Vec<f64> {
-    [0.0, -0.0, 1e-40, 0.25, 0.5, 1.0, -1.0, -2.75, 1e4, -1e5, 16777216.0, 1e10, 3e38, -3e38].into_iter().map(r32).collect()
+    [0.0, -0.0, 1e-40, 0.25, 0.5, 1.0, -1.0, -2.75, 1e4, -1e5, 16777216.0, 1e10, 3e38, -3e38]
+        .into_iter()
+        .map(r32)
+        .collect()
 }
 
 /// A default shading point with argument sources `a`, `b`, `c` (4 each).
@@ -151,7 +154,8 @@ pub fn frames() -> Vec<(V3<f64>, V3<f64>, V3<f64>)> {
 /// dPdy) of 0 and of 1e-3 and uv derivatives to match.
 pub fn frame_points() -> Vec<ShadingPoint<f64>> {
     let mut out = Vec::new();
-    let positions = [V3::new(0.0, 0.0, 0.0), V3::new(0.37, -1.2, 0.5), V3::new(1e3, -7.5, 20.25), V3::new(1e4, 1e4, 3.0)];
+    let positions =
+        [V3::new(0.0, 0.0, 0.0), V3::new(0.37, -1.2, 0.5), V3::new(1e3, -7.5, 20.25), V3::new(1e4, 1e4, 3.0)];
     for (n, t, b) in frames() {
         for (k, p) in positions.iter().enumerate() {
             for view in [1.0, 1e-3, 0.0, -0.5] {

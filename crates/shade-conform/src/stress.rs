@@ -57,6 +57,7 @@ fn case(name: &str, body: &str, width: usize, inputs: Inputs, floor_v: f64, sour
         width,
         offset: 0,
         inputs,
+        periodic: false,
         own: floor(floor_v),
         source: source.into(),
     }
@@ -89,7 +90,11 @@ pub fn surface_points() -> Vec<Pt> {
         out.extend(base.iter().map(|p| scaled(p, s)));
     }
     for x in [8388608.5, 1e5 + 0.3, 1e7 + 0.3] {
-        out.extend(base.iter().take(8).map(|p| Pt { p: p.p + V3::new(x, 0.0, 0.0), po: p.po + V3::new(x, 0.0, 0.0), ..*p }));
+        out.extend(base.iter().take(8).map(|p| Pt {
+            p: p.p + V3::new(x, 0.0, 0.0),
+            po: p.po + V3::new(x, 0.0, 0.0),
+            ..*p
+        }));
     }
     out
 }
@@ -168,6 +173,29 @@ pub fn stiff_groups() -> Vec<Group> {
 /// Floor of the example surfaces (relative above 1).
 pub const EXAMPLE_FLOOR: f64 = 5e-3;
 
+/// f32 error of a bump height built from a few noise calls (10 x noise's 1e-5).
+pub const BUMP_EH: f64 = 1e-4;
+/// Lipschitz constant of the examples' bump heights per unit of P
+/// (`ridged(P * 6)`: 6 x 2 x noise's 8.5 = 102).
+pub const BUMP_LH: f64 = 102.0;
+/// Change of the examples' radiance over all normals: (kd + ks) sum L / r^2
+/// with the two lights of the default lighting, at most 2.
+pub const BUMP_RADIANCE: f64 = 2.0;
+
+/// The `amount` of the first `bump` of a surface (a constant or a
+/// parameter's value), if it has one.
+fn bump_amount(tree: &shade_ir::ShadeTree, params: &[shade_ir::Constant]) -> Option<f64> {
+    let e = shade_ir::deriv::expand(tree);
+    e.nodes.iter().find_map(|n| match n {
+        shade_ir::Node::Call(shade_ir::Op::Bump, args) if args.len() == 6 => Some(match e.node(args[2]) {
+            shade_ir::Node::Const(c) => c.as_f64().unwrap_or(1.0).abs(),
+            shade_ir::Node::Param(k) => params.get(k.index()).and_then(|c| c.as_f64()).unwrap_or(1.0).abs(),
+            _ => 1.0,
+        }),
+        _ => None,
+    })
+}
+
 /// The example surfaces of `dir` (every `*.shade`), textures loaded.
 pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
     let mut files: Vec<_> = std::fs::read_dir(dir)
@@ -180,8 +208,7 @@ pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
     let mut out = Vec::new();
     for path in files {
         let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let checked =
-            shade_check::check_source(&path.display().to_string(), &path, text, &mut shade_check::FsLoader);
+        let checked = shade_check::check_source(&path.display().to_string(), &path, text, &mut shade_check::FsLoader);
         if checked.has_errors() {
             return Err(format!("{}: does not check", path.display()));
         }
@@ -193,7 +220,12 @@ pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
         let mut cases = Vec::new();
         for t in &program.surfaces {
             let textures = cache.load_for(t, &default_paths(t)).map_err(|e| {
-                format!("{}: {}: textures: {}", path.display(), t.name, e.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("; "))
+                format!(
+                    "{}: {}: textures: {}",
+                    path.display(),
+                    t.name,
+                    e.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("; ")
+                )
             })?;
             let projectors = t
                 .projectors
@@ -210,14 +242,24 @@ pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
                 .collect();
             envs.push(SurfaceEnv { params: t.params.iter().map(|p| p.default).collect(), textures, projectors });
             let name = path.file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
-            cases.push(case(
+            let mut c = case(
                 &format!("{name}: {}", t.name),
                 "",
                 3,
                 Inputs::Frame,
                 EXAMPLE_FLOOR,
                 "WGSL sin/cos 2^-11 through a colour map of Lipschitz <= 4.5 and lighting <= 2, + pow's 3e-5: 5e-3",
-            ));
+            );
+            if let Some(amount) = bump_amount(t, &envs.last().expect("pushed").params) {
+                c.own = std::sync::Arc::new(move |p: &Pt, _: usize, r: f64| {
+                    EXAMPLE_FLOOR * r.abs().max(1.0) + BUMP_RADIANCE * builtins::bump_err(p, BUMP_EH, BUMP_LH, amount)
+                });
+                c.source = format!(
+                    "5e-3 as the others, + {BUMP_RADIANCE} x bump's f32 forward difference: amount (2 x {BUMP_EH:e} + \
+                     {BUMP_LH} ulp(|P|)) / (h |dPdu|), at most 2"
+                );
+            }
+            cases.push(c);
         }
         let label = path.display().to_string();
         out.push((Probe { label, program, envs, lighting: Lighting::default(), points: surface_points() }, cases));
@@ -229,10 +271,14 @@ pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
 pub fn run(examples: &Path, mut runner: Option<&mut dyn Runner>) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     let mut go = |probe: &Probe, cases: &[Case], kind: &'static str, runner: &mut Option<&mut dyn Runner>| {
+        let t0 = std::time::Instant::now();
         let r = match runner.as_mut() {
             Some(r) => measure(probe, cases, Some(&mut **r))?,
             None => measure(probe, cases, None)?,
         };
+        if std::env::var_os("SHADE_CONFORM_TIMES").is_some() {
+            eprintln!("{:8.3}s {} ({} points)", t0.elapsed().as_secs_f64(), probe.label, probe.points.len());
+        }
         rows.extend(r.into_iter().map(|report| Row { kind, report }));
         Ok::<(), String>(())
     };

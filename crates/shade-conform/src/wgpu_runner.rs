@@ -25,10 +25,9 @@ impl WgpuRunner {
         }))
         .map_err(|e| format!("no wgpu adapter ({e}); install `{ADAPTER_PACKAGE}` for Mesa's lavapipe"))?;
         let info = adapter.get_info();
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            required_limits: adapter.limits(),
-            ..Default::default()
-        }))
+        let (device, queue) = pollster::block_on(
+            adapter.request_device(&wgpu::DeviceDescriptor { required_limits: adapter.limits(), ..Default::default() }),
+        )
         .map_err(|e| format!("cannot open the wgpu device on {}: {e}", info.name))?;
         Ok(WgpuRunner { device, queue, info })
     }
