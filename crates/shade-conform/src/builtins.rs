@@ -760,9 +760,9 @@ pub struct CaseReport {
     /// Largest error over its bound (a bound holds where this is <= 1).
     pub f32_ratio: f64,
     pub gpu_ratio: Option<f64>,
-    /// Largest error over the sensitivity (the output change that one ulp
-    /// of each input makes): how much the implementation amplifies the
-    /// inputs' rounding.
+    /// Largest error over max(sens, ulp(f64 value)): the error in units of
+    /// the output change that one ulp of each input makes (or of one
+    /// rounding of the result, where that is larger).
     pub f32_amp: f64,
     pub gpu_amp: Option<f64>,
     /// NaN or Inf results (f32 interpreter, GPU flags).
@@ -873,9 +873,7 @@ pub fn measure(probe: &Probe, cases: &[Case], runner: Option<&mut dyn Runner>) -
                     let err = [r, alt[0][i][c], alt[1][i][c]].map(d).into_iter().fold(f64::INFINITY, f64::min);
                     let bound = K_SENS * sens[i][c] + (case.own)(&probe.points[i], c + case.offset, r) + MIN_NORMAL;
                     err_max = err_max.max(rel((got - r).abs(), r));
-                    if sens[i][c] > 0.0 {
-                        amp_max = amp_max.max(err / sens[i][c]);
-                    }
+                    amp_max = amp_max.max(err / sens[i][c].max(ulp32(r)).max(MIN_NORMAL));
                     let ratio = if err == 0.0 {
                         0.0
                     } else if bound > 0.0 && err.is_finite() {

@@ -99,6 +99,35 @@ pub fn surface_points() -> Vec<Pt> {
     out
 }
 
+fn unit(v: V3<f64>) -> V3<f64> {
+    v * (1.0 / v.length())
+}
+
+/// Points where Phong's lobe is lit: the view direction is the mirror
+/// direction of the first light (cos = 1), or off it by 1e-4, 3.5e-4 (the
+/// smallest angle f32 resolves near cos = 1), 1e-3 and 1e-2 radians; at
+/// grazing normals (the light 89.9 degrees off N) too.
+pub fn phong_points() -> Vec<Pt> {
+    let light = Lighting::default().lights[0].position;
+    let mut out = Vec::new();
+    for p in [V3::new(0.0, 0.0, 0.0), V3::new(0.5, -0.25, 0.125), V3::new(-1.5, 2.0, 0.3)] {
+        let l = unit(light - p);
+        let side = unit(l.cross(V3::new(0.0, 0.0, 1.0)) + V3::new(0.0, 1e-3, 0.0));
+        for tilt in [0.5f64, 1.2, 1.5690509975429023] {
+            // N turned away from l by `tilt` radians (the last: 89.9 degrees).
+            let n = unit(l * tilt.cos() + side * tilt.sin());
+            let r = n * (2.0 * n.dot(l)) - l;
+            let axis = unit(r.cross(side));
+            for delta in [0.0f64, 1e-4, 3.5e-4, 1e-3, 1e-2] {
+                let v = unit(r * delta.cos() + axis * delta.sin());
+                let t = unit(side - n * side.dot(n));
+                out.push(Pt { p, po: p, n, ng: n, t, b: n.cross(t), i: v * -1.0, ..Pt::default() });
+            }
+        }
+    }
+    out
+}
+
 /// The stiff cases.
 pub fn stiff_groups() -> Vec<Group> {
     let group = |name: &str, cases: Vec<Case>, points: Vec<Pt>| Group {
@@ -166,7 +195,7 @@ pub fn stiff_groups() -> Vec<Group> {
             "WGSL pow (3 + 2|q log2 c|) ULP while the lobe is above 2^-126: 3e-5 relative",
         ));
     }
-    groups.push(group("Phong, large q, grazing", phong, surface_points()));
+    groups.push(group("Phong, large q, grazing", phong, phong_points()));
     groups
 }
 
