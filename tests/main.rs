@@ -13,6 +13,9 @@
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
+//! - `gpu_builtins`: every built-in overload on a wgpu adapter (lavapipe)
+//!   against the f64 interpreter, NaN/Inf flagged in the shader.
+//! - `stress`: `shadec stress` (CPU, and `--gpu` where an adapter exists).
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -26,5 +29,7 @@ mod eval;
 mod examples;
 mod extreme;
 mod fuzz;
+mod gpu_builtins;
 mod render;
+mod stress;
 mod wgsl;
