@@ -78,37 +78,36 @@ impl Inputs {
     }
 }
 
+fn comp3(v: &mut shade_eval::kernels::vec::V3<f64>, i: usize) -> &mut f64 {
+    match i {
+        0 => &mut v.x,
+        1 => &mut v.y,
+        _ => &mut v.z,
+    }
+}
+
 /// Scalar input `k` of a shading point (40 of them, in `ShadeInput` order).
 pub fn scalar(p: &mut Pt, k: usize) -> &mut f64 {
-    let v3 = |v: &mut shade_eval::kernels::vec::V3<f64>, i: usize| -> *mut f64 {
-        match i {
-            0 => &mut v.x,
-            1 => &mut v.y,
-            _ => &mut v.z,
-        }
-    };
-    let ptr: *mut f64 = match k {
-        0..=2 => v3(&mut p.p, k),
-        3..=5 => v3(&mut p.po, k - 3),
-        6..=8 => v3(&mut p.n, k - 6),
-        9..=11 => v3(&mut p.ng, k - 9),
+    match k {
+        0..=2 => comp3(&mut p.p, k),
+        3..=5 => comp3(&mut p.po, k - 3),
+        6..=8 => comp3(&mut p.n, k - 6),
+        9..=11 => comp3(&mut p.ng, k - 9),
         12 => &mut p.uv.x,
         13 => &mut p.uv.y,
-        14..=16 => v3(&mut p.t, k - 14),
-        17..=19 => v3(&mut p.b, k - 17),
-        20..=22 => v3(&mut p.i, k - 20),
+        14..=16 => comp3(&mut p.t, k - 14),
+        17..=19 => comp3(&mut p.b, k - 17),
+        20..=22 => comp3(&mut p.i, k - 20),
         23 => &mut p.time,
-        24..=26 => v3(&mut p.dpdx, k - 24),
-        27..=29 => v3(&mut p.dpdy, k - 27),
+        24..=26 => comp3(&mut p.dpdx, k - 24),
+        27..=29 => comp3(&mut p.dpdy, k - 27),
         30 => &mut p.duvdx.x,
         31 => &mut p.duvdx.y,
         32 => &mut p.duvdy.x,
         33 => &mut p.duvdy.y,
-        34..=36 => v3(&mut p.dpdu, k - 34),
-        _ => v3(&mut p.dpdv, (k - 37).min(2)),
-    };
-    // SAFETY: `ptr` points into `p`, which the returned borrow keeps borrowed.
-    unsafe { &mut *ptr }
+        34..=36 => comp3(&mut p.dpdu, k - 34),
+        _ => comp3(&mut p.dpdv, (k - 37).min(2)),
+    }
 }
 
 /// Maps every scalar input of `p` through `f`.

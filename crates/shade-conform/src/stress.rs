@@ -300,14 +300,10 @@ pub fn example_probes(dir: &Path) -> Result<Vec<(Probe, Vec<Case>)>, String> {
 pub fn run(examples: &Path, mut runner: Option<&mut dyn Runner>) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     let mut go = |probe: &Probe, cases: &[Case], kind: &'static str, runner: &mut Option<&mut dyn Runner>| {
-        let t0 = std::time::Instant::now();
         let r = match runner.as_mut() {
             Some(r) => measure(probe, cases, Some(&mut **r))?,
             None => measure(probe, cases, None)?,
         };
-        if std::env::var_os("SHADE_CONFORM_TIMES").is_some() {
-            eprintln!("{:8.3}s {} ({} points)", t0.elapsed().as_secs_f64(), probe.label, probe.points.len());
-        }
         rows.extend(r.into_iter().map(|report| Row { kind, report }));
         Ok::<(), String>(())
     };

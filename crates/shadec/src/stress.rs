@@ -66,6 +66,7 @@ pub fn run(gpu: bool, json: bool, examples: &Path) -> ExitCode {
                 "gpu_amplification": r.gpu_amp.map(json_num),
                 "gpu_nonfinite": r.gpu_nonfinite,
                 "bound": r.source,
+                "worst": r.worst,
                 "ok": r.ok(),
             });
             let _ = writeln!(out, "{v}");
