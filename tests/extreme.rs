@@ -35,6 +35,9 @@ use shade_eval::kernels::{Real, pattern, shading};
 use shade_eval::textures::{TextureCache, default_paths};
 use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
 
+use shade_conform::points::r32;
+use shade_conform::ulp32;
+
 use crate::common::{NoImports, rendered};
 
 type Pt = ShadingPoint<f64>;
@@ -79,20 +82,10 @@ const PROJ_FOV: f64 = 0.6;
 // ---------------------------------------------------------------------------
 // Small helpers for bounds.
 
-fn r32(x: f64) -> f64 {
-    x as f32 as f64
-}
-
 /// How far rounding to f32 moves `x` (0 for non-finite input, which stays
 /// what it is).
 fn d32(x: f64) -> f64 {
     if x.is_finite() { (x - r32(x)).abs() } else { 0.0 }
-}
-
-/// ulp of the f32 nearest to `|x|`.
-fn ulp32(x: f64) -> f64 {
-    let a = (x.abs() as f32).min(f32::MAX / 2.0);
-    (f32::from_bits(a.to_bits() + 1) - a) as f64
 }
 
 /// Distance of `a` and `b` modulo 256, noise's period.
