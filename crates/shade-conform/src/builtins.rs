@@ -298,7 +298,7 @@ fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
         Op::Pow => (
             own(move |p, c, r| {
                 let (x, y) = (a(p, 0, c), a(p, 1, c));
-                if !(x > 0.0) {
+                if x.is_nan() || x <= 0.0 {
                     return ulp32(r);
                 }
                 let z = (y * x.log2()).abs();
@@ -373,7 +373,7 @@ pub fn test_texture() -> Texture {
     for j in 0..h {
         for i in 0..w {
             let (s, t) = (i as f32 / w as f32, j as f32 / h as f32);
-            data.extend([0.5 + 0.4 * (6.283 * s).sin(), t, 0.25 + 0.5 * s * t, 1.0]);
+            data.extend([0.5 + 0.4 * (std::f32::consts::TAU * s).sin(), t, 0.25 + 0.5 * s * t, 1.0]);
         }
     }
     Texture::from_rgba_f32(w, h, &data).expect("valid texture")
@@ -383,15 +383,17 @@ pub fn test_texture() -> Texture {
 const TEX_STEP: f64 = 0.16;
 
 /// Points for filtered built-ins: every value as P (and P / 2, P * 3 in the
-/// other components) with footprints dPdx = dPdy = w(1, 0.5, 0.25).
+/// other components) with footprints dPdx = (w, w/2, 0), dPdy = (0, w/4, w).
 pub fn filter_points() -> Vec<Pt> {
     let mut out = Vec::new();
     for v in values() {
         for w in [0.0, 1e-40, 1e-4, 0.01, 0.5, 1e4] {
-            let mut p = Pt::default();
-            p.p = shade_eval::kernels::vec::V3::new(v, r32(v * 0.5), r32(v * 3.0 + 0.25));
-            p.dpdx = shade_eval::kernels::vec::V3::new(w, r32(0.5 * w), 0.0);
-            p.dpdy = shade_eval::kernels::vec::V3::new(0.0, r32(0.25 * w), r32(w));
+            let p = Pt {
+                p: shade_eval::kernels::vec::V3::new(v, r32(v * 0.5), r32(v * 3.0 + 0.25)),
+                dpdx: shade_eval::kernels::vec::V3::new(w, r32(0.5 * w), 0.0),
+                dpdy: shade_eval::kernels::vec::V3::new(0.0, r32(0.25 * w), r32(w)),
+                ..Pt::default()
+            };
             out.push(p);
         }
     }
