@@ -20,6 +20,9 @@
 //!
 //! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
 //!   bad input, and the baked map rendered against the detailed mesh.
+//! - `gpu_builtins`: every built-in overload on a wgpu adapter (lavapipe)
+//!   against the f64 interpreter, NaN/Inf flagged in the shader.
+//! - `stress`: `shadec stress` (CPU, and `--gpu` where an adapter exists).
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -34,7 +37,9 @@ mod eval;
 mod examples;
 mod extreme;
 mod fuzz;
+mod gpu_builtins;
 mod render;
 mod report;
+mod stress;
 mod wgsl;
 mod wgsl_corpus;

@@ -12,6 +12,7 @@ mod compile;
 mod eval;
 mod render;
 mod report;
+mod stress;
 use shade_check::{Checked, FsLoader};
 use shade_diag::Severity;
 
@@ -221,6 +222,20 @@ enum Command {
     /// layout of a simplified one.
     #[command(after_help = bake::AFTER_HELP)]
     BakeNormals(bake::BakeArgs),
+    /// Run every built-in and example surface on extreme and stiff inputs
+    /// and compare f32 (and, with --gpu, the GPU) with the f64 interpreter.
+    #[command(after_help = stress::AFTER_HELP)]
+    Stress {
+        /// Also run the emitted WGSL on a wgpu adapter.
+        #[arg(long)]
+        gpu: bool,
+        /// One JSON object per case and line on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Directory of the example surfaces.
+        #[arg(long, default_value = "examples/shaders")]
+        examples: PathBuf,
+    },
     /// Print the typed shade tree of each surface of a file.
     Tree {
         file: PathBuf,
@@ -299,6 +314,7 @@ fn main() -> ExitCode {
             })
         }
         Command::BakeNormals(args) => bake::run(&args),
+        Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
     }
 }
