@@ -13,12 +13,15 @@
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
+//! - `browser_tint`: every emitted module compiles on Tint (headless
+//!   Chromium's WebGPU), and the examples run there like the interpreter.
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
 mod common;
 
 mod bad;
+mod browser_tint;
 mod cli;
 mod deep;
 mod docs;

@@ -222,7 +222,7 @@ fn as_material(e: &str, ty: Type) -> String {
 }
 
 /// One surface per callable overload of the built-in table.
-fn corpus() -> String {
+pub(crate) fn corpus() -> String {
     let mut text = String::new();
     for (n, o) in builtins::table().iter().enumerate() {
         if o.lowering == Lowering::Internal {

@@ -330,6 +330,36 @@ fn chain(err: &dyn std::error::Error) -> String {
     s
 }
 
+/// How naga's WGSL writer spells the largest finite f32 (the shortest decimal
+/// that reads back as it, `{}` of `f32::MAX`).
+const F32_MAX_DECIMAL: &str = "340282350000000000000000000000000000000f";
+
+/// Writes `f32::MAX` as the hexadecimal literal `0x1.fffffep+127f`.
+///
+/// naga writes it in decimal, and that decimal, 3.4028235e38, is slightly
+/// larger than the value itself (3.40282346...e38). WGSL makes a literal
+/// outside the finite range of its type a shader-creation error, and Tint
+/// (Chromium's and Dawn's compiler) rejects it: "value cannot be
+/// represented as 'f32'". Every other f32's shortest decimal lies below the
+/// midpoint to the next f32 and so inside the range; only `f32::MAX` (and
+/// its negation) needs this.
+fn exact_f32_max(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(i) = rest.find(F32_MAX_DECIMAL) {
+        let before = rest[..i].chars().next_back();
+        out.push_str(&rest[..i]);
+        if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_' || c == '.') {
+            out.push_str(F32_MAX_DECIMAL);
+        } else {
+            out.push_str("0x1.fffffep+127f");
+        }
+        rest = &rest[i + F32_MAX_DECIMAL.len()..];
+    }
+    out.push_str(rest);
+    out
+}
+
 fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
     let module = &built.module;
     let info = Validator::new(ValidationFlags::all(), Capabilities::default())
@@ -341,7 +371,7 @@ fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
         Target::Wgsl => {
             let text = naga::back::wgsl::write_string(module, &info, naga::back::wgsl::WriterFlags::empty())
                 .map_err(|e| backend(&e))?;
-            Ok(Code::Text(format!("{}{text}", built.header)))
+            Ok(Code::Text(format!("{}{}", built.header, exact_f32_max(&text))))
         }
         Target::SpirV => {
             let words = naga::back::spv::write_vec(module, &info, &naga::back::spv::Options::default(), None)
@@ -387,5 +417,20 @@ fn write(built: &lower::Built, target: Target) -> Result<Code, Error> {
             w.write(module, &info, None).map_err(|e| backend(&e))?;
             Ok(Code::Text(text))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_max_is_written_exactly() {
+        assert_eq!(format!("{}f", f32::MAX), F32_MAX_DECIMAL);
+        let text = format!("clamp(x, -{m}, {m}) + a{m} + 1{m}", m = F32_MAX_DECIMAL);
+        assert_eq!(
+            exact_f32_max(&text),
+            format!("clamp(x, -0x1.fffffep+127f, 0x1.fffffep+127f) + a{m} + 1{m}", m = F32_MAX_DECIMAL)
+        );
     }
 }
