@@ -326,6 +326,36 @@ fn job(program: &Program, env: &Env<f32>, points: &[ShadingPoint<f32>]) -> Job {
 /// than correct rounding (numerics notes, WGSL "Floating Point Accuracy").
 const APPROXIMATE: [&str; 8] = ["sin(", "cos(", "exp(", "exp2(", "log(", "log2(", "pow(", "atan2("];
 
+/// The error allowed for a module, absolute, times `1 + |cpu|`, from WGSL's
+/// f32 accuracy rules for what the module calls (docs/accuracy.md):
+///
+/// - `+ - *` are correctly rounded, `/` is within 2.5 ULP, `inverseSqrt`
+///   2 ULP; every module also calls Phong's lobe `exp(q log(1 - h))`
+///   (`log` absolute 2^-21 on [0.5, 2] and 3 ULP elsewhere, `exp`
+///   3 + 2|x| ULP, exponents below -87 give 0). With the examples' largest
+///   exponent, q = 250, the exponent is off by at most 250 * 2^-21 = 1.2e-4
+///   and `exp` adds (3 + 2 * 87) ULP = 1.1e-5 of a lobe below 1: 2e-4 with
+///   the arithmetic's rounding.
+/// - `sin` and `cos` are within 2^-11 absolute (on the reduced argument);
+///   marble's stripe `0.5 + 0.5 sin` feeds a colour spline whose slope is
+///   below 4, lit by at most 30 / r^2 < 1: 4 * 2^-11 covers one such error
+///   with a factor 2 to spare.
+/// - `atan2` is within 4096 ULP; of an angle up to pi that is 9.8e-4 rad,
+///   which moves a spherical or cylindrical lookup by up to
+///   9.8e-4 / pi * width texels; with texels in [0, 1] (colours, or normals
+///   decoded to [-1, 1] and divided by 2) and bilinear filtering, the
+///   looked-up value moves by at most that many texel steps, times 2.
+fn bound(approximate: &[&str], widest_texture: usize) -> f64 {
+    let mut b = 2e-4;
+    if approximate.iter().any(|f| *f == "sin(" || *f == "cos(") {
+        b += 4.0 * 2f64.powi(-11);
+    }
+    if approximate.contains(&"atan2(") {
+        b += 2.0 * 4096.0 * 2f64.powi(-22) / std::f64::consts::PI * widest_texture as f64;
+    }
+    b
+}
+
 fn calls(wgsl: &str, builtin: &str) -> bool {
     wgsl.match_indices(builtin)
         .any(|(i, _)| i == 0 || !wgsl.as_bytes()[i - 1].is_ascii_alphanumeric() && wgsl.as_bytes()[i - 1] != b'_')
@@ -357,16 +387,16 @@ fn example_surfaces_run_on_webgpu_like_the_interpreter() {
                 let out = browser.run(&job).unwrap_or_else(|e| panic!("{} ({variant}): {e}", tree.name));
                 let gpu = shade_job::bytes_f32(&out[0]);
                 assert_eq!(gpu.len(), 4 * points.len());
-                // The error allowed: correctly rounded arithmetic, 2.5-ULP
-                // division and 2-ULP inverseSqrt leave a relative error of a
-                // few hundred ULPs over these trees (1e-4 with margin); a
-                // module that calls sin, cos, exp, log, pow or atan2 adds
-                // WGSL's bound on them: 2^-11 absolute for sin and cos, and
-                // ULP bounds for the others; the shading multiplies it by at
-                // most the light's 30 / r^2 < 1 and the colour ramps' slopes
-                // (< 8): 8 * 2^-11 = 3.9e-3.
                 let approximate: Vec<&str> = APPROXIMATE.iter().copied().filter(|b| calls(&job.wgsl, b)).collect();
-                let absolute = if approximate.is_empty() { 1e-4 } else { 8.0 * 2f64.powi(-11) };
+                let widest = env
+                    .textures
+                    .iter()
+                    .flat_map(|t| [&t.srgb, &t.linear])
+                    .flatten()
+                    .map(|t| t.width())
+                    .max()
+                    .unwrap_or(1);
+                let absolute = bound(&approximate, widest);
                 let mut worst = (0.0f64, 0usize, 0usize);
                 let mut over = 0;
                 for i in 0..points.len() {
