@@ -274,6 +274,12 @@ impl BrowserRunner {
         &self.version
     }
 
+    /// The browser's process id; it leads a process group of its own that
+    /// dropping the runner ends.
+    pub fn process_id(&self) -> u32 {
+        self.browser.pid()
+    }
+
     pub fn adapter(&self) -> &AdapterInfo {
         &self.adapter
     }
@@ -551,5 +557,25 @@ mod tests {
         broken.wgsl.push_str("\nfn oops() -> f32 { return 1u; }");
         assert!(matches!(b.run(&broken), Err(RunError::Compile(_))));
         assert_eq!(b.run(&job).unwrap()[0], out[0]);
+    }
+
+    #[test]
+    fn the_browser_is_ended_when_a_test_panics() {
+        let Some(b) = browser() else { return };
+        let pid = b.process_id() as libc::pid_t;
+        // SAFETY: signal 0 only asks whether the group exists.
+        let group_alive = || unsafe { libc::kill(-pid, 0) } == 0;
+        assert!(group_alive());
+        let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || {
+            let _owned = b;
+            panic!("a failing test");
+        }));
+        assert!(result.is_err());
+        // Helpers killed with the group are reaped by init, not by us: give it a moment.
+        let deadline = std::time::Instant::now() + Duration::from_secs(10);
+        while group_alive() && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        assert!(!group_alive(), "browser process group {pid} survived the runner");
     }
 }

@@ -174,6 +174,11 @@ impl Browser {
         Ok(Browser { child, commands, incoming: rx, reader, next_id: 1, profile, stderr_path, broken: None })
     }
 
+    /// The browser's process id (also its process group's).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
     /// The last lines the browser wrote to stderr (for error messages).
     pub fn stderr_tail(&self) -> String {
         let text = std::fs::read_to_string(&self.stderr_path).unwrap_or_default();
