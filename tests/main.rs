@@ -17,12 +17,13 @@
 //!   (docs/accuracy.md).
 //! - `report`: `shadec report` end to end on a tiny image (CSV columns and
 //!   values, the cached reference reused), bad input, the `filter` switch.
-//!
 //! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
 //!   bad input, and the baked map rendered against the detailed mesh.
 //! - `gpu_builtins`: every built-in overload on a wgpu adapter (lavapipe)
 //!   against the f64 interpreter, NaN/Inf flagged in the shader.
 //! - `stress`: `shadec stress` (CPU, and `--gpu` where an adapter exists).
+//! - `browser_tint`: every emitted module compiles on Tint (headless
+//!   Chromium's WebGPU), and the examples run there like the interpreter.
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -30,6 +31,7 @@ mod common;
 
 mod bad;
 mod bake;
+mod browser_tint;
 mod cli;
 mod deep;
 mod docs;
