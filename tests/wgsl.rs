@@ -154,7 +154,7 @@ fn interface_layout_and_bindings() {
             _ => panic!("{name} is not a struct"),
         }
     };
-    assert_eq!(offsets("ShadeInput"), [0, 16, 32, 48, 64, 80, 96, 112, 124, 128, 144, 160, 168, 176, 192]);
+    assert_eq!(offsets("ShadeInput"), [0, 16, 32, 48, 64, 80, 96, 112, 124, 128, 144, 160, 168, 176, 192, 204]);
     assert_eq!(offsets("Scene"), [0, 12, 16, 28]);
     assert_eq!(offsets("Light"), [0, 16]);
     let mut layouter = naga::proc::Layouter::default();

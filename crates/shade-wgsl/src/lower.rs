@@ -62,7 +62,7 @@ enum Plan {
         key: Key,
         name: String,
     },
-    /// `sh_phong(ka, kd, ks, q, normal, P, I)`.
+    /// `sh_phong(ka, kd, ks, q, normal, P, I, input.visible)`.
     Phong {
         key: Key,
         name: String,
@@ -355,6 +355,9 @@ fn literal_f32(x: f64) -> Result<Literal, String> {
     if v.is_finite() { Ok(Literal::F32(v)) } else { Err(format!("constant {x} does not fit in f32")) }
 }
 
+/// The member of `ShadeInput` (interface.wgsl) that holds the shadow mask.
+const VISIBLE_MEMBER: u32 = 15;
+
 /// The member of `ShadeInput` (interface.wgsl) that holds a global.
 fn global_member(g: Global) -> u32 {
     match g {
@@ -412,6 +415,7 @@ struct Lowerer<'a> {
     input: Handle<Expression>,
     values: Vec<Option<Handle<Expression>>>,
     globals: BTreeMap<Global, Handle<Expression>>,
+    visible: Option<Handle<Expression>>,
     /// Loaded projector matrices, by index.
     matrices: BTreeMap<u32, Handle<Expression>>,
     depth: Vec<u32>,
@@ -445,6 +449,17 @@ impl Lowerer<'_> {
         let h = self.b.expr(Expression::AccessIndex { base: self.input, index: global_member(g) });
         self.b.name(h, g.name().to_string());
         self.globals.insert(g, h);
+        h
+    }
+
+    /// `input.visible`: the shadow mask (bit k clear: light k is occluded).
+    fn visible(&mut self) -> Handle<Expression> {
+        if let Some(h) = self.visible {
+            return h;
+        }
+        let h = self.b.expr(Expression::AccessIndex { base: self.input, index: VISIBLE_MEMBER });
+        self.b.name(h, "visible".to_string());
+        self.visible = Some(h);
         h
     }
 
@@ -679,6 +694,7 @@ impl Lowerer<'_> {
                 let mut v = vals(self)?;
                 v.push(self.global(Global::P));
                 v.push(self.global(Global::I));
+                v.push(self.visible());
                 self.b.call(f, v)
             }
         })
@@ -952,6 +968,7 @@ pub fn build(trees: &[ShadeTree], entry: Entry) -> Result<Built, Error> {
             input,
             values: vec![None; tree.len()],
             globals: BTreeMap::new(),
+            visible: None,
             matrices: BTreeMap::new(),
             depth: vec![0; tree.len()],
         };

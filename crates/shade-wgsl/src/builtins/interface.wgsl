@@ -5,7 +5,10 @@
 //@ shade_input
 // The shading point, world space except Po. Byte layout (uniform and storage
 // rules alike): P 0, Po 16, N 32, Ng 48, uv 64, T 80, B 96, I 112, time 124,
-// dPdx 128, dPdy 144, duvdx 160, duvdy 168, dPdu 176, dPdv 192; size 208.
+// dPdx 128, dPdy 144, duvdx 160, duvdy 168, dPdu 176, dPdv 192, visible 204;
+// size 208. Bit k of visible clear: light k is in shadow for this point
+// (lights from the 32nd on are always visible); hosts that cast no shadow
+// rays write 0xFFFFFFFF.
 struct ShadeInput {
     P: vec3<f32>,
     Po: vec3<f32>,
@@ -22,6 +25,7 @@ struct ShadeInput {
     duvdy: vec2<f32>,
     dPdu: vec3<f32>,
     dPdv: vec3<f32>,
+    visible: u32,
 }
 
 //@ scene
@@ -80,5 +84,5 @@ fn sh_fragment_input(f: FragmentInput) -> ShadeInput {
         dpdu = (dPdx * duvdy.y - dPdy * duvdx.y) / det;
         dpdv = (dPdy * duvdx.x - dPdx * duvdy.x) / det;
     }
-    return ShadeInput(f.P, f.Po, n, ng, f.uv, t, b, i, sh_scene.time, dPdx, dPdy, duvdx, duvdy, dpdu, dpdv);
+    return ShadeInput(f.P, f.Po, n, ng, f.uv, t, b, i, sh_scene.time, dPdx, dPdy, duvdx, duvdy, dpdu, dpdv, 0xFFFFFFFFu);
 }

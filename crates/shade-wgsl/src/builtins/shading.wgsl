@@ -140,11 +140,17 @@ fn sh_phong_light(
 
 //@ phong uses phong_light lights dot3 sat<vec3f>
 // Reflected radiance: ka * ambient plus, for each light, sh_phong_light with
-// v = -I and l, r2 from the light's position; saturated.
-fn sh_phong(ka: vec3<f32>, kd: vec3<f32>, ks: vec3<f32>, q: f32, normal: vec3<f32>, p: vec3<f32>, i: vec3<f32>) -> vec3<f32> {
+// v = -I and l, r2 from the light's position; saturated. Lights whose bit in
+// `visible` (ShadeInput::visible) is clear are skipped (k < 32 only).
+fn sh_phong(
+    ka: vec3<f32>, kd: vec3<f32>, ks: vec3<f32>, q: f32, normal: vec3<f32>, p: vec3<f32>, i: vec3<f32>, visible: u32,
+) -> vec3<f32> {
     var sum = ka * sh_scene.ambient;
     let count = min(sh_scene.light_count, arrayLength(&sh_lights));
     for (var k = 0u; k < count; k++) {
+        if k < 32u && (visible & (1u << k)) == 0u {
+            continue;
+        }
         let light = sh_lights[k];
         let d = light.position - p;
         sum = sum + sh_phong_light(normal, -i, d, ka, kd, ks, q, light.color, sh_dot3(d, d));
