@@ -273,6 +273,25 @@ impl Mesh {
         self.indices.len()
     }
 
+    /// The BVH as stored, root first: (lo, hi, start, count) per node; a
+    /// leaf (count > 0) holds `bvh_order()[start .. start + count]`, an inner
+    /// node its children `start` and `start + 1`. Empty for a mesh without
+    /// triangles. (For renderers that flatten the mesh, e.g. on a GPU.)
+    pub fn bvh_nodes(&self) -> Vec<(DVec3, DVec3, u32, u32)> {
+        self.bvh.iter().map(|n| (n.lo, n.hi, n.start, n.count)).collect()
+    }
+
+    /// Triangle indices in the order the BVH leaves refer to them.
+    pub fn bvh_order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Triangle `tri`'s dP/du, dP/dv from its uv layout, or a basis around
+    /// its normal, and whether the uv layout gave them.
+    pub fn frame(&self, tri: usize) -> (DVec3, DVec3, bool) {
+        self.triangle_frame(&self.indices[tri])
+    }
+
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         if self.bvh.is_empty() {
             return None;

@@ -50,7 +50,7 @@ enum Command {
     /// Render a scene with the reference ray caster (the built-in default
     /// scene when none is given).
     #[command(
-        after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png"
+        after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/mesh.toml --gpu -o mesh.png\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png"
     )]
     Render {
         /// The scene file (TOML, see docs/scenes.md).
@@ -84,6 +84,10 @@ enum Command {
         /// No progress bar or summary.
         #[arg(long, short)]
         quiet: bool,
+        /// Render on the GPU (wgpu, any adapter it finds) with the emitted
+        /// WGSL instead of the interpreter; f32 only.
+        #[arg(long)]
+        gpu: bool,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -178,7 +182,7 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Render { scene, output, spp, size, precision, time, frames, fps, root, quiet, color } => {
+        Command::Render { scene, output, spp, size, precision, time, frames, fps, root, quiet, gpu, color } => {
             render::run(&render::RenderArgs {
                 scene,
                 output,
@@ -190,6 +194,7 @@ fn main() -> ExitCode {
                 fps,
                 root,
                 quiet,
+                gpu,
                 color: use_color(color),
             })
         }

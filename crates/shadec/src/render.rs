@@ -28,6 +28,8 @@ pub struct RenderArgs {
     pub fps: f64,
     pub root: Option<PathBuf>,
     pub quiet: bool,
+    /// Render with shade-gpu (the emitted WGSL) instead of the interpreter.
+    pub gpu: bool,
     pub color: bool,
 }
 
@@ -125,7 +127,37 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             (a..=b).map(|f| (f, args.time + f as f64 / args.fps.max(1e-9), frame_path(&args.output, f))).collect()
         }
     };
-    let show = !args.quiet && std::io::stderr().is_terminal();
+    let gpu = if args.gpu {
+        if args.f64 {
+            eprintln!("error: `--gpu` renders in f32; drop `--precision f64`");
+            return ExitCode::from(2);
+        }
+        match shade_gpu::Gpu::open() {
+            Ok(g) => {
+                if !args.quiet {
+                    eprintln!("GPU: {}", g.describe());
+                }
+                Some(g)
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        }
+    } else {
+        None
+    };
+    let module = match &gpu {
+        Some(_) => match shade_gpu::scene_module(&scene) {
+            Ok(m) => Some(m),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(1);
+            }
+        },
+        None => None,
+    };
+    let show = !args.quiet && std::io::stderr().is_terminal() && gpu.is_none();
     for (frame, time, path) in frames {
         let opts = RenderOptions { spp: args.spp, size: args.size, f64: args.f64, time, shadows: true };
         let total = shade_render::render::tile_count(&scene, &opts);
@@ -141,11 +173,20 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             None
         };
         let start = std::time::Instant::now();
-        let image = render(&scene, &opts, &|n| {
-            if let Some(b) = &bar {
-                b.inc(n)
-            }
-        });
+        let image = match (&gpu, &module) {
+            (Some(g), Some(m)) => match g.render_module(&scene, &opts, m) {
+                Ok(r) => r.image,
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(1);
+                }
+            },
+            _ => render(&scene, &opts, &|n| {
+                if let Some(b) = &bar {
+                    b.inc(n)
+                }
+            }),
+        };
         if let Some(b) = bar {
             b.finish_and_clear();
         }

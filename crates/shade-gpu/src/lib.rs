@@ -1,0 +1,669 @@
+//! The GPU renderer: a scene of the reference ray caster ([`shade_render::Scene`])
+//! rendered on whatever adapter wgpu finds.
+//!
+//! Every object's (specialized) surface is compiled by shade-wgsl into one
+//! module (`Entry::None`); the ray caster in `raycast.wgsl` (camera, stratified
+//! samples, spheres, planes and triangle meshes through the CPU's BVH,
+//! ray differentials, shadow rays, accumulation) is appended to naga's text,
+//! followed by a generated `rc_shade` that switches on the object's surface
+//! and calls its `shade_<surface>`. Resources are bound as
+//! docs/wgsl-interface.md says; the ray caster's own buffers are group 3.
+//! The geometry is f32 here and f64 on the CPU, so silhouettes can differ;
+//! elsewhere the two agree to the WGSL built-ins' accuracy (docs/accuracy.md).
+
+pub mod parity;
+
+use std::collections::HashMap;
+use std::fmt;
+
+use glam::DVec3;
+use shade_ir::Program;
+use shade_render::geometry::Shape;
+use shade_render::{Image, RenderOptions, Scene};
+use shade_wgsl::{Entry, Options, Resource};
+
+/// The ray caster's WGSL (appended after the surfaces).
+pub const RAYCAST_WGSL: &str = include_str!("raycast.wgsl");
+
+/// The most lights the GPU renderer shades (`ShadeInput::visible` has 32 bits).
+pub const MAX_LIGHTS: usize = 32;
+
+/// The bind group of the ray caster's own resources.
+pub const GROUP_RAYCAST: u32 = 3;
+
+/// Rows per dispatch (keeps each dispatch short on real GPUs).
+const BAND_ROWS: u32 = 64;
+
+/// Why a scene was not rendered.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Error {
+    /// wgpu found no adapter (or could not open a device on it).
+    NoAdapter(String),
+    /// The scene needs something the GPU renderer does not do.
+    Unsupported(String),
+    /// The surfaces did not compile, or the combined module was rejected.
+    Compile(String),
+    /// The device failed while rendering.
+    Run(String),
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::NoAdapter(m) => write!(
+                f,
+                "no GPU adapter: {m}\nhelp: install a Vulkan driver; without a GPU, Mesa's CPU driver \
+                 (Debian/Ubuntu: `apt-get install mesa-vulkan-drivers libvulkan1`) works"
+            ),
+            Error::Unsupported(m) => write!(f, "the GPU renderer cannot render this scene: {m}"),
+            Error::Compile(m) => write!(f, "{m}"),
+            Error::Run(m) => write!(f, "GPU error: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for Error {}
+
+/// A rendered image and, per pixel, the object its first sample hit
+/// (the index into `Scene::objects`, -1 for the background).
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    pub image: Image,
+    pub ids: Vec<i32>,
+}
+
+/// The module for a scene: the surfaces' WGSL (one function per object),
+/// the ray caster and the dispatch function, plus shade-wgsl's facts about it.
+pub struct SceneModule {
+    pub wgsl: String,
+    pub output: shade_wgsl::Output,
+}
+
+/// The surface name object `k` gets in the module.
+fn object_surface_name(k: usize, name: &str) -> String {
+    format!("obj{k}_{name}")
+}
+
+/// Compiles the scene's surfaces into one module and appends the ray caster.
+pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
+    if scene.lights.len() > MAX_LIGHTS {
+        return Err(Error::Unsupported(format!(
+            "it has {} lights; the GPU renderer shadows at most {MAX_LIGHTS} (ShadeInput::visible has 32 bits)",
+            scene.lights.len()
+        )));
+    }
+    let surfaces = scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let mut t = o.surface.tree().clone();
+            t.name = object_surface_name(k, &t.name);
+            t
+        })
+        .collect();
+    let program = Program { surfaces };
+    let output = if scene.objects.is_empty() {
+        None
+    } else {
+        Some(
+            shade_wgsl::compile(&program, &Options { entry: Entry::None, ..Default::default() })
+                .map_err(|e| Error::Compile(format!("cannot compile the scene's surfaces for the GPU: {e}")))?,
+        )
+    };
+    let mut wgsl = String::new();
+    let output = match output {
+        Some(o) => {
+            wgsl.push_str(o.code.text().unwrap_or_default());
+            o
+        }
+        None => {
+            // No objects: the library's ShadeInput alone (from a trivial module).
+            let empty = shade_wgsl::Output {
+                code: shade_wgsl::Code::Text(String::new()),
+                surfaces: Vec::new(),
+                bindings: Vec::new(),
+            };
+            wgsl.push_str(SHADE_INPUT_ONLY);
+            empty
+        }
+    };
+    wgsl.push('\n');
+    wgsl.push_str(RAYCAST_WGSL);
+    wgsl.push_str("\n// Generated: the surface of each object.\nfn rc_shade(surface: u32, input: ShadeInput) -> vec3<f32> {\n    switch surface {\n");
+    for (k, s) in output.surfaces.iter().enumerate() {
+        wgsl.push_str(&format!("        case {k}u: {{\n            return {}(input).xyz;\n        }}\n", s.function));
+    }
+    wgsl.push_str("        default: {\n            return vec3<f32>(0.0);\n        }\n    }\n}\n");
+    Ok(SceneModule { wgsl, output })
+}
+
+/// `ShadeInput` as shade-wgsl writes it, for a scene without objects.
+const SHADE_INPUT_ONLY: &str = "struct ShadeInput {\n    P: vec3<f32>,\n    Po: vec3<f32>,\n    N: vec3<f32>,\n    Ng: vec3<f32>,\n    uv: vec2<f32>,\n    T: vec3<f32>,\n    B: vec3<f32>,\n    I: vec3<f32>,\n    time: f32,\n    dPdx: vec3<f32>,\n    dPdy: vec3<f32>,\n    duvdx: vec2<f32>,\n    duvdy: vec2<f32>,\n    dPdu: vec3<f32>,\n    dPdv: vec3<f32>,\n    visible: u32,\n}\n";
+
+/// Validates WGSL text with naga (the same naga wgpu uses); the error with
+/// its location.
+pub fn validate(wgsl: &str) -> Result<(), String> {
+    use wgpu::naga;
+    let module = naga::front::wgsl::parse_str(wgsl).map_err(|e| e.emit_to_string(wgsl))?;
+    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+        .validate(&module)
+        .map_err(|e| e.emit_to_string(wgsl))?;
+    Ok(())
+}
+
+/// An open device.
+pub struct Gpu {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    name: String,
+}
+
+impl Gpu {
+    /// Opens the first adapter wgpu finds (a real GPU, or a CPU driver such
+    /// as Mesa's lavapipe).
+    pub fn open() -> Result<Gpu, Error> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: None,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| Error::NoAdapter(format!("wgpu found none ({e})")))?;
+        let info = adapter.get_info();
+        let name = format!("{} ({:?})", info.name, info.backend);
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("shade-gpu"),
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::NoAdapter(format!("cannot open a device on {name}: {e}")))?;
+        Ok(Gpu { device, queue, name })
+    }
+
+    /// The adapter, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)".
+    pub fn describe(&self) -> &str {
+        &self.name
+    }
+
+    fn buffer(&self, label: &str, bytes: &[u8], min: usize, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        let size = (bytes.len().max(min).max(16) as u64).div_ceil(16) * 16;
+        let b = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: usage | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        if !bytes.is_empty() {
+            self.queue.write_buffer(&b, 0, &pad4(bytes));
+        }
+        b
+    }
+
+    fn texture(&self, tex: &shade_eval::kernels::texture::Texture) -> wgpu::TextureView {
+        let t = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: None,
+            size: wgpu::Extent3d { width: tex.width() as u32, height: tex.height() as u32, depth_or_array_layers: 1 },
+            mip_level_count: tex.level_count() as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for k in 0..tex.level_count() {
+            let lvl = tex.level(k);
+            let data: Vec<u8> = lvl.texels.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &t,
+                    mip_level: k as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &data,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(16 * lvl.width as u32),
+                    rows_per_image: Some(lvl.height as u32),
+                },
+                wgpu::Extent3d { width: lvl.width as u32, height: lvl.height as u32, depth_or_array_layers: 1 },
+            );
+        }
+        t.create_view(&Default::default())
+    }
+
+    /// Renders `scene` as [`shade_render::render`] does (`opts.f64` is
+    /// ignored: the GPU computes in f32).
+    pub fn render(&self, scene: &Scene, opts: &RenderOptions) -> Result<Rendered, Error> {
+        let module = scene_module(scene)?;
+        self.render_module(scene, opts, &module)
+    }
+
+    /// Renders with a module made by [`scene_module`].
+    pub fn render_module(&self, scene: &Scene, opts: &RenderOptions, m: &SceneModule) -> Result<Rendered, Error> {
+        let (w, h) = opts.size.unwrap_or((scene.camera.width, scene.camera.height));
+        let (w, h) = (w.max(1), h.max(1));
+        let pixels = w as u64 * h as u64;
+        let out_size = 16 * pixels;
+        if out_size > self.device.limits().max_storage_buffer_binding_size as u64 {
+            return Err(Error::Unsupported(format!("{w}x{h} is too large for one storage buffer on this device")));
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let shader = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shade-gpu scene"),
+            source: wgpu::ShaderSource::Wgsl(m.wgsl.clone().into()),
+        });
+
+        // Groups 0 and 1: the surfaces' resources (docs/wgsl-interface.md).
+        let by_name: HashMap<String, usize> =
+            m.output.surfaces.iter().enumerate().map(|(k, s)| (s.name.clone(), k)).collect();
+        let mut layouts: Vec<Vec<wgpu::BindGroupLayoutEntry>> = vec![Vec::new(); 4];
+        let mut resources: Vec<Vec<(u32, Res)>> = (0..4).map(|_| Vec::new()).collect();
+        let cs = wgpu::ShaderStages::COMPUTE;
+        for b in &m.output.bindings {
+            let (ty, res) = match &b.resource {
+                Resource::Scene => {
+                    let mut bytes = Vec::new();
+                    push_v3(&mut bytes, scene.ambient);
+                    bytes.extend((scene.lights.len() as u32).to_le_bytes());
+                    push_v3(&mut bytes, scene.camera.position);
+                    bytes.extend((opts.time as f32).to_le_bytes());
+                    (uniform(), Res::Buf(self.buffer("sh_scene", &bytes, 32, wgpu::BufferUsages::UNIFORM)))
+                }
+                Resource::Lights => (
+                    storage(true),
+                    Res::Buf(self.buffer("sh_lights", &light_bytes(scene), 32, wgpu::BufferUsages::STORAGE)),
+                ),
+                Resource::Projectors(names) => {
+                    let mut bytes = Vec::new();
+                    for name in names {
+                        let m = projector(scene, name)
+                            .ok_or_else(|| Error::Compile(format!("no matrix for projector `{name}`")))?;
+                        for row in m {
+                            for x in row {
+                                bytes.extend((x as f32).to_le_bytes());
+                            }
+                        }
+                    }
+                    (uniform(), Res::Buf(self.buffer("sh_projectors", &bytes, 64, wgpu::BufferUsages::UNIFORM)))
+                }
+                Resource::Params { surface, size } => {
+                    let k = *by_name.get(surface).ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
+                    let mut bytes = vec![0u8; *size as usize];
+                    for l in &m.output.surfaces[k].params {
+                        let off = l.offset as usize;
+                        match l.wgsl_type {
+                            "i32" => bytes[off..off + 4].copy_from_slice(&(l.default[0] as i32).to_le_bytes()),
+                            "u32" => bytes[off..off + 4].copy_from_slice(&(l.default[0] as u32).to_le_bytes()),
+                            _ => {
+                                for (i, x) in l.default.iter().enumerate() {
+                                    bytes[off + 4 * i..off + 4 * i + 4].copy_from_slice(&(*x as f32).to_le_bytes());
+                                }
+                            }
+                        }
+                    }
+                    (uniform(), Res::Buf(self.buffer("params", &bytes, 16, wgpu::BufferUsages::UNIFORM)))
+                }
+                Resource::Texture { surface, slot, param, linear } => {
+                    let k = *by_name.get(surface).ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
+                    let slots = &scene.objects[k].textures;
+                    let s = slots.get(*slot);
+                    let tex = s.and_then(|s| if *linear { s.linear.clone() } else { s.srgb.clone() });
+                    let tex =
+                        tex.ok_or_else(|| Error::Run(format!("texture `{param}` of `{surface}` is not loaded")))?;
+                    (
+                        wgpu::BindingType::Texture {
+                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                            view_dimension: wgpu::TextureViewDimension::D2,
+                            multisampled: false,
+                        },
+                        Res::View(self.texture(&tex)),
+                    )
+                }
+                Resource::Inputs | Resource::Outputs => {
+                    return Err(Error::Compile("the scene module has compute entry buffers".into()));
+                }
+            };
+            layouts[b.group as usize].push(wgpu::BindGroupLayoutEntry {
+                binding: b.binding,
+                visibility: cs,
+                ty,
+                count: None,
+            });
+            resources[b.group as usize].push((b.binding, res));
+        }
+
+        // Group 3: the ray caster's scene.
+        let flat = flatten(scene);
+        let n = ((opts.spp.max(1) as f64).sqrt().ceil() as u32).min(256);
+        let cam = &scene.camera;
+        let aspect = w as f64 / h as f64;
+        let sx = 2.0 * cam.tan_half_fov * aspect / w as f64;
+        let sy = 2.0 * cam.tan_half_fov / h as f64;
+        let ddx = cam.right * (sx / n as f64);
+        let ddy = -cam.up * (sy / n as f64);
+        let camera_bytes = |row0: u32| {
+            let mut b = Vec::new();
+            push_v3(&mut b, cam.position);
+            b.extend(w.to_le_bytes());
+            push_v3(&mut b, cam.forward);
+            b.extend(h.to_le_bytes());
+            push_v3(&mut b, cam.right);
+            b.extend(n.to_le_bytes());
+            push_v3(&mut b, cam.up);
+            b.extend((cam.tan_half_fov as f32).to_le_bytes());
+            push_v3(&mut b, cam.background);
+            b.extend((scene.objects.len() as u32).to_le_bytes());
+            push_v3(&mut b, ddx);
+            b.extend((scene.lights.len() as u32).to_le_bytes());
+            push_v3(&mut b, ddy);
+            b.extend((opts.time as f32).to_le_bytes());
+            b.extend((opts.shadows as u32).to_le_bytes());
+            b.extend(row0.to_le_bytes());
+            b.extend((aspect as f32).to_le_bytes());
+            b.extend(0u32.to_le_bytes());
+            b
+        };
+        let camera = self.buffer("rc_camera", &camera_bytes(0), 128, wgpu::BufferUsages::UNIFORM);
+        let st = wgpu::BufferUsages::STORAGE;
+        let output = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("rc_output"),
+            size: out_size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let g3 = [
+            (uniform(), Res::Buf(camera)),
+            (storage(true), Res::Buf(self.buffer("rc_objects", &flat.objects, 80, st))),
+            (storage(true), Res::Buf(self.buffer("rc_vertices", &flat.vertices, 80, st))),
+            (storage(true), Res::Buf(self.buffer("rc_triangles", &flat.triangles, 48, st))),
+            (storage(true), Res::Buf(self.buffer("rc_nodes", &flat.nodes, 32, st))),
+            (storage(true), Res::Buf(self.buffer("rc_order", &flat.order, 4, st))),
+            (storage(true), Res::Buf(self.buffer("rc_lights", &light_bytes(scene), 32, st))),
+            (storage(false), Res::Out),
+        ];
+        for (k, (ty, res)) in g3.into_iter().enumerate() {
+            layouts[GROUP_RAYCAST as usize].push(wgpu::BindGroupLayoutEntry {
+                binding: k as u32,
+                visibility: cs,
+                ty,
+                count: None,
+            });
+            resources[GROUP_RAYCAST as usize].push((k as u32, res));
+        }
+
+        let bgls: Vec<wgpu::BindGroupLayout> = layouts
+            .iter()
+            .map(|e| self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: None, entries: e }))
+            .collect();
+        let refs: Vec<Option<&wgpu::BindGroupLayout>> = bgls.iter().map(Some).collect();
+        let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: None,
+            bind_group_layouts: &refs,
+            immediate_size: 0,
+        });
+        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("rc_main"),
+            layout: Some(&pl),
+            module: &shader,
+            entry_point: Some("rc_main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let groups: Vec<wgpu::BindGroup> = (0..4)
+            .map(|k| {
+                let es: Vec<wgpu::BindGroupEntry> = resources[k]
+                    .iter()
+                    .map(|(b, r)| wgpu::BindGroupEntry {
+                        binding: *b,
+                        resource: match r {
+                            Res::Buf(buf) => buf.as_entire_binding(),
+                            Res::View(v) => wgpu::BindingResource::TextureView(v),
+                            Res::Out => output.as_entire_binding(),
+                        },
+                    })
+                    .collect();
+                self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: None,
+                    layout: &bgls[k],
+                    entries: &es,
+                })
+            })
+            .collect();
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Compile(format!("the device rejects the scene's module or bindings: {e}")));
+        }
+        let camera_buf = match &resources[GROUP_RAYCAST as usize][0].1 {
+            Res::Buf(b) => b.clone(),
+            _ => unreachable!("binding 0 of group 3 is the camera"),
+        };
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: out_size,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let mut row0 = 0;
+        while row0 < h {
+            let rows = BAND_ROWS.min(h - row0);
+            self.queue.write_buffer(&camera_buf, 0, &camera_bytes(row0));
+            let mut enc = self.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(&pipeline);
+                for (k, bg) in groups.iter().enumerate() {
+                    pass.set_bind_group(k as u32, bg, &[]);
+                }
+                pass.dispatch_workgroups(w.div_ceil(8), rows.div_ceil(8), 1);
+            }
+            if row0 + rows >= h {
+                enc.copy_buffer_to_buffer(&output, 0, &readback, 0, out_size);
+            }
+            self.queue.submit([enc.finish()]);
+            self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Run(e.to_string()))?;
+            row0 += rows;
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Run(e.to_string()));
+        }
+        let (tx, rx) = std::sync::mpsc::channel();
+        readback.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Run(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| Error::Run(e.to_string()))?
+            .map_err(|e| Error::Run(format!("cannot read the image back: {e}")))?;
+        let data = readback.slice(..).get_mapped_range().map_err(|e| Error::Run(e.to_string()))?.to_vec();
+        let f: Vec<f32> = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        let mut px = Vec::with_capacity(pixels as usize);
+        let mut ids = Vec::with_capacity(pixels as usize);
+        for p in f.chunks_exact(4) {
+            px.push([p[0], p[1], p[2]]);
+            ids.push(p[3] as i32);
+        }
+        Ok(Rendered { image: Image { width: w, height: h, pixels: px }, ids })
+    }
+}
+
+enum Res {
+    Buf(wgpu::Buffer),
+    View(wgpu::TextureView),
+    Out,
+}
+
+fn uniform() -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Uniform,
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+fn storage(read_only: bool) -> wgpu::BindingType {
+    wgpu::BindingType::Buffer {
+        ty: wgpu::BufferBindingType::Storage { read_only },
+        has_dynamic_offset: false,
+        min_binding_size: None,
+    }
+}
+
+fn pad4(bytes: &[u8]) -> Vec<u8> {
+    let mut v = bytes.to_vec();
+    v.resize(bytes.len().div_ceil(16) * 16, 0);
+    v
+}
+
+fn push_f32s(out: &mut Vec<u8>, v: &[f32]) {
+    for x in v {
+        out.extend(x.to_le_bytes());
+    }
+}
+
+/// A vec3 without its padding (12 bytes).
+fn push_v3(out: &mut Vec<u8>, v: DVec3) {
+    push_f32s(out, &[v.x as f32, v.y as f32, v.z as f32]);
+}
+
+/// A vec4: xyz and w.
+fn push_v4(out: &mut Vec<u8>, v: DVec3, w: f32) {
+    push_f32s(out, &[v.x as f32, v.y as f32, v.z as f32, w]);
+}
+
+fn light_bytes(scene: &Scene) -> Vec<u8> {
+    let mut b = Vec::new();
+    for (p, c) in &scene.lights {
+        push_v4(&mut b, *p, 0.0);
+        push_v4(&mut b, *c, 0.0);
+    }
+    b
+}
+
+/// The scene's matrix for a projector name, from any object that uses it.
+fn projector(scene: &Scene, name: &str) -> Option<shade_eval::kernels::mapping::Mat4<f64>> {
+    scene.objects.iter().find_map(|o| {
+        let k = o.surface.tree().projectors.iter().position(|p| p == name)?;
+        o.projectors.get(k).copied()
+    })
+}
+
+/// The scene's geometry as the ray caster's buffers (raycast.wgsl layouts).
+struct Flat {
+    objects: Vec<u8>,
+    vertices: Vec<u8>,
+    triangles: Vec<u8>,
+    nodes: Vec<u8>,
+    order: Vec<u8>,
+}
+
+fn flatten(scene: &Scene) -> Flat {
+    let mut f =
+        Flat { objects: Vec::new(), vertices: Vec::new(), triangles: Vec::new(), nodes: Vec::new(), order: Vec::new() };
+    let (mut vbase, mut tbase, mut nbase, mut obase) = (0u32, 0u32, 0u32, 0u32);
+    for (k, o) in scene.objects.iter().enumerate() {
+        let (kind, root, vecs): (u32, u32, [(DVec3, f32); 4]) = match &o.shape {
+            Shape::Sphere { center, radius } => {
+                (0, 0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
+            }
+            Shape::Plane { point, normal, u, v, scale } => {
+                (1, 0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
+            }
+            Shape::Mesh(m) => {
+                let nodes = m.bvh_nodes();
+                let zero = [(DVec3::ZERO, 0.0); 4];
+                if nodes.is_empty() {
+                    (3, 0, zero)
+                } else {
+                    for i in 0..m.positions.len() {
+                        push_v4(&mut f.vertices, m.positions[i], m.uvs[i].x as f32);
+                        push_v4(&mut f.vertices, m.object_positions[i], m.uvs[i].y as f32);
+                        push_v4(&mut f.vertices, m.normals[i], 0.0);
+                        push_v4(&mut f.vertices, m.tangents[i], 0.0);
+                        push_v4(&mut f.vertices, m.bitangents[i], 0.0);
+                    }
+                    for (t, idx) in m.indices.iter().enumerate() {
+                        let (fu, fv, ok) = m.frame(t);
+                        for i in idx {
+                            f.triangles.extend((vbase + i).to_le_bytes());
+                        }
+                        f.triangles.extend((ok as u32).to_le_bytes());
+                        push_v4(&mut f.triangles, fu, 0.0);
+                        push_v4(&mut f.triangles, fv, 0.0);
+                    }
+                    for (lo, hi, start, count) in &nodes {
+                        push_v3(&mut f.nodes, *lo);
+                        let s = if *count > 0 { obase + start } else { nbase + start };
+                        f.nodes.extend(s.to_le_bytes());
+                        push_v3(&mut f.nodes, *hi);
+                        f.nodes.extend(count.to_le_bytes());
+                    }
+                    for t in m.bvh_order() {
+                        f.order.extend((tbase + t).to_le_bytes());
+                    }
+                    let root = nbase;
+                    vbase += m.positions.len() as u32;
+                    tbase += m.indices.len() as u32;
+                    nbase += nodes.len() as u32;
+                    obase += m.bvh_order().len() as u32;
+                    (2, root, zero)
+                }
+            }
+        };
+        f.objects.extend(kind.to_le_bytes());
+        f.objects.extend((k as u32).to_le_bytes());
+        f.objects.extend(root.to_le_bytes());
+        f.objects.extend(0u32.to_le_bytes());
+        for (v, w) in vecs {
+            push_v4(&mut f.objects, v, w);
+        }
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scene with every shape kind, a texture, a projector and phong.
+    fn scene() -> Scene {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
+        let path = root.join("projector.toml");
+        let text = std::fs::read_to_string(&path).expect("scene");
+        shade_render::load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)))
+    }
+
+    #[test]
+    fn combined_module_validates() {
+        for name in ["projector.toml", "mesh.toml", "default.toml", "bump.toml"] {
+            let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
+            let path = root.join(name);
+            let text = std::fs::read_to_string(&path).expect("scene");
+            let s = shade_render::load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)));
+            let m = scene_module(&s).expect("module");
+            validate(&m.wgsl).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(m.output.surfaces.len(), s.objects.len());
+            assert!(m.wgsl.contains("fn rc_shade("));
+        }
+    }
+
+    #[test]
+    fn refuses_more_than_32_lights() {
+        let mut s = scene();
+        s.lights = vec![(DVec3::ONE, DVec3::ONE); 33];
+        let e = scene_module(&s).err().expect("refused");
+        assert!(e.to_string().contains("at most 32"), "{e}");
+    }
+
+    #[test]
+    fn flattened_layout_sizes() {
+        let s = scene();
+        let f = flatten(&s);
+        assert_eq!(f.objects.len(), 80 * s.objects.len());
+        assert_eq!(f.vertices.len() % 80, 0);
+        assert_eq!(f.triangles.len() % 48, 0);
+        assert_eq!(f.nodes.len() % 32, 0);
+    }
+}
