@@ -14,6 +14,9 @@
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
 //!
+//! - `gpu_parity`: the GPU renderer (shade-gpu) against the CPU renderer on
+//!   every gallery scene, silhouettes apart; `shadec render --gpu`.
+//!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
 mod common;
@@ -26,5 +29,6 @@ mod eval;
 mod examples;
 mod extreme;
 mod fuzz;
+mod gpu_parity;
 mod render;
 mod wgsl;

@@ -58,6 +58,8 @@ pub struct Diff {
     pub silhouette: usize,
     /// Silhouette pixels off by more than 1/255.
     pub silhouette_over: usize,
+    /// The non-silhouette pixel with the largest difference (row-major index).
+    pub worst: Option<usize>,
 }
 
 impl Diff {
@@ -89,7 +91,10 @@ pub fn compare(a: &Image, ids_a: &[i32], b: &Image, ids_b: &[i32]) -> Diff {
         d.over += off as usize;
         for c in 0..3 {
             let e = (encode(a.pixels[i][c]) - encode(b.pixels[i][c])).abs();
-            d.max = d.max.max(e);
+            if e > d.max {
+                d.max = e;
+                d.worst = Some(i);
+            }
             sum += e * e;
         }
     }

@@ -466,12 +466,18 @@ fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit) -> ShadeInput {
     if rc_camera.shadows != 0u {
         let ap = abs(hit.p);
         let scale = max(max(max(ap.x, ap.y), ap.z), 1.0);
-        // The CPU offsets by 1e-7 (f64); f32 hit points need more.
+        // The CPU offsets the origin by 1e-7 (in f64); f32 hit points are
+        // not that exact, so the offset is 1e-4 here. A light behind the
+        // surface (on the side away from the viewer) is then occluded by the
+        // surface itself, which the CPU's ray finds at once but this
+        // origin can miss at grazing angles (up to sqrt(2e-4) radians from
+        // the tangent plane of a unit sphere): that is tested directly.
         let origin = hit.p + ng * (1e-4 * scale);
         for (var k = 0u; k < min(rc_camera.light_count, 32u); k++) {
             let to = rc_lights[k].position - origin;
             let dist = length(to);
-            if dist > 0.0 && rc_occluded(origin, to / dist, dist * (1.0 - 1e-5)) {
+            let behind = dot(rc_lights[k].position - hit.p, ng) < 0.0;
+            if dist > 0.0 && (behind || rc_occluded(origin, to / dist, dist * (1.0 - 1e-5))) {
                 visible &= ~(1u << k);
             }
         }

@@ -1,0 +1,181 @@
+//! The GPU renderer (shade-gpu) against the CPU renderer on every gallery
+//! scene, and `shadec render --gpu`.
+//!
+//! Each scene of examples/scenes/ is rendered at 64x48, 1 spp, on the CPU in
+//! f32 and f64 and on the GPU. Silhouette pixels (where the two renders'
+//! primary rays hit different objects, or only one hits) are counted apart;
+//! on every other pixel the GPU must be within 1/255 (8-bit sRGB) of the
+//! CPU's f32 render on at least 99.9% of them. The table printed with
+//! `--nocapture` is the one in docs/accuracy.md.
+
+use std::path::{Path, PathBuf};
+
+use shade_gpu::parity::{Diff, compare, cpu_object_ids};
+use shade_gpu::{Error, Gpu};
+use shade_render::{RenderOptions, Scene, load_scene, render};
+
+use crate::common::root;
+
+/// Image size of the comparison.
+const SIZE: (u32, u32) = (64, 48);
+/// Non-silhouette pixels of a scene that may be off by more than 1/255.
+const MAX_OVER_SHARE: f64 = 0.001;
+/// Silhouette pixels a scene may have (f32 against f64 geometry), as a share
+/// of the image.
+const MAX_SILHOUETTE_SHARE: f64 = 0.01;
+
+/// The device, or None after a loud message (a failure when CI demands one).
+fn gpu() -> Option<Gpu> {
+    match Gpu::open() {
+        Ok(g) => Some(g),
+        Err(Error::NoAdapter(m)) => {
+            if shade_job::gpu_required() {
+                panic!("{} is set but there is no GPU adapter: {m}", shade_job::REQUIRE_GPU_VAR);
+            }
+            eprintln!(
+                "SKIPPED: GPU parity tests need a wgpu adapter ({m}); install mesa-vulkan-drivers \
+                 (and libvulkan1) for Mesa's CPU driver, or set {} to make this a failure",
+                shade_job::REQUIRE_GPU_VAR
+            );
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn scenes() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("examples/scenes"))
+        .expect("examples/scenes")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn load(path: &Path) -> Scene {
+    let text = std::fs::read_to_string(path).expect("scene");
+    load_scene(path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)))
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.2}%", 100.0 * x)
+}
+
+#[test]
+fn gallery_scenes_match_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    let (w, h) = SIZE;
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    // SHADEC_GPU_PARITY_ONLY=a,b restricts the run to those scenes (to debug one).
+    let only: Option<Vec<String>> =
+        std::env::var("SHADEC_GPU_PARITY_ONLY").ok().map(|s| s.split(',').map(str::to_string).collect());
+    for path in scenes() {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        if only.as_ref().is_some_and(|o| !o.contains(&name)) {
+            continue;
+        }
+        let scene = load(&path);
+        let opts = RenderOptions { spp: 1, size: Some(SIZE), f64: false, time: 0.0, shadows: true };
+        let cpu32 = render(&scene, &opts, &|_| {});
+        let cpu64 = render(&scene, &RenderOptions { f64: true, ..opts.clone() }, &|_| {});
+        let ids = cpu_object_ids(&scene, w, h, 1);
+        let start = std::time::Instant::now();
+        let g = gpu.render(&scene, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let secs = start.elapsed().as_secs_f64();
+        let d32 = compare(&g.image, &g.ids, &cpu32, &ids);
+        let d64 = compare(&g.image, &g.ids, &cpu64, &ids);
+        let c = compare(&cpu32, &ids, &cpu64, &ids);
+        let sil_share = d32.silhouette as f64 / (w * h) as f64;
+        if d32.over_share() > MAX_OVER_SHARE || sil_share > MAX_SILHOUETTE_SHARE {
+            let at = d32.worst.unwrap_or(0);
+            failures.push(format!(
+                "{name}: {} of {} non-silhouette pixels off by > 1/255 (max {:.4} at ({}, {}), object {}: \
+                 GPU {:?}, CPU {:?}), {} silhouette pixels",
+                d32.over,
+                d32.pixels,
+                d32.max,
+                at as u32 % w,
+                at as u32 / w,
+                ids[at],
+                g.image.pixels[at],
+                cpu32.pixels[at],
+                d32.silhouette
+            ));
+        }
+        rows.push((name, d32, d64, c, secs));
+    }
+    println!("GPU: {}; {}x{}, 1 spp; differences of 8-bit sRGB values", gpu.describe(), w, h);
+    println!(
+        "| scene | GPU-f32 max | GPU-f32 RMS | GPU-f32 > 1/255 | silhouette px (> 1/255) | GPU-f64 > 1/255 | f32-f64 > 1/255 | GPU s |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let row = |d: &Diff| pct(d.over_share());
+    for (name, d32, d64, c, secs) in &rows {
+        println!(
+            "| {name} | {:.4} | {:.5} | {} | {} ({}) | {} | {} | {secs:.1} |",
+            d32.max,
+            d32.rms,
+            row(d32),
+            d32.silhouette,
+            d32.silhouette_over,
+            row(d64),
+            row(c)
+        );
+    }
+    assert!(failures.is_empty(), "scenes over the thresholds:\n{}", failures.join("\n"));
+}
+
+/// Stratified samples (spp > 1) land where the CPU's land: the GPU's 64-bit
+/// jitter hash matches render.rs, so the two agree as closely as at 1 spp.
+#[test]
+fn stratified_samples_match_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    let scene = load(&root().join("examples/scenes/checkerboard.toml"));
+    let opts = RenderOptions { spp: 4, size: Some((32, 24)), f64: false, time: 0.0, shadows: true };
+    let cpu = render(&scene, &opts, &|_| {});
+    let ids = cpu_object_ids(&scene, 32, 24, 4);
+    let g = gpu.render(&scene, &opts).expect("render");
+    let d = compare(&g.image, &g.ids, &cpu, &ids);
+    // A wrong jitter moves every sample: most pixels of a checkerboard would differ.
+    assert!(d.over_share() <= 0.01, "{d:?}");
+    assert!(d.silhouette <= 8, "{d:?}");
+}
+
+#[test]
+fn render_gpu_writes_an_image() {
+    if gpu().is_none() {
+        return;
+    }
+    let out = std::env::temp_dir().join(format!("shadec-gpu-{}.png", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .arg("render")
+        .arg(root().join("examples/scenes/mesh.toml"))
+        .args(["--gpu", "--size", "32x24", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .expect("run shadec");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let img = image::open(&out).expect("png").to_rgb8();
+    let _ = std::fs::remove_file(&out);
+    assert_eq!(img.dimensions(), (32, 24));
+    assert!(img.pixels().any(|p| p.0 != img.get_pixel(0, 0).0), "a flat image");
+}
+
+/// Without an adapter (here: a backend this platform lacks) `--gpu` fails
+/// with a message naming the package to install. Needs no GPU.
+#[test]
+fn render_gpu_without_adapter_is_a_clear_error() {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .arg("render")
+        .arg(root().join("examples/scenes/default.toml"))
+        .args(["--gpu", "--size", "8x8", "-q", "-o"])
+        .arg(std::env::temp_dir().join("shadec-no-gpu.png"))
+        .env("WGPU_BACKEND", "metal")
+        .output()
+        .expect("run shadec");
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(1), "{err}");
+    assert!(err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"), "{err}");
+}
