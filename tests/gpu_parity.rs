@@ -88,8 +88,19 @@ fn gallery_scenes_match_the_cpu() {
         let d64 = compare(&g.image, &g.ids, &cpu64, &ids);
         let c = compare(&cpu32, &ids, &cpu64, &ids);
         let sil_share = d32.silhouette as f64 / (w * h) as f64;
+        let at = d32.worst.unwrap_or(0);
+        if d32.over > 0 {
+            println!(
+                "{name}: largest difference at ({}, {}), object {}: GPU {:?}, CPU f32 {:?}, f64 {:?}",
+                at as u32 % w,
+                at as u32 / w,
+                ids[at],
+                g.image.pixels[at],
+                cpu32.pixels[at],
+                cpu64.pixels[at]
+            );
+        }
         if d32.over_share() > MAX_OVER_SHARE || sil_share > MAX_SILHOUETTE_SHARE {
-            let at = d32.worst.unwrap_or(0);
             failures.push(format!(
                 "{name}: {} of {} non-silhouette pixels off by > 1/255 (max {:.4} at ({}, {}), object {}: \
                  GPU {:?}, CPU {:?}), {} silhouette pixels",

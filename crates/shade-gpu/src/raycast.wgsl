@@ -444,7 +444,7 @@ fn rc_uv_derivative(dp: vec3<f32>, dpdu: vec3<f32>, dpdv: vec3<f32>) -> vec2<f32
     return vec2<f32>(0.0);
 }
 
-fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit) -> ShadeInput {
+fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit, object: u32) -> ShadeInput {
     let dir = normalize(d);
     let flip = dot(hit.ng, dir) > 0.0;
     let ng = select(hit.ng, -hit.ng, flip);
@@ -467,16 +467,24 @@ fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit) -> ShadeInput {
         let ap = abs(hit.p);
         let scale = max(max(max(ap.x, ap.y), ap.z), 1.0);
         // The CPU offsets the origin by 1e-7 (in f64); f32 hit points are
-        // not that exact, so the offset is 1e-4 here. A light behind the
+        // not that exact, so the offset is 1e-5 here. A light behind the
         // surface (on the side away from the viewer) is then occluded by the
-        // surface itself, which the CPU's ray finds at once but this
-        // origin can miss at grazing angles (up to sqrt(2e-4) radians from
-        // the tangent plane of a unit sphere): that is tested directly.
-        let origin = hit.p + ng * (1e-4 * scale);
+        // surface itself, which the CPU's ray finds at once and this origin
+        // can miss at grazing angles: that is tested directly, with the
+        // CPU's own grazing limit for a sphere (its ray from 1e-7 outside
+        // misses the sphere when -cos < sqrt(1 - (r / (r + 1e-7 scale))^2)).
+        let origin = hit.p + ng * (1e-5 * scale);
+        var graze = 0.0;
+        if rc_objects[object].kind == 0u {
+            // 1 - (r / (r + d))^2 is 2 d / r to first order (f32 would lose it).
+            let r = abs(rc_objects[object].a.w);
+            graze = sqrt(2e-7 * scale / max(r, 1e-30));
+        }
         for (var k = 0u; k < min(rc_camera.light_count, 32u); k++) {
             let to = rc_lights[k].position - origin;
             let dist = length(to);
-            let behind = dot(rc_lights[k].position - hit.p, ng) < 0.0;
+            let l = rc_lights[k].position - hit.p;
+            let behind = dot(l, ng) < -graze * length(l);
             if dist > 0.0 && (behind || rc_occluded(origin, to / dist, dist * (1.0 - 1e-5))) {
                 visible &= ~(1u << k);
             }
@@ -527,7 +535,7 @@ fn rc_main(@builtin(global_invocation_id) id: vec3<u32>) {
         if k == RC_NONE {
             accum += cam.background * weight;
         } else {
-            let input = rc_shading_input(cam.position, dir, hit);
+            let input = rc_shading_input(cam.position, dir, hit, k);
             let c = rc_shade(rc_objects[k].surface, input);
             let f = vec3<f32>(select(0.0, c.x, rc_finite(c.x)), select(0.0, c.y, rc_finite(c.y)), select(0.0, c.z, rc_finite(c.z)));
             accum += f * weight;
