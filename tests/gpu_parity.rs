@@ -81,9 +81,7 @@ fn gallery_scenes_match_the_cpu() {
         let cpu32 = render(&scene, &opts, &|_| {});
         let cpu64 = render(&scene, &RenderOptions { f64: true, ..opts.clone() }, &|_| {});
         let ids = cpu_object_ids(&scene, w, h, 1);
-        let start = std::time::Instant::now();
         let g = gpu.render(&scene, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let secs = start.elapsed().as_secs_f64();
         let d32 = compare(&g.image, &g.ids, &cpu32, &ids);
         let d64 = compare(&g.image, &g.ids, &cpu64, &ids);
         let c = compare(&cpu32, &ids, &cpu64, &ids);
@@ -115,24 +113,24 @@ fn gallery_scenes_match_the_cpu() {
                 d32.silhouette
             ));
         }
-        rows.push((name, d32, d64, c, secs));
+        rows.push((name, d32, d64, c));
     }
     println!("GPU: {}; {}x{}, 1 spp; differences of 8-bit sRGB values", gpu.describe(), w, h);
     println!(
-        "| scene | GPU-f32 max | GPU-f32 RMS | GPU-f32 > 1/255 | silhouette px (> 1/255) | GPU-f64 > 1/255 | f32-f64 > 1/255 | GPU s |"
+        "| scene | max diff | RMS | share > 1/255 | silhouette pixels (> 1/255) | GPU vs f64: share > 1/255 | f32 vs f64: share > 1/255 |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
-    let row = |d: &Diff| pct(d.over_share());
-    for (name, d32, d64, c, secs) in &rows {
+    println!("|---|---|---|---|---|---|---|");
+    let share = |d: &Diff| pct(d.over_share());
+    for (name, d32, d64, c) in &rows {
         println!(
-            "| {name} | {:.4} | {:.5} | {} | {} ({}) | {} | {} | {secs:.1} |",
+            "| {name} | {:.4} | {:.5} | {} | {} ({}) | {} | {} |",
             d32.max,
             d32.rms,
-            row(d32),
+            share(d32),
             d32.silhouette,
             d32.silhouette_over,
-            row(d64),
-            row(c)
+            share(d64),
+            share(c)
         );
     }
     assert!(failures.is_empty(), "scenes over the thresholds:\n{}", failures.join("\n"));
