@@ -650,6 +650,15 @@ mod tests {
     }
 
     #[test]
+    fn scene_without_objects_validates() {
+        let mut s = scene();
+        s.objects.clear();
+        let m = scene_module(&s).expect("module");
+        validate(&m.wgsl).unwrap_or_else(|e| panic!("{e}"));
+        assert!(m.output.bindings.is_empty());
+    }
+
+    #[test]
     fn refuses_more_than_32_lights() {
         let mut s = scene();
         s.lights = vec![(DVec3::ONE, DVec3::ONE); 33];
