@@ -181,7 +181,7 @@ fn render_gpu_without_adapter_is_a_clear_error() {
         .arg(root().join("examples/scenes/default.toml"))
         .args(["--gpu", "--size", "8x8", "-q", "-o"])
         .arg(std::env::temp_dir().join("shadec-no-gpu.png"))
-        .env("WGPU_BACKEND", "metal")
+        .env("WGPU_BACKEND", if cfg!(target_os = "macos") { "dx12" } else { "metal" })
         .output()
         .expect("run shadec");
     let err = String::from_utf8_lossy(&run.stderr);
