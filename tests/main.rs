@@ -25,6 +25,9 @@
 //! - `browser_tint`: every emitted module compiles on Tint (headless
 //!   Chromium's WebGPU), and the examples run there like the interpreter.
 //!
+//! - `gpu_parity`: the GPU renderer (shade-gpu) against the CPU renderer on
+//!   every gallery scene, silhouettes apart; `shadec render --gpu`.
+//!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
 mod common;
@@ -40,6 +43,7 @@ mod examples;
 mod extreme;
 mod fuzz;
 mod gpu_builtins;
+mod gpu_parity;
 mod render;
 mod report;
 mod stress;
