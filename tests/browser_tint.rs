@@ -442,3 +442,37 @@ fn example_surfaces_run_on_webgpu_like_the_interpreter() {
     assert!(ran >= 2 * 14, "only {ran} jobs ran");
     assert!(failures.is_empty(), "WebGPU and the interpreter disagree:\n{}", failures.join("\n"));
 }
+
+/// The per-built-in grid of tests/gpu_builtins.rs (every overload, the
+/// extreme cases of the numerics notes) on Tint, against the f64
+/// interpreter with the same bounds (docs/accuracy.md, "Built-ins on
+/// Tint"). NaN and Inf are flagged in the shader through `bitcast<u32>`.
+#[test]
+fn builtins_on_tint_against_f64() {
+    let Some(mut browser) = browser() else { return };
+    let start = std::time::Instant::now();
+    let rows = shade_conform::builtins::run_all(Some(&mut browser)).expect("grid runs");
+    println!("| built-in | points | max error (Tint) | error / bound | NaN/Inf |");
+    println!("|---|---|---|---|---|");
+    for r in &rows {
+        println!(
+            "| `{}` | {} | {} | {} | {} |",
+            r.name.replace('|', "\\|"),
+            r.points,
+            r.gpu_err.map_or("-".into(), |e| format!("{e:.1e}")),
+            r.gpu_ratio.map_or("-".into(), |g| format!("{g:.2}")),
+            r.gpu_nonfinite
+        );
+    }
+    eprintln!("{} overloads in {:.1} s on {}", rows.len(), start.elapsed().as_secs_f64(), browser.describe());
+    assert!(rows.len() > 150, "{} cases", rows.len());
+    assert!(rows.iter().all(|r| r.gpu_err.is_some()), "every case ran on Tint");
+    let bad: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.ok())
+        .map(|r| {
+            format!("{}: error/bound {:?} at {}; NaN/Inf on Tint {}", r.name, r.gpu_ratio, r.worst, r.gpu_nonfinite)
+        })
+        .collect();
+    assert!(bad.is_empty(), "bounds broken on Tint:\n{}", bad.join("\n"));
+}

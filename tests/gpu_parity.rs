@@ -77,7 +77,7 @@ fn gallery_scenes_match_the_cpu() {
             continue;
         }
         let scene = load(&path);
-        let opts = RenderOptions { spp: 1, size: Some(SIZE), f64: false, time: 0.0, shadows: true };
+        let opts = RenderOptions { spp: 1, size: Some(SIZE), f64: false, time: 0.0, shadows: true, filter: true };
         let cpu32 = render(&scene, &opts, &|_| {});
         let cpu64 = render(&scene, &RenderOptions { f64: true, ..opts.clone() }, &|_| {});
         let ids = cpu_object_ids(&scene, w, h, 1);
@@ -142,7 +142,7 @@ fn gallery_scenes_match_the_cpu() {
 fn stratified_samples_match_the_cpu() {
     let Some(gpu) = gpu() else { return };
     let scene = load(&root().join("examples/scenes/checkerboard.toml"));
-    let opts = RenderOptions { spp: 4, size: Some((32, 24)), f64: false, time: 0.0, shadows: true };
+    let opts = RenderOptions { spp: 4, size: Some((32, 24)), f64: false, time: 0.0, shadows: true, filter: true };
     let cpu = render(&scene, &opts, &|_| {});
     let ids = cpu_object_ids(&scene, 32, 24, 4);
     let g = gpu.render(&scene, &opts).expect("render");
@@ -150,6 +150,26 @@ fn stratified_samples_match_the_cpu() {
     // A wrong jitter moves every sample: most pixels of a checkerboard would differ.
     assert!(d.over_share() <= 0.01, "{d:?}");
     assert!(d.silhouette <= 8, "{d:?}");
+}
+
+/// With filtering off (`RenderOptions::filter`, the report's
+/// `supersample`) the GPU takes point samples as the CPU does: a filtered
+/// checkerboard and a point-sampled one differ near the horizon, and each
+/// GPU render matches the CPU render of the same setting.
+#[test]
+fn point_samples_match_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    let scene = load(&root().join("examples/scenes/checkerboard.toml"));
+    let on = RenderOptions { spp: 1, size: Some((32, 24)), f64: false, time: 0.0, shadows: true, filter: true };
+    let off = RenderOptions { filter: false, ..on.clone() };
+    let ids = cpu_object_ids(&scene, 32, 24, 1);
+    let (g_on, g_off) = (gpu.render(&scene, &on).expect("render"), gpu.render(&scene, &off).expect("render"));
+    let d = compare(&g_off.image, &g_off.ids, &render(&scene, &off, &|_| {}), &ids);
+    assert!(d.over_share() <= 0.01, "filter off: {d:?}");
+    let d = compare(&g_on.image, &g_on.ids, &render(&scene, &on, &|_| {}), &ids);
+    assert!(d.over_share() <= 0.01, "filter on: {d:?}");
+    let differ = g_on.image.pixels.iter().zip(&g_off.image.pixels).filter(|(a, b)| a != b).count();
+    assert!(differ > 16, "filter off changed only {differ} GPU pixels");
 }
 
 #[test]

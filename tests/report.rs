@@ -207,3 +207,53 @@ fn a_reference_of_one_estimate_is_cached_too() {
     assert!(md.contains("not converged"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The `gpu` strategy: its rows are there and finite where an adapter is;
+/// without one, asking for it by name is an error (exit 2), and the default
+/// list leaves it out with a note. Skips loudly without an adapter unless
+/// SHADEC_REQUIRE_GPU is set.
+#[test]
+fn report_gpu_strategy_rows() {
+    let dir = temp_dir("gpu");
+    let out = dir.to_string_lossy().into_owned();
+    let args = [
+        "report",
+        "examples/scenes/checkerboard.toml",
+        "-o",
+        &out,
+        "--size",
+        "16x12",
+        "--max-spp",
+        "4",
+        "--strategies",
+        "gpu,filtered",
+        "--reference-spp",
+        "16",
+        "--repeats",
+        "1",
+        "-q",
+    ];
+    let (code, _, err) = shadec(&args);
+    match shade_gpu::Gpu::open() {
+        Ok(_) => {
+            assert_eq!(code, 0, "{err}");
+            let rows = check_csv(&dir);
+            let gpu: Vec<&Vec<String>> = rows.iter().filter(|r| r[0] == "gpu").collect();
+            assert_eq!(gpu.len(), 2, "gpu at 1 and 4 spp: {rows:?}");
+            // Same samples, same filtering as `filtered`: the errors agree
+            // to well within the error itself.
+            for g in gpu {
+                let cpu = rows.iter().find(|r| r[0] == "filtered" && r[1] == g[1]).expect("filtered row");
+                let (a, b) = (g[8].parse::<f64>().unwrap(), cpu[8].parse::<f64>().unwrap());
+                assert!((a - b).abs() < 0.1 * b, "gpu RMSE {a} vs filtered {b} at {} spp", g[1]);
+            }
+        }
+        Err(e) if shade_job::gpu_required() => panic!("no adapter: {e} (SHADEC_REQUIRE_GPU is set)"),
+        Err(e) => {
+            eprintln!("SKIPPED report_gpu_strategy_rows: {e}; install `mesa-vulkan-drivers`");
+            assert_eq!(code, 2, "{err}");
+            assert!(err.contains("gpu:"), "{err}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

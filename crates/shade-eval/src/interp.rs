@@ -727,7 +727,11 @@ fn call<R: Real>(
             cw2!(|x: R, y: R| if y == R::ZERO || !x.is_finite() { R::ZERO } else { pattern::fmod_floored(x, y) })
         }
         Op::Step => cw2!(|e: R, x: R| pattern::step(e, x)),
-        Op::Atan2 => cw2!(|y: R, x: R| if x == R::ZERO && y == R::ZERO { R::ZERO } else { y.atan2(x) }),
+        // The sign of a zero `y` is not significant (WGSL lets an
+        // implementation ignore it): 0 for x >= 0, pi for x < 0.
+        Op::Atan2 => {
+            cw2!(|y: R, x: R| if y == R::ZERO { if x < R::ZERO { R::PI } else { R::ZERO } } else { y.atan2(x) })
+        }
         Op::Clamp => cw3!(|x: R, lo: R, hi: R| x.max(lo).min(hi)),
         Op::Mix => cw3!(|x: R, y: R, t: R| sat(pattern::mix(x, y, t))),
         Op::Smoothstep => cw3!(|e0: R, e1: R, x: R| pattern::smoothstep(e0, e1, x)),

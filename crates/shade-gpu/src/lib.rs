@@ -235,7 +235,8 @@ impl Gpu {
     }
 
     /// Renders `scene` as [`shade_render::render`] does (`opts.f64` is
-    /// ignored: the GPU computes in f32).
+    /// ignored: the GPU computes in f32; `opts.filter` zeroes the
+    /// footprints as on the CPU).
     pub fn render(&self, scene: &Scene, opts: &RenderOptions) -> Result<Rendered, Error> {
         let module = scene_module(scene)?;
         self.render_module(scene, opts, &module)
@@ -363,7 +364,7 @@ impl Gpu {
             b.extend((opts.shadows as u32).to_le_bytes());
             b.extend(row0.to_le_bytes());
             b.extend((aspect as f32).to_le_bytes());
-            b.extend(0u32.to_le_bytes());
+            b.extend((opts.filter as u32).to_le_bytes());
             b
         };
         let camera = self.buffer("rc_camera", &camera_bytes(0), 128, wgpu::BufferUsages::UNIFORM);

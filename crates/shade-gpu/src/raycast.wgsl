@@ -24,7 +24,8 @@ struct RcCamera {
     shadows: u32,
     row0: u32,
     aspect: f32,
-    pad1: u32,
+    // 0: footprints off (RenderOptions::filter), point samples.
+    filtering: u32,
 }
 
 // kind 0: sphere (a = center, radius); 1: plane (a = point, scale;
@@ -459,6 +460,10 @@ fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit, object: u32) -> Shad
     if rc_plane_offset(o, d + rc_camera.ddx, hit.p, ng, &ox) && rc_plane_offset(o, d + rc_camera.ddy, hit.p, ng, &oy) {
         dpdx = ox;
         dpdy = oy;
+    }
+    if rc_camera.filtering == 0u {
+        dpdx = vec3<f32>(0.0);
+        dpdy = vec3<f32>(0.0);
     }
     let duvdx = rc_uv_derivative(dpdx, hit.dpdu, hit.dpdv);
     let duvdy = rc_uv_derivative(dpdy, hit.dpdu, hit.dpdv);

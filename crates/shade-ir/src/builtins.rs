@@ -261,7 +261,7 @@ fn build() -> Vec<Overload> {
         ("pow", Op::Pow, "x", "y", "x^y for x >= 0; negative x gives 0; saturates at the largest finite float"),
         ("mod", Op::Mod, "x", "y", "floored modulo x - y floor(x / y), in [0, y); mod(x, 0) = 0"),
         ("step", Op::Step, "edge", "x", "0 where x < edge, else 1"),
-        ("atan2", Op::Atan2, "y", "x", "angle of (x, y) in [-pi, pi]; atan2(0, 0) = 0"),
+        ("atan2", Op::Atan2, "y", "x", "angle of (x, y) in [-pi, pi]; atan2(+-0, x) = 0 for x >= 0, pi for x < 0"),
     ];
     for &(name, op, a, b, doc) in binary {
         for ty in GEN_TYPES {

@@ -22,6 +22,10 @@ Strategies (--strategies, comma-separated; default: all):
   filtered                analytic filtering from ray differentials, f32, specialized, at each spp
   filtered-f64            as `filtered`, shading in f64
   filtered-unspecialized  as `filtered`, surfaces not specialized for the scene
+  gpu                     the GPU renderer (emitted WGSL, f32, analytic filtering,
+                          specialized) on the first adapter wgpu finds; left out,
+                          with a message, where there is none. Its times include
+                          creating the shader module and pipeline on each render
 
 The spp of each level are 1, 2, 4, ... up to --max-spp, rounded up to a
 square (the renderer stratifies n x n), duplicates dropped: 1, 4, 9, 16, 36,
@@ -51,7 +55,7 @@ pub struct ReportArgs {
 }
 
 /// The strategies this module provides, with what `--help` says of them.
-pub const STRATEGIES: [&str; 4] = ["supersample", "filtered", "filtered-f64", "filtered-unspecialized"];
+pub const STRATEGIES: [&str; 5] = ["supersample", "filtered", "filtered-f64", "filtered-unspecialized", "gpu"];
 
 type RenderFn<'a> = Box<dyn Fn() -> Result<Image, String> + 'a>;
 
@@ -123,6 +127,54 @@ fn cpu_entries<'a>(
         }
     }
     out
+}
+
+/// The GPU and the scene's module, or `None` with a message where there is
+/// no adapter or the scene needs what the GPU renderer does not do; an error
+/// there where the GPU was asked for by name (`explicit`).
+fn open_gpu(scene: &Scene, explicit: bool) -> Result<Option<(shade_gpu::Gpu, shade_gpu::SceneModule)>, String> {
+    let gpu = match shade_gpu::Gpu::open() {
+        Ok(g) => g,
+        Err(e) if explicit => return Err(format!("gpu: {e}")),
+        Err(e) => {
+            eprintln!("note: no `gpu` strategy: {e}");
+            return Ok(None);
+        }
+    };
+    match shade_gpu::scene_module(scene) {
+        Ok(module) => Ok(Some((gpu, module))),
+        Err(e) if explicit => Err(format!("gpu: {e}")),
+        Err(e) => {
+            eprintln!("note: no `gpu` strategy: {e}");
+            Ok(None)
+        }
+    }
+}
+
+/// The GPU renderer's entries: filtered, f32, specialized, at each spp.
+fn gpu_entries<'a>(
+    gpu: &'a shade_gpu::Gpu,
+    module: &'a shade_gpu::SceneModule,
+    scene: &'a Scene,
+    size: (u32, u32),
+    levels: &[u32],
+) -> Vec<Entry<'a>> {
+    levels
+        .iter()
+        .map(|&spp| {
+            let opts = RenderOptions { spp, size: Some(size), ..RenderOptions::default() };
+            Entry {
+                strategy: "gpu".to_string(),
+                spp,
+                precision: "f32",
+                filtering: true,
+                specialization: true,
+                render: Box::new(move || {
+                    gpu.render_module(scene, &opts, module).map(|r| r.image).map_err(|e| e.to_string())
+                }),
+            }
+        })
+        .collect()
 }
 
 /// The cached reference: a JSON header line, then the pixels as
@@ -269,8 +321,15 @@ pub fn run(args: &ReportArgs) -> ExitCode {
     }
 
     let levels = spp_levels(args.max_spp);
-    let entries = cpu_entries(&specialized, unspecialized.as_ref(), size, &levels, &wanted);
-    // Other renderers (a GPU back end) append their entries here.
+    let gpu = if wanted("gpu") { open_gpu(&specialized, args.strategies.is_some()) } else { Ok(None) };
+    let gpu = match gpu {
+        Ok(g) => g,
+        Err(msg) => return fail(msg),
+    };
+    let mut entries = cpu_entries(&specialized, unspecialized.as_ref(), size, &levels, &wanted);
+    if let Some((gpu, module)) = &gpu {
+        entries.extend(gpu_entries(gpu, module, &specialized, size, &levels));
+    }
     if entries.is_empty() {
         return fail("no strategy to run".into());
     }

@@ -75,7 +75,9 @@ pub fn spherical<R: Real>(p: V3<R>) -> V2<R> {
     let rho = (q.x * q.x + q.z * q.z).sqrt();
     let lat = q.y.atan2(rho);
     let v = (R::HALF + lat / R::PI).clamp(R::ZERO, R::ONE);
-    V2::new(azimuth_u(q.x, q.z), v)
+    // The azimuth of p itself: q's x and z can be subnormal where |p.y|
+    // dominates, and flushed to zero on a GPU.
+    V2::new(azimuth_u(p.x, p.z), v)
 }
 
 /// A row-major 4 x 4 matrix: `out[i] = m[i][0] p.x + m[i][1] p.y + m[i][2] p.z + m[i][3]`.

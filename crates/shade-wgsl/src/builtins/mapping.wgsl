@@ -20,7 +20,12 @@ fn sh_azimuth_u(x_in: f32, z_in: f32) -> f32 {
     let x = select(x_in, x_in * 0x1p-100f, big);
     let z = select(z_in, z_in * 0x1p-100f, big);
     let m = select(m0, m0 * 0x1p-100f, big);
-    let u = atan2(x / m, z / m) / 6.2831855 + 0.5;
+    // A zero x / m is taken as +0 (an implementation may ignore the sign of
+    // a zero, and SwiftShader's atan2 gets -0 wrong): u = 1/2 for z > 0, and
+    // 1, which wraps to 0, for z < 0, as the interpreter's -0 gives.
+    let xs = x / m;
+    let zs = z / m;
+    let u = select(atan2(xs, zs), select(0.0, 3.1415927, zs < 0.0), xs == 0.0) / 6.2831855 + 0.5;
     return select(max(u, 0.0), 0.0, u >= 1.0);
 }
 
@@ -42,9 +47,14 @@ fn sh_spherical(p_in: vec3<f32>) -> vec2<f32> {
     let m = select(m0, m0 * 0x1p-100f, big);
     let q = p / m;
     let rho = sqrt(q.x * q.x + q.z * q.z);
-    let lat = atan2(q.y, rho);
+    // rho > 0 where q.y = 0 (|q| has a component of 1): latitude 0 for
+    // either zero.
+    let lat = select(atan2(q.y, rho), 0.0, q.y == 0.0);
     let v = clamp(0.5 + lat / 3.1415927, 0.0, 1.0);
-    return vec2<f32>(sh_azimuth_u(q.x, q.z), v);
+    // The azimuth of p_in (azimuth scales x and z by their own largest):
+    // q's x and z, and p's where p was scaled, can be subnormal or zero
+    // where |p.y| dominates, and GPUs flush subnormals to zero.
+    return vec2<f32>(sh_azimuth_u(p_in.x, p_in.z), v);
 }
 
 //@ project uses finite<f>

@@ -201,10 +201,12 @@ fn sh_step_$S(edge: $T, x: $T) -> $T {
 }
 
 //@ atan2<T>
-// Angle of (x, y) in [-pi, pi]; atan2(0, 0) = 0.
+// Angle of (x, y) in [-pi, pi]. The sign of a zero y is not significant
+// (WGSL lets an implementation ignore it; SwiftShader's atan2 gives pi for
+// atan2(-0, 1)): y = 0 gives 0 for x >= 0 (so atan2(0, 0) = 0), pi for x < 0.
 fn sh_atan2_$S(y: $T, x: $T) -> $T {
-    let origin = (x == $T(0.0)) & (y == $T(0.0));
-    return select(atan2(y, select(x, $T(1.0), origin)), $T(0.0), origin);
+    let axis = select($T(0.0), $T(3.1415927), x < $T(0.0));
+    return select(atan2(y, select(x, $T(1.0), y == $T(0.0))), axis, y == $T(0.0));
 }
 
 //@ mix<T> uses sat<T>
