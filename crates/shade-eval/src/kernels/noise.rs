@@ -118,9 +118,12 @@ pub const VNOISE3_OFFSETS: [[f64; 3]; 3] = [
 /// Most octaves any fractal sum takes; larger counts are clamped.
 pub const MAX_OCTAVES: i32 = 64;
 
-/// Mean of `|noise3|` that pbrt-v4 uses for octaves that turbulence clamps
-/// away.
-pub const TURBULENCE_MEAN: f64 = 0.2;
+/// Mean of `|noise3|`, added for octaves that turbulence clamps away.
+/// Measured: 0.2199 (standard error 0.0004) over 200,000 uniformly random
+/// points in [-1000, 1000]^3 (`shadec eval 'abs(noise(P))' --precision
+/// f64`, docs/accuracy.md). pbrt-v4 uses 0.2, which makes a fully clamped
+/// turbulence 9% darker than its point-sampled mean.
+pub const TURBULENCE_MEAN: f64 = 0.22;
 
 /// Cell index (0..=255) and fraction of a finite coordinate. The fraction
 /// is in [0, 1), or exactly 1 for a tiny negative `x` (as in Java: `x -
@@ -573,15 +576,16 @@ pub fn fbm3<R: Real>(x: R, y: R, z: R, octaves: i32, lacunarity: R, gain: R, foo
 ///
 /// `turbulence3(p) = sum_{i < n} gain^i |noise3(lacunarity^i p)|`, the
 /// octave count `n` as in [`fbm3`]; the partial octave is
-/// `lerp(smoothstep(0.3, 0.7, fract(n)), 0.2, |noise3|)` and every octave
-/// clamped away adds `0.2 gain^i` (0.2 being the mean of `|noise|`), so a
+/// `lerp(smoothstep(0.3, 0.7, fract(n)), 0.22, |noise3|)` and every octave
+/// clamped away adds `0.22 gain^i` ([`TURBULENCE_MEAN`], the mean of
+/// `|noise|`), so a
 /// blurred turbulence keeps the brightness of a sharp one. For gain 1/2 it
 /// is the classic `1/f |noise|`. Unlike pbrt's loop, which also adds 0.2
 /// for the partial octave and one past the last, the unclamped sum here
 /// equals the plain sum of `octaves` octaves.
 ///
 /// Range: `[0, sum_{i < octaves} |gain|^i]`; an infinite or NaN footprint
-/// gives the mean `0.2 sum |gain|^i`. Always finite.
+/// gives the mean `0.22 sum |gain|^i`. Always finite.
 pub fn turbulence3<R: Real>(x: R, y: R, z: R, octaves: i32, lacunarity: R, gain: R, footprint: Option<R>) -> R {
     fractal(octaves, lacunarity, gain, footprint, true, |f| noise3(x * f, y * f, z * f))
 }
@@ -1144,7 +1148,7 @@ mod tests {
             assert!((fbm3(x, y, z, 40, 2.0, 0.5, fp) - plain).abs() <= 1e-12, "{fp:?}");
             assert!((turbulence3(x, y, z, 40, 2.0, 0.5, fp) - plain_t).abs() <= 1e-12, "{fp:?}");
         }
-        let mean: f64 = (0..40).map(|i| 0.2 * 0.5f64.powi(i)).sum();
+        let mean: f64 = (0..40).map(|i| TURBULENCE_MEAN * 0.5f64.powi(i)).sum();
         for fp in [Some(f64::INFINITY), Some(f64::NAN), Some(1e30)] {
             assert_eq!(fbm3(x, y, z, 40, 2.0, 0.5, fp), 0.0, "{fp:?}");
             assert!((turbulence3(x, y, z, 40, 2.0, 0.5, fp) - mean).abs() <= 1e-12, "{fp:?}");
@@ -1189,7 +1193,7 @@ mod tests {
             lf += step;
         }
         // dn = step / 2 per step; the fade's slope is at most 1.5 / 0.4 =
-        // 3.75, an octave weighs at most 1 and |noise| (or | |noise| - 0.2 |)
+        // 3.75, an octave weighs at most 1 and |noise| (or | |noise| - 0.22 |)
         // at most 1.
         let bound = step / 2.0 * 3.75 * (1.0 + 1e-9);
         println!(

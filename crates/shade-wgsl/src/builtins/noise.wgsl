@@ -285,7 +285,7 @@ fn sh_fade_octave(e0: f32, e1: f32, x: f32) -> f32 {
 //@ fractal3d uses noise3d octaves finite<f>
 // The octave loop of fbm (turbulent = false) and turbulence over noise3:
 // floor(n) octaves in full, the next faded by smoothstep(0.3, 0.7, fract(n));
-// turbulence adds 0.2 gain^i for every octave clamped away.
+// turbulence adds 0.22 gain^i (TURBULENCE_MEAN) for every octave clamped away.
 fn sh_fractal3d(p: vec3<f32>, octaves: i32, lacunarity: f32, gain: f32, footprint: f32, turbulent: bool) -> f32 {
     let mx = clamp(octaves, 0, 64);
     let n = sh_octave_count(octaves, lacunarity, footprint);
@@ -306,9 +306,9 @@ fn sh_fractal3d(p: vec3<f32>, octaves: i32, lacunarity: f32, gain: f32, footprin
             term = select(v, abs(v), turbulent);
         } else if i == full && fade_last > 0.0 {
             let v = sh_noise3d(p * frequency);
-            term = select(fade_last * v, sh_lerp(fade_last, 0.2, abs(v)), turbulent);
+            term = select(fade_last * v, sh_lerp(fade_last, 0.22, abs(v)), turbulent);
         } else if turbulent {
-            term = 0.2;
+            term = 0.22;
         } else {
             break;
         }
@@ -341,9 +341,9 @@ fn sh_fractal4d(p: vec4<f32>, octaves: i32, lacunarity: f32, gain: f32, footprin
             term = select(v, abs(v), turbulent);
         } else if i == full && fade_last > 0.0 {
             let v = sh_noise4d(p * frequency);
-            term = select(fade_last * v, sh_lerp(fade_last, 0.2, abs(v)), turbulent);
+            term = select(fade_last * v, sh_lerp(fade_last, 0.22, abs(v)), turbulent);
         } else if turbulent {
-            term = 0.2;
+            term = 0.22;
         } else {
             break;
         }
