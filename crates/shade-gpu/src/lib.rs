@@ -15,6 +15,7 @@ pub mod parity;
 
 use std::collections::HashMap;
 use std::fmt;
+use std::sync::Mutex;
 
 use glam::DVec3;
 use shade_ir::Program;
@@ -157,7 +158,12 @@ pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
     name: String,
+    /// Bind group layouts and pipeline per module text, made on the first
+    /// render of a module.
+    pipelines: Mutex<HashMap<String, Pipeline>>,
 }
+
+type Pipeline = (Vec<wgpu::BindGroupLayout>, wgpu::ComputePipeline);
 
 impl Gpu {
     /// Opens the first adapter wgpu finds (a real GPU, or a CPU driver such
@@ -179,7 +185,7 @@ impl Gpu {
             ..Default::default()
         }))
         .map_err(|e| Error::NoAdapter(format!("cannot open a device on {name}: {e}")))?;
-        Ok(Gpu { device, queue, name })
+        Ok(Gpu { device, queue, name, pipelines: Mutex::new(HashMap::new()) })
     }
 
     /// The adapter, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)".
@@ -252,10 +258,6 @@ impl Gpu {
             return Err(Error::Unsupported(format!("{w}x{h} is too large for one storage buffer on this device")));
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let shader = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("shade-gpu scene"),
-            source: wgpu::ShaderSource::Wgsl(m.wgsl.clone().into()),
-        });
 
         // Groups 0 and 1: the surfaces' resources (docs/wgsl-interface.md).
         let by_name: HashMap<String, usize> =
@@ -395,24 +397,42 @@ impl Gpu {
             resources[GROUP_RAYCAST as usize].push((k as u32, res));
         }
 
-        let bgls: Vec<wgpu::BindGroupLayout> = layouts
-            .iter()
-            .map(|e| self.device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: None, entries: e }))
-            .collect();
-        let refs: Vec<Option<&wgpu::BindGroupLayout>> = bgls.iter().map(Some).collect();
-        let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: None,
-            bind_group_layouts: &refs,
-            immediate_size: 0,
-        });
-        let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("rc_main"),
-            layout: Some(&pl),
-            module: &shader,
-            entry_point: Some("rc_main"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        // The shader module and pipeline depend only on the WGSL (the
+        // layouts follow from its bindings), so they are made once per
+        // module and reused by later renders of it.
+        let cached = self.pipelines.lock().ok().and_then(|c| c.get(&m.wgsl).cloned());
+        let fresh = cached.is_none();
+        let (bgls, pipeline) = match cached {
+            Some(c) => c,
+            None => {
+                let shader = self.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some("shade-gpu scene"),
+                    source: wgpu::ShaderSource::Wgsl(m.wgsl.clone().into()),
+                });
+                let bgls: Vec<wgpu::BindGroupLayout> = layouts
+                    .iter()
+                    .map(|e| {
+                        self.device
+                            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor { label: None, entries: e })
+                    })
+                    .collect();
+                let refs: Vec<Option<&wgpu::BindGroupLayout>> = bgls.iter().map(Some).collect();
+                let pl = self.device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                    label: None,
+                    bind_group_layouts: &refs,
+                    immediate_size: 0,
+                });
+                let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some("rc_main"),
+                    layout: Some(&pl),
+                    module: &shader,
+                    entry_point: Some("rc_main"),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+                (bgls, pipeline)
+            }
+        };
         let groups: Vec<wgpu::BindGroup> = (0..4)
             .map(|k| {
                 let es: Vec<wgpu::BindGroupEntry> = resources[k]
@@ -435,6 +455,9 @@ impl Gpu {
             .collect();
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Compile(format!("the device rejects the scene's module or bindings: {e}")));
+        }
+        if fresh && let Ok(mut c) = self.pipelines.lock() {
+            c.insert(m.wgsl.clone(), (bgls, pipeline.clone()));
         }
         let camera_buf = match &resources[GROUP_RAYCAST as usize][0].1 {
             Res::Buf(b) => b.clone(),

@@ -24,8 +24,8 @@ Strategies (--strategies, comma-separated; default: all):
   filtered-unspecialized  as `filtered`, surfaces not specialized for the scene
   gpu                     the GPU renderer (emitted WGSL, f32, analytic filtering,
                           specialized) on the first adapter wgpu finds; left out,
-                          with a message, where there is none. Its times include
-                          creating the shader module and pipeline on each render
+                          with a message, where there is none. The shader and
+                          pipeline are compiled once, before timing
 
 The spp of each level are 1, 2, 4, ... up to --max-spp, rounded up to a
 square (the renderer stratifies n x n), duplicates dropped: 1, 4, 9, 16, 36,
@@ -141,7 +141,14 @@ fn open_gpu(scene: &Scene, explicit: bool) -> Result<Option<(shade_gpu::Gpu, sha
             return Ok(None);
         }
     };
-    match shade_gpu::scene_module(scene) {
+    // One untimed 1x1 render compiles the shader and pipeline, which later
+    // renders of the module reuse: the timings are of rendering only, as
+    // the CPU's are.
+    let module = shade_gpu::scene_module(scene).and_then(|m| {
+        let opts = RenderOptions { size: Some((1, 1)), ..RenderOptions::default() };
+        gpu.render_module(scene, &opts, &m).map(|_| m)
+    });
+    match module {
         Ok(module) => Ok(Some((gpu, module))),
         Err(e) if explicit => Err(format!("gpu: {e}")),
         Err(e) => {
