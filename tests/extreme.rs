@@ -973,13 +973,15 @@ fn case12() -> Entry {
 
 /// `bump(noise(4 P), 1)` with the frame from N (dPdu x dPdv degenerate):
 /// the slope along u is (noise(4 (P + h dPdu)) - noise(4 P)) / h with
-/// h = 1e-4 (no uv footprint). Each noise value moves by L * 4 * (rounding
+/// h = max(1e-4, min(1, 2^-16 max|P_i| / |dPdu|)) (no uv footprint;
+/// shade_ir::deriv). Each noise value moves by L * 4 * (rounding
 /// of its input) + NOISE_ARITH, the difference is divided by h, and the
 /// normal normalize(N - s_u T - s_v B) moves by at most the change of the
 /// slopes (plus the frame's own error).
 fn bump_err(p: &Pt) -> f64 {
-    let h = 1e-4;
+    let pm = arr(p.p).iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let slope = |d: V3<f64>| {
+        let h = (pm * shade_ir::deriv::BUMP_STEP_REL / d.length().max(1e-30)).min(1.0).max(1e-4);
         let a = arr(p.p);
         let shifted: f64 =
             (0..3).map(|k| d32(a[k]) + ulp32(a[k] + h * arr(d)[k]) / 2.0 + ulp32(h * arr(d)[k]) / 2.0).sum();

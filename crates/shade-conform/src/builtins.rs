@@ -230,22 +230,29 @@ fn periodic(mut cases: Vec<Case>) -> Vec<Case> {
     cases
 }
 
-/// Step of bump's forward difference at `p` (shade_ir::deriv: half the uv
-/// footprint, at least 1e-4).
-pub fn bump_step(p: &Pt) -> f64 {
-    (0.5 * (p.duvdx.x.abs() + p.duvdy.x.abs())).max(0.5 * (p.duvdx.y.abs() + p.duvdy.y.abs())).max(1e-4)
+/// Steps of bump's forward difference at `p` along u and v
+/// (shade_ir::deriv: half the uv footprint, at least 1e-4, and at least
+/// 2^-16 max|P_i| / |dP/du|, that term at most 1).
+pub fn bump_steps(p: &Pt) -> [f64; 2] {
+    let pm = p.p.x.abs().max(p.p.y.abs()).max(p.p.z.abs());
+    let rel = |d: f64| (pm * shade_ir::deriv::BUMP_STEP_REL / d.max(1e-30)).min(1.0);
+    [
+        (0.5 * (p.duvdx.x.abs() + p.duvdy.x.abs())).max(1e-4).max(rel(p.dpdu.length())),
+        (0.5 * (p.duvdx.y.abs() + p.duvdy.y.abs())).max(1e-4).max(rel(p.dpdv.length())),
+    ]
 }
 
 /// Error of bump's tilted normal when the height has f32 error `eh` and
 /// Lipschitz constant `lh` (per unit of P), with `amount`: the forward
 /// difference over step h of the height at P + h dPdu, which f32 rounds to
 /// within ulp(|P|), is off by (2 eh + lh ulp(|P|)) / h; times amount over
-/// |dPdu| it tilts the unit normal by that much (at most 2).
+/// |dPdu| it tilts the unit normal by that much (at most 2). The larger of
+/// the u and v directions.
 pub fn bump_err(p: &Pt, eh: f64, lh: f64, amount: f64) -> f64 {
-    let h = bump_step(p);
+    let [hu, hv] = bump_steps(p);
     let pm = p.p.x.abs().max(p.p.y.abs()).max(p.p.z.abs());
-    let du = p.dpdu.length().min(p.dpdv.length()).max(1e-30);
-    (amount * (2.0 * eh + lh * ulp32(pm)) / (h * du)).min(2.0)
+    let du = (hu * p.dpdu.length()).min(hv * p.dpdv.length()).max(1e-30);
+    (amount * (2.0 * eh + lh * ulp32(pm)) / du).min(2.0)
 }
 
 fn log2_err(x: f64) -> f64 {

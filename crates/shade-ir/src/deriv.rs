@@ -16,6 +16,10 @@
 //! `f(a + da) - f(a)`, as a GPU's quad derivatives do: finite, and free of
 //! cancellation because those functions' values are of order one.
 
+/// Bump's forward-difference step, relative to max|P_i| / |dP/du| (2^-16):
+/// the step moves P by 2^-16 |P|, 128 ulps of f32.
+pub const BUMP_STEP_REL: f64 = 1.0 / 65536.0;
+
 use crate::builder::Builder;
 use crate::builtins::Op;
 use crate::ir::{BinaryOp, Constant, Node, NodeId, ShadeTree, Swizzle, UnaryOp};
@@ -277,6 +281,27 @@ impl Expander<'_> {
         let h = self.bin(BinaryOp::Mul, sum, half, i);
         let floor = self.float(1e-4, i);
         let h = self.call(Op::Max, vec![h, floor], Type::Float, i);
+        // And at least 2^-16 max|P_i| / |dP/du| (at most 1): the shifted
+        // point P + h dP/du must move by many ulps of |P| in f32 (at
+        // |P| = 1e4 one ulp is 1e-3), or the difference is rounding.
+        let p = self.global(Global::P, i);
+        let ap = self.call(Op::Abs, vec![p], Type::Vec3, i);
+        let axis = |k: u8| Swizzle { len: 1, idx: [k, 0, 0, 0] };
+        let px = self.add(Node::Swizzle(ap, axis(0)), Type::Float, i);
+        let py = self.add(Node::Swizzle(ap, axis(1)), Type::Float, i);
+        let pz = self.add(Node::Swizzle(ap, axis(2)), Type::Float, i);
+        let m = self.call(Op::Max, vec![px, py], Type::Float, i);
+        let m = self.call(Op::Max, vec![m, pz], Type::Float, i);
+        let dp = self.global(if slot == 0 { Global::DPdu } else { Global::DPdv }, i);
+        let len = self.call(Op::Length, vec![dp], Type::Float, i);
+        let tiny = self.float(1e-30, i);
+        let len = self.call(Op::Max, vec![len, tiny], Type::Float, i);
+        let rel = self.float(BUMP_STEP_REL, i);
+        let scaled = self.bin(BinaryOp::Mul, m, rel, i);
+        let fl = self.bin(BinaryOp::Div, scaled, len, i);
+        let one = self.float(1.0, i);
+        let fl = self.call(Op::Min, vec![fl, one], Type::Float, i);
+        let h = self.call(Op::Max, vec![h, fl], Type::Float, i);
         self.steps[slot] = Some(h);
         Some(h)
     }
