@@ -25,7 +25,7 @@ use shade_ir::{Program, ShadeTree};
 use shade_job::{Job, Level, Resource as JobResource, ResourceKind, Runner, Texture as JobTexture};
 use shade_wgsl::{Entry, Options, Resource, Target};
 
-use crate::common::{check_path, check_text, rendered, root};
+use crate::common::{check_path, check_text, rendered, shade_files};
 
 const ENTRIES: [Entry; 3] = [Entry::None, Entry::Compute, Entry::Fragment];
 
@@ -42,17 +42,6 @@ fn browser() -> Option<BrowserRunner> {
         }
         Err(e) => panic!("{e}"),
     }
-}
-
-fn shade_files(dir: &str) -> Vec<std::path::PathBuf> {
-    let mut files: Vec<_> = std::fs::read_dir(root().join(dir))
-        .expect("test data directory")
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "shade"))
-        .collect();
-    files.sort();
-    files
 }
 
 fn program(path: &Path) -> Program {

@@ -55,3 +55,15 @@ pub fn assert_sound(checked: &Checked) {
         assert!(checked.diagnostics.iter().any(|d| d.is_error()));
     }
 }
+
+/// The `.shade` files of a directory under the repository root, sorted.
+pub fn shade_files(dir: &str) -> Vec<PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join(dir))
+        .expect("test data directory")
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "shade"))
+        .collect();
+    files.sort();
+    files
+}

@@ -18,7 +18,7 @@ use shade_ir::builtins::{self, Lowering};
 use shade_ir::{Node, Program, Type};
 use shade_wgsl::{Code, Entry, Options, Target};
 
-use crate::common::{check_path, check_text, rendered, root};
+use crate::common::{check_path, check_text, rendered, root, shade_files};
 
 const ENTRIES: [Entry; 3] = [Entry::None, Entry::Compute, Entry::Fragment];
 
@@ -48,17 +48,6 @@ fn reparse(text: &str, what: &str) -> naga::Module {
         .validate(&module)
         .unwrap_or_else(|e| panic!("{what}: emitted WGSL does not validate:\n{}", e.emit_to_string(text)));
     module
-}
-
-fn shade_files(dir: &str) -> Vec<std::path::PathBuf> {
-    let mut files: Vec<_> = std::fs::read_dir(root().join(dir))
-        .expect("test data directory")
-        .filter_map(|e| e.ok())
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "shade"))
-        .collect();
-    files.sort();
-    files
 }
 
 #[test]
