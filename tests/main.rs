@@ -15,6 +15,8 @@
 //! - `extreme`: the extreme inputs of the numerics notes through the
 //!   interpreter in f32 and f64, with bounds on their difference
 //!   (docs/accuracy.md).
+//! - `fold`: constant folding gives the interpreter's bits in f32 and f64
+//!   for every foldable operation over a grid of inputs.
 //! - `report`: `shadec report` end to end on a tiny image (CSV columns and
 //!   values, the cached reference reused), bad input, the `filter` switch.
 //! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
@@ -25,6 +27,8 @@
 //! - `browser_tint`: every emitted module compiles on Tint (headless
 //!   Chromium's WebGPU), and the examples run there like the interpreter.
 //!
+//! - `reliability`: inputs that once hung, aborted, escaped the sandbox or
+//!   lost a file (docs/reliability.md).
 //! - `gpu_parity`: the GPU renderer (shade-gpu) against the CPU renderer on
 //!   every gallery scene, silhouettes apart; `shadec render --gpu`.
 //!
@@ -41,9 +45,11 @@ mod docs;
 mod eval;
 mod examples;
 mod extreme;
+mod fold;
 mod fuzz;
 mod gpu_builtins;
 mod gpu_parity;
+mod reliability;
 mod render;
 mod report;
 mod stress;

@@ -199,6 +199,14 @@ fn bbox(m: &Mesh) -> (DVec3, DVec3) {
     (lo, hi)
 }
 
+/// The largest map side. A bake holds about [`BYTES_PER_TEXEL`] bytes a
+/// texel at once (the uv coverage, the hits, the dilation masks), so the
+/// largest map needs about 4.7 GB; larger sizes are refused before
+/// anything is allocated.
+pub const MAX_SIZE: u32 = 8192;
+/// Peak memory of a bake per texel, in bytes (see [`MAX_SIZE`]).
+pub const BYTES_PER_TEXEL: u64 = 70;
+
 /// The triangle and barycentrics `(b1, b2)` a texel centre lies in.
 #[derive(Clone, Copy)]
 struct Cover {
@@ -289,8 +297,8 @@ pub fn bake(
     opts: &Options,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<NormalMap, BakeError> {
-    if opts.size == 0 || opts.size > 16384 {
-        return Err(BakeError::BadOption(format!("map size {} is not in 1..=16384", opts.size)));
+    if opts.size == 0 || opts.size > MAX_SIZE {
+        return Err(BakeError::BadOption(format!("map size {} is not in 1..={MAX_SIZE}", opts.size)));
     }
     if let Some(d) = opts.max_distance
         && !(d > 0.0 && d.is_finite())
@@ -331,53 +339,49 @@ pub fn bake(
     }
 
     let done = AtomicUsize::new(0);
-    // Per texel: (normal, point, hit distance) where a ray hit.
-    type Texel = Option<([f32; 3], [f32; 3], f64)>;
-    let rows: Vec<Vec<Texel>> = (0..n)
-        .into_par_iter()
-        .map(|j| {
-            let row = (0..n)
-                .map(|i| {
-                    let c = cover[j * n + i]?;
-                    let sp = simple.surface_point(c.tri as usize, c.b1, c.b2);
-                    let dir = sp.n;
-                    let fwd = detailed.intersect(&Ray { o: sp.p, d: dir }, max_distance);
-                    let bwd = detailed.intersect(&Ray { o: sp.p, d: -dir }, max_distance);
-                    let hit = match (fwd, bwd) {
-                        (Some(a), Some(b)) => Some(if a.t <= b.t { a } else { b }),
-                        (a, b) => a.or(b),
-                    }?;
-                    let nd = hit.n;
-                    let stored = match opts.space {
-                        Space::Object => nd,
-                        Space::Tangent => to_tangent_space(nd, sp.n, sp.dpdu, sp.dpdv),
-                    }
-                    .normalize_or(DVec3::Z);
-                    let f = |d: DVec3| [d.x as f32, d.y as f32, d.z as f32];
-                    Some((f(stored), f(sp.p), hit.t))
-                })
-                .collect();
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            row
-        })
-        .collect();
-
+    // Per texel: the stored normal, the point and the hit distance where a
+    // ray hit; rows are written in place, never collected first.
     let mut normals = vec![[0.0f32; 3]; n * n];
-    let mut points = vec![None; n * n];
-    let mut known = vec![false; n * n];
-    for (j, row) in rows.into_iter().enumerate() {
-        for (i, t) in row.into_iter().enumerate() {
-            let k = j * n + i;
-            if let Some((nrm, p, dist)) = t {
-                normals[k] = nrm;
-                points[k] = Some(p);
-                known[k] = true;
-                stats.farthest_hit = stats.farthest_hit.max(dist);
-            } else if cover[k].is_some() {
-                stats.misses += 1;
+    let mut points: Vec<Option<[f32; 3]>> = vec![None; n * n];
+    let mut dists = vec![f64::NAN; n * n];
+    normals.par_chunks_mut(n).zip(points.par_chunks_mut(n)).zip(dists.par_chunks_mut(n)).enumerate().for_each(
+        |(j, ((nrow, prow), drow))| {
+            for i in 0..n {
+                let Some(c) = cover[j * n + i] else { continue };
+                let sp = simple.surface_point(c.tri as usize, c.b1, c.b2);
+                let dir = sp.n;
+                let fwd = detailed.intersect(&Ray { o: sp.p, d: dir }, max_distance);
+                let bwd = detailed.intersect(&Ray { o: sp.p, d: -dir }, max_distance);
+                let Some(hit) = (match (fwd, bwd) {
+                    (Some(a), Some(b)) => Some(if a.t <= b.t { a } else { b }),
+                    (a, b) => a.or(b),
+                }) else {
+                    continue;
+                };
+                let nd = hit.n;
+                let stored = match opts.space {
+                    Space::Object => nd,
+                    Space::Tangent => to_tangent_space(nd, sp.n, sp.dpdu, sp.dpdv),
+                }
+                .normalize_or(DVec3::Z);
+                let f = |d: DVec3| [d.x as f32, d.y as f32, d.z as f32];
+                nrow[i] = f(stored);
+                prow[i] = Some(f(sp.p));
+                drow[i] = hit.t;
             }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+        },
+    );
+    let mut known = vec![false; n * n];
+    for k in 0..n * n {
+        if points[k].is_some() {
+            known[k] = true;
+            stats.farthest_hit = stats.farthest_hit.max(dists[k]);
+        } else if cover[k].is_some() {
+            stats.misses += 1;
         }
     }
+    drop(dists);
     if !known.iter().any(|&k| k) {
         return Err(BakeError::AllMissed { rays: stats.covered, max_distance });
     }

@@ -57,13 +57,68 @@ struct Var {
 struct Frame {
     module: usize,
     vars: Vec<Var>,
-    scopes: Vec<Vec<(String, usize)>>,
+    scopes: Scopes,
     /// True (a bool node) where the body has already returned.
     done: NodeId,
     ret: V,
     ret_ty: Type,
     /// Diagnostics of this frame are reported (false when inlining).
     report: bool,
+}
+
+/// The variables in scope: a stack of blocks, each the indices (into
+/// `Frame::vars`) of the variables it declares, and for each name the stack
+/// of its declarations, so that a lookup costs one hash probe however many
+/// variables a body declares.
+struct Scopes {
+    blocks: Vec<Vec<usize>>,
+    by_name: HashMap<String, Vec<(usize, usize)>>,
+}
+
+impl Scopes {
+    fn new() -> Scopes {
+        Scopes { blocks: vec![Vec::new()], by_name: HashMap::new() }
+    }
+
+    fn push_block(&mut self) {
+        self.blocks.push(Vec::new());
+    }
+
+    /// Closes the innermost block and returns the variables it declared.
+    fn pop_block(&mut self, vars: &[Var]) -> Vec<usize> {
+        let block = self.blocks.pop().unwrap_or_default();
+        for &idx in &block {
+            if let Some(stack) = self.by_name.get_mut(&vars[idx].name) {
+                stack.pop();
+                if stack.is_empty() {
+                    self.by_name.remove(&vars[idx].name);
+                }
+            }
+        }
+        block
+    }
+
+    fn declare(&mut self, name: &str, idx: usize) {
+        let depth = self.blocks.len().saturating_sub(1);
+        if let Some(block) = self.blocks.last_mut() {
+            block.push(idx);
+        }
+        self.by_name.entry(name.to_string()).or_default().push((depth, idx));
+    }
+
+    fn lookup(&self, name: &str) -> Option<usize> {
+        self.by_name.get(name).and_then(|s| s.last()).map(|&(_, idx)| idx)
+    }
+
+    /// The variable of this name declared in the innermost block, if any.
+    fn in_innermost(&self, name: &str) -> Option<usize> {
+        let depth = self.blocks.len().saturating_sub(1);
+        self.by_name.get(name).and_then(|s| s.last()).filter(|&&(d, _)| d == depth).map(|&(_, idx)| idx)
+    }
+
+    fn names(&self) -> impl Iterator<Item = &str> {
+        self.by_name.keys().map(String::as_str)
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -97,7 +152,24 @@ pub(crate) struct Checker<'m> {
     /// A surface whose return type is inferred (the wrapper `shadec eval`
     /// puts around an expression).
     pub infer_return: Option<ItemRef>,
+    /// Inlined calls already checked with the same callee and arguments in
+    /// the current builder: their value is a node of the hash-consed
+    /// builder, so a second call costs a lookup, not a second check.
+    inlined: HashMap<(ItemRef, Vec<(V, Type)>), V>,
+    /// Set once the tree being built passed a limit; calls then stop
+    /// inlining (the error is reported once).
+    too_large: bool,
+    /// Functions and surfaces whose own check passed a size limit (already
+    /// reported there): calls of them stop at once, in every later tree.
+    oversized: std::collections::HashSet<ItemRef>,
 }
+
+/// The most nodes one shade tree (a surface or function with everything
+/// it calls inlined) may have.
+pub const MAX_TREE_NODES: usize = 1 << 20;
+/// The most distinct inlined calls (callee and argument values) while
+/// checking one surface or function.
+pub const MAX_INLINED_CALLS: usize = 1 << 16;
 
 impl<'m> Checker<'m> {
     pub fn new(modules: &'m [Module], scopes: Vec<HashMap<String, Vec<ItemRef>>>) -> Self {
@@ -110,7 +182,58 @@ impl<'m> Checker<'m> {
             call_stack: Vec::new(),
             root_item: None,
             infer_return: None,
+            inlined: HashMap::new(),
+            too_large: false,
+            oversized: std::collections::HashSet::new(),
         }
+    }
+
+    /// Starts a new tree: a fresh builder, and no inlined calls remembered
+    /// (they name nodes of the old builder).
+    pub fn reset_builder(&mut self) {
+        self.b = Builder::new();
+        self.inlined.clear();
+        self.too_large = false;
+    }
+
+    /// Takes the finished builder out, leaving a fresh one.
+    pub fn take_builder(&mut self) -> Builder {
+        let b = std::mem::take(&mut self.b);
+        self.reset_builder();
+        b
+    }
+
+    /// Reports, once per tree, that inlining `item` at `span` would pass a
+    /// size limit, naming the chain of calls that led there.
+    fn report_too_large(&mut self, item: ItemRef, span: Span, what: String) {
+        self.too_large = true;
+        if let Some(root) = self.root_item {
+            self.oversized.insert(root);
+        }
+        let mut chain: Vec<String> = Vec::new();
+        if let Some(root) = self.root_item.and_then(|r| self.function(r)) {
+            chain.push(root.name.name.clone());
+        }
+        for (it, _) in &self.call_stack {
+            if let Some(g) = self.function(*it) {
+                chain.push(g.name.name.clone());
+            }
+        }
+        if self.call_stack.last().map(|(it, _)| *it) != Some(item) {
+            if let Some(f) = self.function(item) {
+                chain.push(f.name.name.clone());
+            }
+        }
+        let mut d = Diagnostic::error(codes::TREE_TOO_LARGE, format!("the shade tree is too large: {what}"))
+            .with_primary(span, "inlining this call passes the limit")
+            .with_note(format!("call chain: {}", chain.join(" -> ")))
+            .with_help("every call is inlined: compute a value once, store it in a variable and reuse it");
+        if let Some((_, first)) = self.call_stack.first() {
+            if *first != span {
+                d = d.with_secondary(*first, "in this call");
+            }
+        }
+        self.diagnostics.push(d);
     }
 
     pub fn function(&self, item: ItemRef) -> Option<&'m Function> {
@@ -242,7 +365,7 @@ impl<'m> Checker<'m> {
         };
         let done = self.bool_const(false, f.span);
         let mut frame =
-            Frame { module: item.0, vars: Vec::new(), scopes: vec![Vec::new()], done, ret: None, ret_ty, report };
+            Frame { module: item.0, vars: Vec::new(), scopes: Scopes::new(), done, ret: None, ret_ty, report };
         for (k, p) in f.params.iter().enumerate() {
             if !report {
                 break;
@@ -270,7 +393,7 @@ impl<'m> Checker<'m> {
             }
         }
         for (p, (value, ty)) in f.params.iter().zip(params) {
-            frame.scopes[0].push((p.name.name.clone(), frame.vars.len()));
+            frame.scopes.declare(&p.name.name, frame.vars.len());
             frame.vars.push(Var {
                 name: p.name.name.clone(),
                 ty,
@@ -314,7 +437,7 @@ impl<'m> Checker<'m> {
     }
 
     fn block(&mut self, block: &ast::Block) -> Flow {
-        self.frame().scopes.push(Vec::new());
+        self.frame().scopes.push_block();
         let mut flow = Flow::Continues;
         let mut warned = false;
         for stmt in &block.stmts {
@@ -336,9 +459,9 @@ impl<'m> Checker<'m> {
     fn pop_scope(&mut self) {
         let report = self.reporting();
         let frame = self.frame();
-        let scope = frame.scopes.pop().unwrap_or_default();
+        let scope = frame.scopes.pop_block(&frame.vars);
         let mut unused = Vec::new();
-        for (_, idx) in scope {
+        for idx in scope {
             let var = &frame.vars[idx];
             if !var.used && !var.is_param && !var.name.starts_with('_') {
                 unused.push((var.name.clone(), var.span));
@@ -357,7 +480,7 @@ impl<'m> Checker<'m> {
 
     fn lookup_var(&self, name: &str) -> Option<usize> {
         let frame = self.frames.last()?;
-        frame.scopes.iter().rev().find_map(|s| s.iter().rev().find(|(n, _)| n == name).map(|(_, i)| *i))
+        frame.scopes.lookup(name)
     }
 
     fn stmt(&mut self, stmt: &ast::Stmt) -> Flow {
@@ -405,9 +528,7 @@ impl<'m> Checker<'m> {
         }
         let scope_dup = {
             let frame = self.frames.last();
-            frame.and_then(|f| {
-                f.scopes.last().and_then(|s| s.iter().find(|(n, _)| *n == name.name).map(|(_, i)| f.vars[*i].span))
-            })
+            frame.and_then(|f| f.scopes.in_innermost(&name.name).map(|i| f.vars[i].span))
         };
         if let Some(first) = scope_dup {
             let d = Diagnostic::error(
@@ -443,9 +564,7 @@ impl<'m> Checker<'m> {
             is_param: false,
             poisoned,
         });
-        if let Some(scope) = frame.scopes.last_mut() {
-            scope.push((name.name.clone(), idx));
-        }
+        frame.scopes.declare(&name.name, idx);
     }
 
     fn assign(&mut self, target: ExprId, op: AssignOp, value: ExprId, span: Span) {
@@ -750,7 +869,9 @@ impl<'m> Checker<'m> {
                 }
             },
             ExprKind::Float(text) => {
-                let value = text.parse::<f64>().ok().filter(|v| v.is_finite() && *v <= f32::MAX as f64);
+                // In range when it rounds to a finite f32: `3.4028235e38`, the
+                // largest f32 as printed, is a little above f32::MAX in f64.
+                let value = text.parse::<f64>().ok().filter(|v| v.is_finite() && (*v as f32).is_finite());
                 match value {
                     Some(v) => Some(self.constant(Constant::Float(v), span)),
                     None => {
@@ -852,11 +973,13 @@ impl<'m> Checker<'m> {
     }
 
     fn unknown_name(&mut self, name: &ast::Ident) {
+        if !self.reporting() {
+            return;
+        }
         let mut candidates: Vec<String> = Vec::new();
         if let Some(f) = self.frames.last() {
-            for s in &f.scopes {
-                candidates.extend(s.iter().map(|(n, _)| n.clone()));
-            }
+            candidates.extend(f.scopes.names().map(str::to_string));
+            candidates.sort_unstable();
         }
         candidates.extend(Global::ALL.iter().map(|g| g.name().to_string()));
         candidates.push("PI".into());
@@ -1355,7 +1478,29 @@ impl<'m> Checker<'m> {
             }
             bound.push((value, ty));
         }
-        let result = if ok { self.body(item, bound, false) } else { None };
+        let result = if !ok {
+            None
+        } else if let Some(v) = self.inlined.get(&(item, bound.clone())) {
+            *v
+        } else if self.too_large || self.oversized.contains(&item) {
+            // Whatever inlines an oversized tree is one too.
+            if let Some(root) = self.root_item {
+                self.oversized.insert(root);
+            }
+            None
+        } else if self.b.nodes.len() > MAX_TREE_NODES || self.inlined.len() >= MAX_INLINED_CALLS {
+            let what = if self.b.nodes.len() > MAX_TREE_NODES {
+                format!("more than {MAX_TREE_NODES} nodes")
+            } else {
+                format!("more than {MAX_INLINED_CALLS} distinct inlined calls")
+            };
+            self.report_too_large(item, span, what);
+            None
+        } else {
+            let v = self.body(item, bound.clone(), false);
+            self.inlined.insert((item, bound), v);
+            v
+        };
         self.call_stack.pop();
         result
     }
@@ -1390,9 +1535,9 @@ impl<'m> Checker<'m> {
         let ty = type_of(p.ty.name);
         let done = self.bool_const(false, p.span);
         let mut frame =
-            Frame { module: item.0, vars: Vec::new(), scopes: vec![Vec::new()], done, ret: None, ret_ty: ty, report };
+            Frame { module: item.0, vars: Vec::new(), scopes: Scopes::new(), done, ret: None, ret_ty: ty, report };
         for (q, (v, t)) in earlier.iter().zip(bound) {
-            frame.scopes[0].push((q.name.name.clone(), frame.vars.len()));
+            frame.scopes.declare(&q.name.name, frame.vars.len());
             frame.vars.push(Var {
                 name: q.name.name.clone(),
                 ty: *t,
@@ -1861,18 +2006,4 @@ fn set_or<'a>(set: &'a str, default: &'a str) -> &'a str {
 }
 
 /// The closest candidate by edit distance, if close enough to be a typo.
-pub(crate) fn did_you_mean<'a>(name: &str, candidates: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    let mut best: Option<(f64, &str)> = None;
-    for c in candidates {
-        if c == name {
-            continue;
-        }
-        let score = strsim::jaro_winkler(name, c);
-        let dist = strsim::levenshtein(name, c);
-        let close = dist <= 2.max(name.len() / 3) || score > 0.88;
-        if close && best.is_none_or(|(s, _)| score > s) {
-            best = Some((score, c));
-        }
-    }
-    best.map(|(_, c)| c)
-}
+pub(crate) use shade_diag::did_you_mean;

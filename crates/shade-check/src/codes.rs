@@ -8,6 +8,7 @@ pub const DUPLICATE_DEFINITION: Code = Code("E0204");
 pub const AMBIGUOUS_NAME: Code = Code("E0205");
 pub const RESERVED_NAME: Code = Code("E0206");
 pub const RECURSION: Code = Code("E0207");
+pub const TREE_TOO_LARGE: Code = Code("E0208");
 
 pub const UNKNOWN_NAME: Code = Code("E0301");
 pub const UNKNOWN_FUNCTION: Code = Code("E0302");
@@ -36,6 +37,7 @@ pub const MISSING_RETURN: Code = Code("E0416");
 pub const RETURN_WITHOUT_VALUE: Code = Code("E0417");
 pub const INVALID_CONSTRUCTOR: Code = Code("E0418");
 pub const POSITIONAL_AFTER_NAMED: Code = Code("E0419");
+pub const NOT_A_VALUE: Code = Code("E0420");
 
 pub const UNUSED_VARIABLE: Code = Code("W0001");
 pub const UNUSED_PARAMETER: Code = Code("W0002");

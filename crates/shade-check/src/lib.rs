@@ -15,10 +15,11 @@
 mod check;
 pub mod codes;
 mod modules;
+pub mod sandbox;
 mod types_help;
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use shade_diag::{Code, Diagnostic, SourceMap, Span};
 use shade_ir::{Constant, Node, Program, Type};
@@ -26,6 +27,8 @@ use shade_syntax::ast::Item;
 
 use check::{Checker, ItemRef, type_of};
 pub use modules::{FsLoader, Loader, normalize};
+pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES};
+pub use sandbox::{Sandbox, SandboxLoader};
 
 /// The result of checking a file.
 pub struct Checked {
@@ -46,16 +49,31 @@ impl Checked {
 /// Checks the text of a root file that lives at `path`; its imports are
 /// read through `loader`, relative to the importing file.
 pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Loader) -> Checked {
+    check_sources(vec![(name.to_string(), path.to_path_buf(), text)], loader)
+}
+
+/// Checks several root files together (as `shadec check a.shade b.shade`
+/// does): every file, root or imported, is read, parsed and checked once,
+/// however many roots import it, so checking n files costs the sum of
+/// their sizes, not n times their imports. The program holds the surfaces
+/// of every root, in order.
+pub fn check_sources(roots: Vec<(String, PathBuf, String)>, loader: &mut dyn Loader) -> Checked {
     let mut sources = SourceMap::new();
     let mut diagnostics = Vec::new();
-    let modules = {
+    let (modules, root_modules) = {
         let mut cx = modules::LoadCx::new(loader, &mut sources, &mut diagnostics);
-        cx.add_root(name, path, text);
-        cx.modules
+        let mut root_modules = Vec::new();
+        for (name, path, text) in roots {
+            let m = cx.add_root_once(&name, &path, text);
+            if !root_modules.contains(&m) {
+                root_modules.push(m);
+            }
+        }
+        (cx.modules, root_modules)
     };
     let scopes = build_scopes(&modules, &mut diagnostics);
     let mut checker = Checker::new(&modules, scopes);
-    let mut program = Program::default();
+    let mut per_module: Vec<Vec<shade_ir::ShadeTree>> = (0..modules.len()).map(|_| Vec::new()).collect();
     for (m, module) in modules.iter().enumerate() {
         for (i, item) in module.ast.items.iter().enumerate() {
             let before = checker.diagnostics.len();
@@ -64,8 +82,8 @@ pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Load
                 Item::Function(_) => check_function(&mut checker, (m, i)),
                 Item::Surface(_) => {
                     if let Some(tree) = check_surface(&mut checker, (m, i)) {
-                        if m == 0 {
-                            program.surfaces.push(tree);
+                        if root_modules.contains(&m) {
+                            per_module[m].push(tree);
                         }
                     }
                 }
@@ -83,6 +101,10 @@ pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Load
                 }
             }
         }
+    }
+    let mut program = Program::default();
+    for m in root_modules {
+        program.surfaces.append(&mut per_module[m]);
     }
     // A file with syntax errors gets no warnings: recovery makes them noise.
     let broken_files: Vec<shade_diag::FileId> = diagnostics
@@ -215,7 +237,7 @@ fn zero_of(ty: Type) -> Constant {
 /// Checks a plain function on its own, with opaque parameters.
 fn check_function(checker: &mut Checker<'_>, item: ItemRef) {
     let Some(f) = checker.function(item) else { return };
-    checker.b = shade_ir::builder::Builder::new();
+    checker.reset_builder();
     checker.root_item = Some(item);
     let mut params = Vec::new();
     for (k, p) in f.params.iter().enumerate() {
@@ -248,7 +270,7 @@ fn placeholder(checker: &mut Checker<'_>, ty: Type, name: &str, span: Span, modu
 /// uniforms, its texture parameters texture slots.
 fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::ShadeTree> {
     let f = checker.function(item)?;
-    checker.b = shade_ir::builder::Builder::new();
+    checker.reset_builder();
     checker.root_item = Some(item);
     let errors_before = checker.diagnostics.iter().filter(|d| d.is_error()).count();
     let mut entry = true;
@@ -314,12 +336,23 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
     }
     let root = checker.body(item, params, true);
     checker.root_item = None;
-    let errors_after = checker.diagnostics.iter().filter(|d| d.is_error()).count();
     let root = root?;
+    if checker.infer_return == Some(item) && checker.b.ty(root).is_static() {
+        // `shadec eval` of a string, a wrap mode or a texture.
+        let ty = checker.b.ty(root);
+        let span = checker.b.spans.get(root.index()).copied().unwrap_or(f.name.span);
+        checker.diagnostics.push(
+            Diagnostic::error(codes::NOT_A_VALUE, format!("a `{ty}` cannot be evaluated at points"))
+                .with_primary(span, format!("this is a `{ty}`, known before any point is shaded"))
+                .with_help("evaluate a number, vector, colour, bool or material, e.g. `sample(t, uv)` for a texture"),
+        );
+        return None;
+    }
+    let errors_after = checker.diagnostics.iter().filter(|d| d.is_error()).count();
     if !entry || errors_after > errors_before {
         return None;
     }
-    let builder = std::mem::take(&mut checker.b);
+    let builder = checker.take_builder();
     let tree = builder.finish(f.name.name.clone(), f.name.span, f.docs.clone(), root);
     let verified =
         if checker.infer_return == Some(item) { shade_ir::verify_any_root(&tree) } else { shade_ir::verify(&tree) };

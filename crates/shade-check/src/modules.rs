@@ -19,7 +19,7 @@ pub struct FsLoader;
 
 impl Loader for FsLoader {
     fn read(&mut self, path: &Path) -> Result<String, String> {
-        std::fs::read_to_string(path).map_err(|e| e.to_string())
+        crate::sandbox::read_source(path)
     }
 }
 
@@ -72,6 +72,16 @@ pub(crate) struct LoadCx<'a> {
 impl<'a> LoadCx<'a> {
     pub fn new(loader: &'a mut dyn Loader, sources: &'a mut SourceMap, diagnostics: &'a mut Vec<Diagnostic>) -> Self {
         LoadCx { loader, sources, diagnostics, modules: Vec::new(), stack: Vec::new() }
+    }
+
+    /// [`LoadCx::add_root`], unless a module of that path is already
+    /// loaded (as an earlier root or an import): then that module.
+    pub fn add_root_once(&mut self, name: &str, path: &Path, text: String) -> usize {
+        let normal = normalize(path);
+        match self.modules.iter().position(|m| m.path == normal) {
+            Some(m) => m,
+            None => self.add_root(name, path, text),
+        }
     }
 
     /// Adds a module from text already read, then loads its imports.

@@ -13,6 +13,9 @@ use codespan_reporting::diagnostic as cs;
 use codespan_reporting::files::{Files, SimpleFiles};
 use codespan_reporting::term;
 
+pub mod suggest;
+pub use suggest::did_you_mean;
+
 /// Index of a file in a [`SourceMap`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct FileId(pub u32);
@@ -141,6 +144,10 @@ impl SourceMap {
     }
     pub fn find_path(&self, path: &Path) -> Option<FileId> {
         self.files.iter().position(|f| f.path == path).map(|i| FileId(i as u32))
+    }
+    /// The paths of every file, in the order they were added.
+    pub fn paths(&self) -> impl Iterator<Item = PathBuf> + '_ {
+        self.files.iter().map(|f| f.path.clone())
     }
     pub fn len(&self) -> usize {
         self.files.len()

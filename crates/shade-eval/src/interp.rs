@@ -443,35 +443,7 @@ fn wrap_of(c: Option<&Constant>) -> texture::Wrap {
     }
 }
 
-fn finite_or<R: Real>(x: R, fallback: R) -> R {
-    if x.is_finite() { x } else { fallback }
-}
-
-/// Saturates to the largest finite value (the language never yields Inf).
-fn sat<R: Real>(x: R) -> R {
-    // The language's range is f32's in both precisions, so that the f64
-    // reference and the GPU saturate at the same value.
-    let big = R::from_f64(f32::MAX as f64);
-    if x.is_nan() { R::ZERO } else { x.clamp(-big, big) }
-}
-
-fn sin_reduced<R: Real>(x: R) -> R {
-    if !x.is_finite() {
-        return R::ZERO;
-    }
-    // Reduce to [-pi, pi] first (exact for the f64 reference, as the GPU
-    // needs for its accuracy guarantee).
-    let r = x - R::TAU * (x / R::TAU).round();
-    r.sin()
-}
-
-fn cos_reduced<R: Real>(x: R) -> R {
-    if !x.is_finite() {
-        return R::ONE;
-    }
-    let r = x - R::TAU * (x / R::TAU).round();
-    r.cos()
-}
+use shade_math::scalar::{self, sat};
 
 #[allow(clippy::too_many_arguments)]
 fn eval_node<R: Real>(
@@ -525,7 +497,7 @@ fn eval_node<R: Real>(
                 Global::Time => from_vec(out, 1, len, |i| [batch.time[i], R::ZERO, R::ZERO, R::ZERO]),
             }
         }
-        Node::Unary(UnaryOp::Neg, a) => componentwise(out, w, [col(*a)], len, |[x]| -x),
+        Node::Unary(UnaryOp::Neg, a) => componentwise(out, w, [col(*a)], len, |[x]| scalar::neg(x)),
         Node::Unary(UnaryOp::Not, a) => {
             componentwise(out, 1, [col(*a)], len, |[x]| if x != R::ZERO { R::ZERO } else { R::ONE })
         }
@@ -550,13 +522,11 @@ fn eval_node<R: Real>(
                 BinaryOp::Rem if int => componentwise(out, 1, [a, b], len, |[x, y]| {
                     int_op(x, y, |p, q| if q == 0 { 0 } else { p.wrapping_rem(q) })
                 }),
-                BinaryOp::Add => componentwise(out, w, [a, b], len, |[x, y]| sat(x + y)),
-                BinaryOp::Sub => componentwise(out, w, [a, b], len, |[x, y]| sat(x - y)),
-                BinaryOp::Mul => componentwise(out, w, [a, b], len, |[x, y]| sat(x * y)),
-                BinaryOp::Div => componentwise(out, w, [a, b], len, |[x, y]| safe_div(x, y)),
-                BinaryOp::Rem => {
-                    componentwise(out, w, [a, b], len, |[x, y]| if y == R::ZERO { R::ZERO } else { sat(x % y) })
-                }
+                BinaryOp::Add => componentwise(out, w, [a, b], len, |[x, y]| scalar::add(x, y)),
+                BinaryOp::Sub => componentwise(out, w, [a, b], len, |[x, y]| scalar::sub(x, y)),
+                BinaryOp::Mul => componentwise(out, w, [a, b], len, |[x, y]| scalar::mul(x, y)),
+                BinaryOp::Div => componentwise(out, w, [a, b], len, |[x, y]| scalar::div(x, y)),
+                BinaryOp::Rem => componentwise(out, w, [a, b], len, |[x, y]| scalar::rem(x, y)),
                 BinaryOp::Lt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x < y)),
                 BinaryOp::Le => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x <= y)),
                 BinaryOp::Gt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x > y)),
@@ -652,12 +622,6 @@ fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
     R::from_f64(f(to_i(x), to_i(y)) as f64)
 }
 
-/// Division that saturates instead of producing Inf, and gives 0 for 0/0.
-fn safe_div<R: Real>(x: R, y: R) -> R {
-    let q = x / y;
-    if q.is_nan() { R::ZERO } else { sat(q) }
-}
-
 #[allow(clippy::too_many_arguments)]
 fn call<R: Real>(
     op: Op,
@@ -690,51 +654,35 @@ fn call<R: Real>(
     }
     let r = R::from_f64;
     match op {
-        Op::Abs => cw1!(|x: R| x.abs()),
-        Op::Floor => cw1!(|x: R| x.floor()),
-        Op::Ceil => cw1!(|x: R| x.ceil()),
-        Op::Fract => cw1!(|x: R| if x.is_finite() { pattern::fract(x) } else { R::ZERO }),
-        Op::Sqrt => cw1!(|x: R| x.max(R::ZERO).sqrt()),
-        Op::InverseSqrt => cw1!(|x: R| if x > R::ZERO { sat(R::ONE / x.sqrt()) } else { sat(R::MAX) }),
-        Op::Exp => cw1!(|x: R| sat(x.exp())),
-        Op::Exp2 => cw1!(|x: R| sat(x.exp2())),
-        // The smallest normal f32 (2^-126) in both precisions, as documented
-        // (log(0) = -87.34, log2(0) = -126) and as the WGSL library does.
-        Op::Log => cw1!(|x: R| x.max(r(shading::TINY)).ln()),
-        Op::Log2 => cw1!(|x: R| x.max(r(shading::TINY)).log2()),
-        Op::Sin => cw1!(sin_reduced),
-        Op::Cos => cw1!(cos_reduced),
-        Op::Tan => cw1!(|x: R| sat(finite_or(sin_reduced(x) / cos_reduced(x), R::ZERO))),
-        Op::Asin => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).asin()),
-        Op::Acos => cw1!(|x: R| x.clamp(-R::ONE, R::ONE).acos()),
-        Op::Atan => cw1!(|x: R| x.atan()),
-        Op::Sign => cw1!(|x: R| if x > R::ZERO {
-            R::ONE
-        } else if x < R::ZERO {
-            -R::ONE
-        } else {
-            R::ZERO
-        }),
-        Op::Radians => cw1!(|x: R| x * r(std::f64::consts::PI / 180.0)),
-        Op::Degrees => cw1!(|x: R| sat(x * r(180.0 / std::f64::consts::PI))),
-        Op::Saturate => cw1!(|x: R| x.clamp(R::ZERO, R::ONE)),
-        Op::Min => cw2!(|x: R, y: R| x.min(y)),
-        Op::Max => cw2!(|x: R, y: R| x.max(y)),
-        // An overflow saturates (`sat` also sends NaN to 0): pow(2, 200) and
-        // pow(0, -1) give the largest finite value, as documented.
-        Op::Pow => cw2!(|x: R, y: R| if x < R::ZERO || x.is_nan() { R::ZERO } else { sat(x.powf(y)) }),
-        Op::Mod => {
-            cw2!(|x: R, y: R| if y == R::ZERO || !x.is_finite() { R::ZERO } else { pattern::fmod_floored(x, y) })
-        }
-        Op::Step => cw2!(|e: R, x: R| pattern::step(e, x)),
-        // The sign of a zero `y` is not significant (WGSL lets an
-        // implementation ignore it): 0 for x >= 0, pi for x < 0.
-        Op::Atan2 => {
-            cw2!(|y: R, x: R| if y == R::ZERO { if x < R::ZERO { R::PI } else { R::ZERO } } else { y.atan2(x) })
-        }
-        Op::Clamp => cw3!(|x: R, lo: R, hi: R| x.max(lo).min(hi)),
-        Op::Mix => cw3!(|x: R, y: R, t: R| sat(pattern::mix(x, y, t))),
-        Op::Smoothstep => cw3!(|e0: R, e1: R, x: R| pattern::smoothstep(e0, e1, x)),
+        Op::Abs => cw1!(scalar::abs),
+        Op::Floor => cw1!(scalar::floor),
+        Op::Ceil => cw1!(scalar::ceil),
+        Op::Fract => cw1!(scalar::fract),
+        Op::Sqrt => cw1!(scalar::sqrt),
+        Op::InverseSqrt => cw1!(scalar::inverse_sqrt),
+        Op::Exp => cw1!(scalar::exp),
+        Op::Exp2 => cw1!(scalar::exp2),
+        Op::Log => cw1!(scalar::log),
+        Op::Log2 => cw1!(scalar::log2),
+        Op::Sin => cw1!(scalar::sin),
+        Op::Cos => cw1!(scalar::cos),
+        Op::Tan => cw1!(scalar::tan),
+        Op::Asin => cw1!(scalar::asin),
+        Op::Acos => cw1!(scalar::acos),
+        Op::Atan => cw1!(scalar::atan),
+        Op::Sign => cw1!(scalar::sign),
+        Op::Radians => cw1!(scalar::radians),
+        Op::Degrees => cw1!(scalar::degrees),
+        Op::Saturate => cw1!(scalar::saturate),
+        Op::Min => cw2!(scalar::min),
+        Op::Max => cw2!(scalar::max),
+        Op::Pow => cw2!(scalar::pow),
+        Op::Mod => cw2!(scalar::modulo),
+        Op::Step => cw2!(scalar::step),
+        Op::Atan2 => cw2!(scalar::atan2),
+        Op::Clamp => cw3!(scalar::clamp),
+        Op::Mix => cw3!(scalar::mix),
+        Op::Smoothstep => cw3!(scalar::smoothstep),
         Op::Length | Op::Distance | Op::Dot => {
             let wa = a[0].width;
             pointwise(out, 1, a, len, |i, n| {

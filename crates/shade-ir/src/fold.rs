@@ -3,6 +3,17 @@
 //! Folding never produces Inf or NaN: such a result is reported as
 //! [`FoldError`] so that the caller turns it into a diagnostic (a WGSL
 //! constant that is not finite is a shader-creation error).
+//!
+//! A folded value is what the program computes at run time: every float
+//! operation is evaluated with the interpreter's own functions
+//! (`shade_math::scalar`) in f64 and in f32 (on the operands rounded to
+//! f32, as an f32 program sees them). The node is folded only when the two
+//! agree (the f64 result rounded to f32 is the f32 result, bit for bit);
+//! otherwise it stays a node and is computed at run time in the program's
+//! precision. So a constant gives the same bits folded or not, in both
+//! precisions (tests/fold.rs checks this for every foldable operation).
+
+use shade_math::scalar;
 
 use crate::builtins::Op;
 use crate::ir::{BinaryOp, Constant, Node, UnaryOp};
@@ -129,7 +140,7 @@ fn fold_binary(op: BinaryOp, a: &Constant, b: &Constant, ty: Type) -> Result<Opt
             (Some(x), Some(y)) => (x, y),
             _ => return Ok(None),
         };
-        let r = match op {
+        let cmp = |x: f64, y: f64| match op {
             BinaryOp::Lt => x < y,
             BinaryOp::Le => x <= y,
             BinaryOp::Gt => x > y,
@@ -137,6 +148,11 @@ fn fold_binary(op: BinaryOp, a: &Constant, b: &Constant, ty: Type) -> Result<Opt
             BinaryOp::Eq => x == y,
             _ => x != y,
         };
+        let r = cmp(x, y);
+        // In f32 the operands may round to values that compare otherwise.
+        if r != cmp(x as f32 as f64, y as f32 as f64) {
+            return Ok(None);
+        }
         return Ok(Some(Constant::Bool(r)));
     }
     let f: fn(f64, f64) -> f64 = match op {
@@ -147,7 +163,45 @@ fn fold_binary(op: BinaryOp, a: &Constant, b: &Constant, ty: Type) -> Result<Opt
         BinaryOp::Rem => |x, y| x % y,
         _ => return Ok(None),
     };
-    Ok(zip_float(a, b, ty, f).map(|c| to_f32_range(c, ty)))
+    let raw = match zip_float(a, b, ty, f).map(|c| to_f32_range(c, ty)) {
+        Some(c) if !c.is_finite() => return Ok(Some(c)),
+        other => other,
+    };
+    let both: Fns2 = match op {
+        BinaryOp::Add => (scalar::add, scalar::add),
+        BinaryOp::Sub => (scalar::sub, scalar::sub),
+        BinaryOp::Mul => (scalar::mul, scalar::mul),
+        BinaryOp::Div => (scalar::div, scalar::div),
+        _ => (scalar::rem, scalar::rem),
+    };
+    Ok(raw.and(agreed(&[*a, *b], ty, &|x| both.0(x[0], x[1]), &|x| both.1(x[0], x[1]))))
+}
+
+type Fns1 = (fn(f64) -> f64, fn(f32) -> f32);
+type Fns2 = (fn(f64, f64) -> f64, fn(f32, f32) -> f32);
+type Fns3 = (fn(f64, f64, f64) -> f64, fn(f32, f32, f32) -> f32);
+
+/// The run-time value of a per-component operation on constants, when f64
+/// and f32 agree on it (see the module docs); `None` when they do not.
+fn agreed(
+    cs: &[Constant],
+    ty: Type,
+    f64_op: &dyn Fn(&[f64]) -> f64,
+    f32_op: &dyn Fn(&[f32]) -> f32,
+) -> Option<Constant> {
+    let comps: Vec<Vec<f64>> = cs.iter().map(|c| c.components()).collect::<Option<_>>()?;
+    let width = comps.iter().map(Vec::len).max()?;
+    let mut out = Vec::with_capacity(width);
+    for i in 0..width {
+        let x: Vec<f64> = comps.iter().map(|c| if c.len() == 1 { c[0] } else { c[i] }).collect();
+        let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+        let (r64, r32) = (f64_op(&x), f32_op(&x32));
+        if (r64 as f32).to_bits() != r32.to_bits() {
+            return None;
+        }
+        out.push(r64);
+    }
+    Some(Constant::from_components(ty, &out))
 }
 
 /// Values that overflow f32 are not finite on the GPU.
@@ -178,6 +232,53 @@ fn convert(c: &Constant, ty: Type) -> Option<Constant> {
 }
 
 fn fold_call(op: Op, cs: &[Constant], ty: Type) -> Option<Constant> {
+    let raw = fold_call_raw(op, cs, ty)?;
+    if !raw.is_finite() {
+        // Reported as an error by the caller, as WGSL rejects it.
+        return Some(raw);
+    }
+    let unary: Option<Fns1> = match op {
+        Op::Abs => Some((scalar::abs, scalar::abs)),
+        Op::Floor => Some((scalar::floor, scalar::floor)),
+        Op::Ceil => Some((scalar::ceil, scalar::ceil)),
+        Op::Fract => Some((scalar::fract, scalar::fract)),
+        Op::Sqrt => Some((scalar::sqrt, scalar::sqrt)),
+        Op::Exp => Some((scalar::exp, scalar::exp)),
+        Op::Exp2 => Some((scalar::exp2, scalar::exp2)),
+        Op::Sin => Some((scalar::sin, scalar::sin)),
+        Op::Cos => Some((scalar::cos, scalar::cos)),
+        Op::Sign => Some((scalar::sign, scalar::sign)),
+        Op::Radians => Some((scalar::radians, scalar::radians)),
+        Op::Degrees => Some((scalar::degrees, scalar::degrees)),
+        Op::Saturate => Some((scalar::saturate, scalar::saturate)),
+        _ => None,
+    };
+    if let Some(f) = unary {
+        return agreed(cs, ty, &|x| f.0(x[0]), &|x| f.1(x[0]));
+    }
+    let binary: Option<Fns2> = match op {
+        Op::Min => Some((scalar::min, scalar::min)),
+        Op::Max => Some((scalar::max, scalar::max)),
+        Op::Pow => Some((scalar::pow, scalar::pow)),
+        Op::Mod => Some((scalar::modulo, scalar::modulo)),
+        Op::Step => Some((scalar::step, scalar::step)),
+        _ => None,
+    };
+    if let Some(f) = binary {
+        return agreed(cs, ty, &|x| f.0(x[0], x[1]), &|x| f.1(x[0], x[1]));
+    }
+    let ternary: Option<Fns3> = match op {
+        Op::Clamp => Some((scalar::clamp, scalar::clamp)),
+        Op::Mix => Some((scalar::mix, scalar::mix)),
+        _ => None,
+    };
+    let f = ternary?;
+    agreed(cs, ty, &|x| f.0(x[0], x[1], x[2]), &|x| f.1(x[0], x[1], x[2]))
+}
+
+/// The plain formula of each foldable call, in f64, only to tell whether
+/// WGSL would see a constant that is not finite.
+fn fold_call_raw(op: Op, cs: &[Constant], ty: Type) -> Option<Constant> {
     let unary = |f: fn(f64) -> f64| map_float(&cs[0], ty, f);
     let binary = |f: fn(f64, f64) -> f64| zip_float(&cs[0], &cs[1], ty, f);
     let c = match op {

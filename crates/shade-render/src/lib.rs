@@ -9,8 +9,10 @@
 
 pub mod geometry;
 pub mod load;
+pub mod obj;
 pub mod render;
 pub mod scene;
+pub mod validate;
 
 pub use load::{LoadError, Scene, load_scene};
 pub use render::{Image, RenderOptions, render};

@@ -3,11 +3,10 @@
 //! the scene's root.
 
 use std::collections::HashMap;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{DVec2, DVec3};
-use shade_check::Loader;
+use glam::DVec3;
 use shade_diag::{Code, Diagnostic, FileId, SourceMap, Span};
 use shade_eval::kernels::mapping::{Mat4, projector_matrix};
 use shade_eval::kernels::vec::V3;
@@ -17,6 +16,7 @@ use shade_ir::{Constant, ShadeTree, Type};
 
 use crate::geometry::{Mesh, Shape, cuboid, onb, quad};
 use crate::scene::{ObjectDef, SceneFile};
+use crate::validate;
 
 /// A scene ready to render.
 pub struct Scene {
@@ -25,6 +25,10 @@ pub struct Scene {
     /// (position, radiant intensity) per light.
     pub lights: Vec<(DVec3, DVec3)>,
     pub objects: Vec<Object>,
+    /// Every file the scene was made from (the scene, its shaders and
+    /// their imports, textures, meshes), as real paths: outputs may not
+    /// overwrite them.
+    pub files: Vec<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -72,95 +76,16 @@ pub mod codes {
     pub const UNKNOWN_SURFACE: Code = Code("E0604");
     pub const UNKNOWN_PARAMETER: Code = Code("E0605");
     pub const PARAMETER_TYPE: Code = Code("E0606");
-    pub const PATH_OUTSIDE_ROOT: Code = Code("E0607");
-    pub const CANNOT_READ: Code = Code("E0608");
+    pub const PATH_OUTSIDE_ROOT: Code = shade_check::sandbox::PATH_OUTSIDE_ROOT;
+    pub const CANNOT_READ: Code = shade_check::sandbox::CANNOT_READ;
     pub const BAD_MESH: Code = Code("E0609");
     pub const UNKNOWN_PROJECTOR: Code = Code("E0610");
 }
 
-/// Where assets may be read from.
-#[derive(Clone, Debug)]
-pub struct Sandbox {
-    root: PathBuf,
-}
+pub use shade_check::sandbox::{PathError, Sandbox, SandboxLoader};
 
-impl Sandbox {
-    /// Confines reads to `root` (made absolute and free of `..`).
-    pub fn new(root: &Path) -> Sandbox {
-        let root = std::fs::canonicalize(root).unwrap_or_else(|_| root.to_path_buf());
-        Sandbox { root }
-    }
-
-    pub fn root(&self) -> &Path {
-        &self.root
-    }
-
-    /// Resolves `written` relative to `base`; refuses absolute paths and
-    /// anything that leaves the root (through `..` or a symbolic link).
-    pub fn resolve(&self, base: &Path, written: &str) -> Result<PathBuf, PathError> {
-        let p = Path::new(written);
-        if p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_) | Component::RootDir)) {
-            return Err(PathError {
-                code: codes::PATH_OUTSIDE_ROOT,
-                message: format!(
-                    "absolute paths are not allowed; write a path relative to the file (root: {})",
-                    self.root.display()
-                ),
-            });
-        }
-        let joined = base.join(p);
-        let real = std::fs::canonicalize(&joined)
-            .map_err(|e| PathError { code: codes::CANNOT_READ, message: format!("{e} ({})", joined.display()) })?;
-        if !real.starts_with(&self.root) {
-            return Err(PathError {
-                code: codes::PATH_OUTSIDE_ROOT,
-                message: format!(
-                    "`{written}` resolves to {}, outside the asset root {}; widen the root with `root = \"..\"` in the scene or `--root DIR`",
-                    real.display(),
-                    self.root.display()
-                ),
-            });
-        }
-        Ok(real)
-    }
-}
-
-/// Why a path cannot be used: outside the root (E0607) or unreadable (E0608).
-#[derive(Clone, Debug)]
-pub struct PathError {
-    pub code: Code,
-    pub message: String,
-}
-
-impl From<PathError> for String {
-    fn from(e: PathError) -> String {
-        e.message
-    }
-}
-
-impl std::fmt::Display for PathError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-/// Reads `.shade` files inside the sandbox only.
-struct SandboxLoader<'a> {
-    sandbox: &'a Sandbox,
-}
-
-impl Loader for SandboxLoader<'_> {
-    fn read(&mut self, path: &Path) -> Result<String, String> {
-        let real = std::fs::canonicalize(path).map_err(|e| e.to_string())?;
-        if !real.starts_with(self.sandbox.root()) {
-            return Err(format!("outside the asset root {}", self.sandbox.root().display()));
-        }
-        std::fs::read_to_string(real).map_err(|e| e.to_string())
-    }
-}
-
-fn v3(a: [f64; 3]) -> DVec3 {
-    DVec3::new(a[0], a[1], a[2])
+fn v3(a: &crate::scene::Nums) -> DVec3 {
+    DVec3::from(validate::get3(a))
 }
 
 struct Cx<'a> {
@@ -173,6 +98,8 @@ struct Cx<'a> {
     shaders: HashMap<PathBuf, Option<Arc<shade_check::Checked>>>,
     textures: TextureCache,
     specialize: bool,
+    /// Every texture and mesh file resolved.
+    read: Vec<PathBuf>,
 }
 
 impl Cx<'_> {
@@ -201,7 +128,9 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         Ok(s) => s,
         Err(e) => {
             let span = e.span().unwrap_or(0..0);
-            let msg = e.message().trim().to_string();
+            // Points and colours are read as lists (their length is checked
+            // later, with the others): say what serde's "sequence" means.
+            let msg = e.message().trim().replace("expected a sequence", "expected an array of numbers such as [0, 1, 0]");
             let code = if msg.contains("missing field") {
                 codes::MISSING_KEY
             } else if msg.contains("invalid type") || msg.contains("invalid value") || msg.contains("invalid length") {
@@ -235,32 +164,37 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         shaders: HashMap::new(),
         textures: TextureCache::new(),
         specialize,
+        read: Vec::new(),
     };
+    cx.diags.extend(validate::check_numbers(&scene, file));
     let cam = &scene.camera;
-    let position = v3(cam.position);
-    let forward = (v3(cam.look_at) - position).normalize_or(DVec3::NEG_Z);
-    let right = forward.cross(v3(cam.up)).normalize_or(DVec3::X);
+    let position = v3(&cam.position);
+    let forward = (v3(&cam.look_at) - position).normalize_or(DVec3::NEG_Z);
+    let right = forward.cross(v3(&cam.up)).normalize_or(DVec3::X);
     let up = right.cross(forward);
-    let [w, h] = cam.resolution;
+    let res = cam.resolution.get_ref();
+    let side = |k: usize| res.get(k).copied().unwrap_or(1).clamp(1, validate::MAX_RESOLUTION) as u32;
+    let (w, h) = (side(0), side(1));
     let camera = CameraSetup {
         position,
         forward,
         right,
         up,
-        tan_half_fov: (cam.fov.clamp(0.01, 179.0).to_radians() * 0.5).tan(),
-        width: w.clamp(1, 16384),
-        height: h.clamp(1, 16384),
-        background: cam.background.map(v3).unwrap_or(DVec3::ZERO),
+        tan_half_fov: (cam.fov.get_ref().clamp(0.01, 179.0).to_radians() * 0.5).tan(),
+        width: w,
+        height: h,
+        background: cam.background.as_ref().map(v3).unwrap_or(DVec3::ZERO),
     };
-    let lights = scene.lights.iter().map(|l| (v3(l.position), v3(l.color) * l.intensity)).collect();
+    let lights = scene.lights.iter().map(|l| (v3(&l.position), v3(&l.color) * *l.intensity.get_ref())).collect();
+    let v3k = |a: [f64; 3]| V3::new(a[0], a[1], a[2]);
     let mut projectors: Vec<(String, Mat4<f64>, std::ops::Range<usize>)> = Vec::new();
     for p in &scene.projectors {
         let m = projector_matrix(
-            V3::new(p.position[0], p.position[1], p.position[2]),
-            V3::new(p.target[0], p.target[1], p.target[2]),
-            V3::new(p.up[0], p.up[1], p.up[2]),
-            p.fov.clamp(0.01, 179.0).to_radians(),
-            p.aspect.max(1e-6),
+            v3k(validate::get3(&p.position)),
+            v3k(validate::get3(&p.target)),
+            v3k(validate::get3(&p.up)),
+            p.fov.get_ref().clamp(0.01, 179.0).to_radians(),
+            p.aspect.get_ref().max(1e-6),
         );
         projectors.push((p.name.get_ref().clone(), m, p.name.span()));
     }
@@ -271,6 +205,7 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         }
     }
     if !cx.diags.is_empty() || !cx.other.is_empty() {
+        cx.diags.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
         let mut groups = Vec::new();
         if !cx.diags.is_empty() {
             groups.push((cx.diags, cx.map));
@@ -278,7 +213,12 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         groups.extend(cx.other);
         return Err(LoadError { groups });
     }
-    Ok(Scene { camera, ambient: scene.ambient.map(v3).unwrap_or(DVec3::ZERO), lights, objects })
+    let mut files: Vec<PathBuf> = std::fs::canonicalize(path).into_iter().collect();
+    files.extend(cx.shaders.values().flatten().flat_map(|c| c.sources.paths()));
+    files.extend(cx.read.iter().cloned());
+    files.sort();
+    files.dedup();
+    Ok(Scene { camera, ambient: scene.ambient.as_ref().map(v3).unwrap_or(DVec3::ZERO), lights, objects, files })
 }
 
 fn unknown_field_help(msg: &str) -> Option<String> {
@@ -293,7 +233,13 @@ fn unknown_field_help(msg: &str) -> Option<String> {
     Some(format!("did you mean `{best}`?"))
 }
 
-fn require<T: Copy>(cx: &mut Cx<'_>, v: Option<T>, key: &str, shape: &str, at: &std::ops::Range<usize>) -> Option<T> {
+fn require<'v, T>(
+    cx: &mut Cx<'_>,
+    v: &'v Option<T>,
+    key: &str,
+    shape: &str,
+    at: &std::ops::Range<usize>,
+) -> Option<&'v T> {
     if v.is_none() {
         cx.error(
             codes::MISSING_KEY,
@@ -302,7 +248,7 @@ fn require<T: Copy>(cx: &mut Cx<'_>, v: Option<T>, key: &str, shape: &str, at: &
             format!("this {shape} has no `{key}`"),
         );
     }
-    v
+    v.as_ref()
 }
 
 fn load_object(
@@ -314,46 +260,31 @@ fn load_object(
     let shape_name = o.shape.get_ref().as_str();
     let shape = match shape_name {
         "sphere" => {
-            let radius = o.radius.unwrap_or(1.0);
-            if !(radius > 0.0 && radius.is_finite()) {
-                cx.error(
-                    codes::BAD_VALUE,
-                    "a sphere's radius must be positive",
-                    at.clone(),
-                    format!("radius = {radius}"),
-                );
-                return None;
-            }
-            Shape::Sphere { center: o.center.map(v3).unwrap_or(DVec3::ZERO), radius }
+            let radius = o.radius.as_ref().map_or(1.0, |r| *r.get_ref());
+            Shape::Sphere { center: o.center.as_ref().map(v3).unwrap_or(DVec3::ZERO), radius }
         }
         "plane" => {
-            let n = o.normal.map(v3).unwrap_or(DVec3::Y);
-            let Some(n) = n.try_normalize() else {
-                cx.error(codes::BAD_VALUE, "a plane's normal must not be zero", at.clone(), "normal = [0, 0, 0]");
-                return None;
-            };
+            // Scaled first, so that huge components do not overflow.
+            let n = o.normal.as_ref().map(v3).unwrap_or(DVec3::Y);
+            let n = (n / n.abs().max_element().max(f64::MIN_POSITIVE)).normalize_or(DVec3::Y);
             let u = if n.y.abs() > 0.9 {
                 (DVec3::X - n * n.x).normalize_or(onb(n).0)
             } else {
                 DVec3::Y.cross(n).normalize_or(onb(n).0)
             };
             let v = n.cross(u);
-            let scale = o.uv_scale.unwrap_or(1.0);
-            if !(scale > 0.0 && scale.is_finite()) {
-                cx.error(codes::BAD_VALUE, "`uv_scale` must be positive", at.clone(), format!("uv_scale = {scale}"));
-                return None;
-            }
-            Shape::Plane { point: o.point.map(v3).unwrap_or(DVec3::ZERO), normal: n, u, v, scale }
+            let scale = o.uv_scale.as_ref().map_or(1.0, |s| *s.get_ref());
+            Shape::Plane { point: o.point.as_ref().map(v3).unwrap_or(DVec3::ZERO), normal: n, u, v, scale }
         }
         "quad" => {
-            let c = require(cx, o.corner, "corner", "quad", &at)?;
-            let eu = require(cx, o.edge_u, "edge_u", "quad", &at)?;
-            let ev = require(cx, o.edge_v, "edge_v", "quad", &at)?;
+            let c = require(cx, &o.corner, "corner", "quad", &at)?;
+            let eu = require(cx, &o.edge_u, "edge_u", "quad", &at)?;
+            let ev = require(cx, &o.edge_v, "edge_v", "quad", &at)?;
             Shape::Mesh(Box::new(quad(v3(c), v3(eu), v3(ev))))
         }
         "box" => {
-            let lo = require(cx, o.min, "min", "box", &at)?;
-            let hi = require(cx, o.max, "max", "box", &at)?;
+            let lo = require(cx, &o.min, "min", "box", &at)?;
+            let hi = require(cx, &o.max, "max", "box", &at)?;
             Shape::Mesh(Box::new(cuboid(v3(lo).min(v3(hi)), v3(lo).max(v3(hi)))))
         }
         "mesh" => {
@@ -361,7 +292,8 @@ fn load_object(
                 cx.error(codes::MISSING_KEY, "a mesh needs `file`", at.clone(), "this mesh has no `file`");
                 return None;
             };
-            let mesh = load_mesh(cx, file, o.translate.map(v3).unwrap_or(DVec3::ZERO), o.scale.unwrap_or(1.0))?;
+            let translate = o.translate.as_ref().map(v3).unwrap_or(DVec3::ZERO);
+            let mesh = load_mesh(cx, file, translate, o.scale.as_ref().map_or(1.0, |s| *s.get_ref()))?;
             Shape::Mesh(Box::new(mesh))
         }
         other => {
@@ -439,7 +371,10 @@ fn load_object(
     for (k, t) in st.textures.iter().enumerate() {
         if let Some(p) = &t.default_path {
             match cx.sandbox.resolve(&t.base_dir, p) {
-                Ok(real) => texture_paths[k] = Some(real),
+                Ok(real) => {
+                    cx.read.push(real.clone());
+                    texture_paths[k] = Some(real)
+                }
                 Err(why) => unresolved.push((
                     k,
                     Diagnostic::error(why.code, format!("cannot use texture `{p}`")).with_primary(t.span, why),
@@ -466,7 +401,10 @@ fn load_object(
                     // The scene's file replaces the default, broken or not.
                     unresolved.retain(|(slot, _)| *slot != k);
                     match cx.sandbox.resolve(&cx.dir, p) {
-                        Ok(real) => texture_paths[k] = Some(real),
+                        Ok(real) => {
+                            cx.read.push(real.clone());
+                            texture_paths[k] = Some(real)
+                        }
                         Err(why) => {
                             cx.error(why.code, format!("cannot use texture `{p}`"), value.span(), why);
                             texture_paths[k] = Some(PathBuf::new());
@@ -595,11 +533,7 @@ fn load_object(
 }
 
 fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {
-    candidates
-        .iter()
-        .copied()
-        .filter(|c| *c != name && (strsim::jaro_winkler(name, c) > 0.8 || strsim::levenshtein(name, c) <= 2))
-        .max_by(|a, b| strsim::jaro_winkler(name, a).total_cmp(&strsim::jaro_winkler(name, b)))
+    shade_diag::did_you_mean(name, candidates.iter().copied())
 }
 
 fn describe(ty: Type) -> String {
@@ -643,7 +577,7 @@ fn shader(cx: &mut Cx<'_>, path: &Path, written: &str) -> Option<Arc<shade_check
     if let Some(c) = cx.shaders.get(path) {
         return c.clone();
     }
-    let text = match std::fs::read_to_string(path) {
+    let text = match shade_check::sandbox::read_source(path) {
         Ok(t) => t,
         Err(e) => {
             cx.diags.push(Diagnostic::error(codes::CANNOT_READ, format!("cannot read `{written}`: {e}")));
@@ -666,78 +600,22 @@ fn shader(cx: &mut Cx<'_>, path: &Path, written: &str) -> Option<Arc<shade_check
 
 fn load_mesh(cx: &mut Cx<'_>, file: &toml::Spanned<String>, translate: DVec3, scale: f64) -> Option<Mesh> {
     let path = match cx.sandbox.resolve(&cx.dir, file.get_ref()) {
-        Ok(p) => p,
+        Ok(p) => {
+            cx.read.push(p.clone());
+            p
+        }
         Err(why) => {
             cx.error(why.code, format!("cannot use mesh `{}`", file.get_ref()), file.span(), why);
             return None;
         }
     };
-    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _) = match tobj::load_obj(&path, &opts) {
+    let crate::obj::ObjMesh { positions: pos, normals: nrm, uvs, triangles: idx } = match crate::obj::read_obj(&path) {
         Ok(m) => m,
         Err(e) => {
-            cx.error(codes::BAD_MESH, format!("cannot load mesh `{}`", file.get_ref()), file.span(), e.to_string());
+            cx.error(codes::BAD_MESH, format!("cannot load mesh `{}`", file.get_ref()), file.span(), e);
             return None;
         }
     };
-    let mut pos = Vec::new();
-    let mut nrm = Vec::new();
-    let mut uvs = Vec::new();
-    let mut idx = Vec::new();
-    let mut all_normals = true;
-    let mut all_uvs = true;
-    for m in &models {
-        let mesh = &m.mesh;
-        let base = pos.len() as u32;
-        let nv = mesh.positions.len() / 3;
-        for k in 0..nv {
-            pos.push(DVec3::new(
-                mesh.positions[3 * k] as f64,
-                mesh.positions[3 * k + 1] as f64,
-                mesh.positions[3 * k + 2] as f64,
-            ));
-        }
-        if mesh.normals.len() == 3 * nv {
-            for k in 0..nv {
-                nrm.push(DVec3::new(
-                    mesh.normals[3 * k] as f64,
-                    mesh.normals[3 * k + 1] as f64,
-                    mesh.normals[3 * k + 2] as f64,
-                ));
-            }
-        } else {
-            all_normals = false;
-        }
-        if mesh.texcoords.len() == 2 * nv {
-            for k in 0..nv {
-                uvs.push(DVec2::new(mesh.texcoords[2 * k] as f64, mesh.texcoords[2 * k + 1] as f64));
-            }
-        } else {
-            all_uvs = false;
-        }
-        for t in mesh.indices.chunks_exact(3) {
-            idx.push([base + t[0], base + t[1], base + t[2]]);
-        }
-    }
-    if idx.is_empty() {
-        cx.error(codes::BAD_MESH, format!("mesh `{}` has no triangles", file.get_ref()), file.span(), "empty mesh");
-        return None;
-    }
-    if !pos.iter().all(|p| p.is_finite()) {
-        cx.error(
-            codes::BAD_MESH,
-            format!("mesh `{}` has non-finite vertices", file.get_ref()),
-            file.span(),
-            "bad vertex data",
-        );
-        return None;
-    }
     let world: Vec<DVec3> = pos.iter().map(|p| *p * scale + translate).collect();
-    if !all_normals {
-        nrm.clear();
-    }
-    if !all_uvs {
-        uvs.clear();
-    }
     Some(Mesh::new(world, pos, nrm, uvs, idx))
 }

@@ -71,33 +71,44 @@ impl Image {
 
 const TILE: u32 = 16;
 
+/// The most samples per pixel (256 x 256 strata).
+pub const MAX_SPP: u32 = 65_536;
+/// The most shading points one tile holds before they are shaded and
+/// added up: memory per tile is bounded by this, whatever the samples per
+/// pixel (a 16x16 tile at 65,536 spp is shaded in 1,024 rounds).
+pub const MAX_PENDING: usize = 1 << 14;
+
 /// Renders `scene`. `progress` is called with the number of finished tiles.
+///
+/// Memory: the image (12 bytes a pixel) and, per thread, one tile's
+/// accumulators and at most [`MAX_PENDING`] shading points.
 pub fn render(scene: &Scene, opts: &RenderOptions, progress: &(dyn Fn(u64) + Sync)) -> Image {
     let (w, h) = opts.size.unwrap_or((scene.camera.width, scene.camera.height));
     let (w, h) = (w.max(1), h.max(1));
-    let tiles: Vec<(u32, u32)> =
-        (0..h.div_ceil(TILE)).flat_map(|ty| (0..w.div_ceil(TILE)).map(move |tx| (tx, ty))).collect();
-    let results: Vec<((u32, u32), Vec<[f64; 3]>)> = tiles
-        .par_iter()
-        .map(|&(tx, ty)| {
-            let px = if opts.f64 {
-                render_tile::<f64>(scene, opts, w, h, tx, ty)
-            } else {
-                render_tile::<f32>(scene, opts, w, h, tx, ty)
-            };
-            progress(1);
-            ((tx, ty), px)
-        })
-        .collect();
-    let mut pixels = vec![[0f32; 3]; (w * h) as usize];
-    for ((tx, ty), px) in results {
-        let (x0, y0) = (tx * TILE, ty * TILE);
-        let tw = TILE.min(w - x0);
-        for (k, c) in px.into_iter().enumerate() {
-            let (x, y) = (x0 + k as u32 % tw, y0 + k as u32 / tw);
-            pixels[(y * w + x) as usize] = [c[0] as f32, c[1] as f32, c[2] as f32];
+    let mut pixels = vec![[0f32; 3]; w as usize * h as usize];
+    // One band of TILE rows at a time per task, written in place.
+    pixels.par_chunks_mut(w as usize * TILE as usize).enumerate().for_each(|(ty, band)| {
+        let tiles: Vec<Vec<[f64; 3]>> = (0..w.div_ceil(TILE))
+            .into_par_iter()
+            .map(|tx| {
+                let px = if opts.f64 {
+                    render_tile::<f64>(scene, opts, w, h, tx, ty as u32)
+                } else {
+                    render_tile::<f32>(scene, opts, w, h, tx, ty as u32)
+                };
+                progress(1);
+                px
+            })
+            .collect();
+        for (tx, px) in tiles.into_iter().enumerate() {
+            let x0 = tx as u32 * TILE;
+            let tw = TILE.min(w - x0);
+            for (k, c) in px.into_iter().enumerate() {
+                let (x, y) = (x0 + k as u32 % tw, k as u32 / tw);
+                band[(y * w + x) as usize] = [c[0] as f32, c[1] as f32, c[2] as f32];
+            }
         }
-    }
+    });
     Image { width: w, height: h, pixels }
 }
 
@@ -124,23 +135,23 @@ struct Pending<R> {
 }
 
 fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx: u32, ty: u32) -> Vec<[f64; 3]> {
-    let (mut accum, pending) = trace_tile::<R>(scene, opts, w, h, tx, ty);
     let mut ws = Workspace::new();
-    for (k, p) in pending.iter().enumerate() {
-        if p.batch.is_empty() {
-            continue;
-        }
-        let env = env_for::<R>(scene, &scene.objects[k]);
-        let col = scene.objects[k].surface.eval(&env, &p.batch, &mut ws);
-        let len = p.batch.len();
-        for (e, (local, wgt)) in p.target.iter().enumerate() {
-            for c in 0..3 {
-                let v = if col.width > c { col.get(c, e, len).to_f64() } else { 0.0 };
-                accum[*local][c] += if v.is_finite() { v } else { 0.0 } * wgt;
+    trace_tile::<R>(scene, opts, w, h, tx, ty, &mut |pending, accum| {
+        for (k, p) in pending.iter().enumerate() {
+            if p.batch.is_empty() {
+                continue;
+            }
+            let env = env_for::<R>(scene, &scene.objects[k]);
+            let col = scene.objects[k].surface.eval(&env, &p.batch, &mut ws);
+            let len = p.batch.len();
+            for (e, (local, wgt)) in p.target.iter().enumerate() {
+                for c in 0..3 {
+                    let v = if col.width > c { col.get(c, e, len).to_f64() } else { 0.0 };
+                    accum[*local][c] += if v.is_finite() { v } else { 0.0 } * wgt;
+                }
             }
         }
-    }
-    accum
+    })
 }
 
 /// The most octaves each object's `fbm` calls take over every sample of a
@@ -156,19 +167,22 @@ pub fn octave_demand(scene: &Scene, opts: &RenderOptions) -> Vec<Option<f64>> {
     let per_tile: Vec<Vec<Option<f64>>> = tiles
         .par_iter()
         .map(|&(tx, ty)| {
-            let (_, pending) = trace_tile::<f64>(scene, opts, w, h, tx, ty);
             let mut ws = Workspace::new();
-            pending
-                .iter()
-                .enumerate()
-                .map(|(k, p)| {
+            let mut most: Vec<Option<f64>> = vec![None; scene.objects.len()];
+            trace_tile::<f64>(scene, opts, w, h, tx, ty, &mut |pending, _| {
+                for (k, p) in pending.iter().enumerate() {
                     if p.batch.is_empty() {
-                        return None;
+                        continue;
                     }
                     let env = env_for::<f64>(scene, &scene.objects[k]);
-                    scene.objects[k].surface.octave_demand(&env, &p.batch, &mut ws)
-                })
-                .collect()
+                    let d = scene.objects[k].surface.octave_demand(&env, &p.batch, &mut ws);
+                    most[k] = match (most[k], d) {
+                        (Some(a), Some(b)) => Some(f64::max(a, b)),
+                        (a, b) => a.or(b),
+                    };
+                }
+            });
+            most
         })
         .collect();
     let mut most = vec![None; scene.objects.len()];
@@ -183,8 +197,9 @@ pub fn octave_demand(scene: &Scene, opts: &RenderOptions) -> Vec<Option<f64>> {
     most
 }
 
-/// Casts the primary rays of one tile: the background's share of each
-/// pixel, and per object the shading points its samples hit.
+/// Casts the primary rays of one tile and returns the background's share
+/// of each pixel; the shading points its samples hit are handed, per
+/// object, to `shade`, at most [`MAX_PENDING`] at a time.
 fn trace_tile<R: Real>(
     scene: &Scene,
     opts: &RenderOptions,
@@ -192,17 +207,19 @@ fn trace_tile<R: Real>(
     h: u32,
     tx: u32,
     ty: u32,
-) -> (Vec<[f64; 3]>, Vec<Pending<R>>) {
+    shade: &mut dyn FnMut(&[Pending<R>], &mut [[f64; 3]]),
+) -> Vec<[f64; 3]> {
     let (x0, y0) = (tx * TILE, ty * TILE);
     let (tw, th) = (TILE.min(w - x0), TILE.min(h - y0));
     let mut accum = vec![[0f64; 3]; (tw * th) as usize];
     let cam = &scene.camera;
     let aspect = w as f64 / h as f64;
-    // At most 256 x 256 = 65,536 strata a pixel (keeps n * n in range).
-    let n = ((opts.spp.max(1) as f64).sqrt().ceil() as u32).min(256);
+    // At most 256 x 256 = MAX_SPP strata a pixel (keeps n * n in range).
+    let n = ((opts.spp.clamp(1, MAX_SPP) as f64).sqrt().ceil() as u32).min(256);
     let weight = 1.0 / (n * n) as f64;
     let mut pending: Vec<Pending<R>> =
         scene.objects.iter().map(|_| Pending { batch: Batch::new(), target: Vec::new() }).collect();
+    let mut held = 0usize;
     // Screen-space steps of the direction for one pixel (and per sample).
     let sx = 2.0 * cam.tan_half_fov * aspect / w as f64;
     let sy = 2.0 * cam.tan_half_fov / h as f64;
@@ -233,12 +250,24 @@ fn trace_tile<R: Real>(
                         let sp = shading_point::<R>(scene, opts, &ray, ddx, ddy, &hit);
                         pending[k].batch.push(&sp);
                         pending[k].target.push((local, weight));
+                        held += 1;
+                        if held >= MAX_PENDING {
+                            shade(&pending, &mut accum);
+                            for p in &mut pending {
+                                p.batch.clear();
+                                p.target.clear();
+                            }
+                            held = 0;
+                        }
                     }
                 }
             }
         }
     }
-    (accum, pending)
+    if held > 0 {
+        shade(&pending, &mut accum);
+    }
+    accum
 }
 
 fn env_for<R: Real>(scene: &Scene, obj: &Object) -> Env<R> {

@@ -6,6 +6,16 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 use toml::Spanned;
 
+/// A number with its place in the scene file.
+pub type Num = Spanned<f64>;
+/// A list of numbers (a point, a direction, a colour) with its place;
+/// its length is checked when the scene is loaded.
+pub type Nums = Spanned<Vec<f64>>;
+
+fn at0<T>(v: T) -> Spanned<T> {
+    Spanned::new(0..0, v)
+}
+
 /// The file as written.
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
@@ -15,7 +25,7 @@ pub struct SceneFile {
     pub root: Option<Spanned<String>>,
     /// Ambient radiance, multiplied by each material's `ka`.
     #[serde(default)]
-    pub ambient: Option<[f64; 3]>,
+    pub ambient: Option<Nums>,
     #[serde(default, rename = "light")]
     pub lights: Vec<LightDef>,
     #[serde(default, rename = "projector")]
@@ -27,62 +37,62 @@ pub struct SceneFile {
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct Camera {
-    pub position: [f64; 3],
-    pub look_at: [f64; 3],
+    pub position: Nums,
+    pub look_at: Nums,
     #[serde(default = "default_up")]
-    pub up: [f64; 3],
+    pub up: Nums,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
-    pub fov: f64,
+    pub fov: Num,
     #[serde(default = "default_resolution")]
-    pub resolution: [u32; 2],
+    pub resolution: Spanned<Vec<i64>>,
     /// Background radiance where no object is hit.
     #[serde(default)]
-    pub background: Option<[f64; 3]>,
+    pub background: Option<Nums>,
 }
 
-fn default_up() -> [f64; 3] {
-    [0.0, 1.0, 0.0]
+fn default_up() -> Nums {
+    at0(vec![0.0, 1.0, 0.0])
 }
-fn default_fov() -> f64 {
-    40.0
+fn default_fov() -> Num {
+    at0(40.0)
 }
-fn default_resolution() -> [u32; 2] {
-    [256, 256]
+fn default_resolution() -> Spanned<Vec<i64>> {
+    at0(vec![256, 256])
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct LightDef {
-    pub position: [f64; 3],
+    pub position: Nums,
     #[serde(default = "white")]
-    pub color: [f64; 3],
+    pub color: Nums,
     /// Radiant intensity; the light contributes color * intensity / r^2.
     #[serde(default = "one")]
-    pub intensity: f64,
+    pub intensity: Num,
 }
 
-fn white() -> [f64; 3] {
-    [1.0, 1.0, 1.0]
+fn white() -> Nums {
+    at0(vec![1.0, 1.0, 1.0])
 }
-fn one() -> f64 {
-    1.0
+fn one() -> Num {
+    at0(1.0)
 }
 
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 pub struct ProjectorDef {
     pub name: Spanned<String>,
-    pub position: [f64; 3],
-    pub target: [f64; 3],
+    pub position: Nums,
+    pub target: Nums,
     #[serde(default = "default_up")]
-    pub up: [f64; 3],
+    pub up: Nums,
     /// Vertical field of view in degrees.
     #[serde(default = "default_fov")]
-    pub fov: f64,
+    pub fov: Num,
     /// Width over height of the slide.
     #[serde(default = "one")]
-    pub aspect: f64,
+    pub aspect: Num,
 }
 
 /// One object: a shape and the surface it wears. Which keys apply depends
@@ -92,19 +102,19 @@ pub struct ProjectorDef {
 #[serde(deny_unknown_fields)]
 pub struct ObjectDef {
     pub shape: Spanned<String>,
-    pub center: Option<[f64; 3]>,
-    pub radius: Option<f64>,
-    pub point: Option<[f64; 3]>,
-    pub normal: Option<[f64; 3]>,
-    pub uv_scale: Option<f64>,
-    pub corner: Option<[f64; 3]>,
-    pub edge_u: Option<[f64; 3]>,
-    pub edge_v: Option<[f64; 3]>,
-    pub min: Option<[f64; 3]>,
-    pub max: Option<[f64; 3]>,
+    pub center: Option<Nums>,
+    pub radius: Option<Num>,
+    pub point: Option<Nums>,
+    pub normal: Option<Nums>,
+    pub uv_scale: Option<Num>,
+    pub corner: Option<Nums>,
+    pub edge_u: Option<Nums>,
+    pub edge_v: Option<Nums>,
+    pub min: Option<Nums>,
+    pub max: Option<Nums>,
     pub file: Option<Spanned<String>>,
-    pub translate: Option<[f64; 3]>,
-    pub scale: Option<f64>,
+    pub translate: Option<Nums>,
+    pub scale: Option<Num>,
     /// The `.shade` file whose surface the object wears.
     pub shader: Spanned<String>,
     /// Which surface of that file (optional when it has one).

@@ -7,7 +7,6 @@
 //! caller's business: this crate sees pixels and seconds only.
 
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Root-mean-square difference over every channel of every pixel.
 pub fn rmse(test: &[[f32; 3]], reference: &[[f32; 3]]) -> f64 {
@@ -307,68 +306,71 @@ pub fn strategies(rows: &[Row]) -> Vec<String> {
 
 /// `report.svg`: RMSE and FLIP against median seconds, log-log, one curve
 /// per strategy (its settings in the order of the rows), side by side.
-pub fn plot_svg(path: &Path, title: &str, rows: &[Row]) -> Result<(), String> {
+pub fn plot_svg(title: &str, rows: &[Row]) -> Result<String, String> {
     use plotters::prelude::*;
-    let err = |e: &dyn std::fmt::Display| format!("cannot draw `{}`: {e}", path.display());
-    let root = SVGBackend::new(path, (1100, 480)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let root = root.titled(title, ("sans-serif", 20)).map_err(|e| err(&e))?;
-    let panels = root.split_evenly((1, 2));
-    let names = strategies(rows);
-    let floor = 1e-9;
-    for (panel, metric) in panels.iter().zip([Metric::Rmse, Metric::Flip]) {
-        let xs: Vec<f64> = rows.iter().map(|r| r.time.median.max(floor)).collect();
-        let ys: Vec<f64> = rows.iter().map(|r| metric.of(r).max(floor)).collect();
-        let range = |v: &[f64]| {
-            let lo = v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
-            if !lo.is_finite() || hi <= 0.0 { (1e-3, 1.0) } else { (lo / 1.5, (hi * 1.5).max(lo * 2.0)) }
-        };
-        let (x0, x1) = range(&xs);
-        let (y0, y1) = range(&ys);
-        let mut chart = ChartBuilder::on(panel)
-            .caption(format!("{} against time", metric.name()), ("sans-serif", 16))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-            .map_err(|e| err(&e))?;
-        chart
-            .configure_mesh()
-            .light_line_style(RGBColor(240, 240, 240))
-            .x_desc("seconds (median of the repeats)")
-            .y_desc(metric.name())
-            .x_label_formatter(&|x| format!("{x:.2e}"))
-            .y_label_formatter(&|y| format!("{y:.1e}"))
-            .draw()
-            .map_err(|e| err(&e))?;
-        for (k, name) in names.iter().enumerate() {
-            let (r, g, b) = COLORS[k % COLORS.len()];
-            let color = RGBColor(r, g, b);
-            let pts: Vec<(f64, f64)> = rows
-                .iter()
-                .zip(xs.iter().zip(&ys))
-                .filter(|(row, _)| &row.strategy == name)
-                .map(|(_, (x, y))| (*x, *y))
-                .filter(|(x, y)| x.is_finite() && y.is_finite())
-                .collect();
+    let err = |e: &dyn std::fmt::Display| format!("cannot draw the plot: {e}");
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1100, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(&e))?;
+        let root = root.titled(title, ("sans-serif", 20)).map_err(|e| err(&e))?;
+        let panels = root.split_evenly((1, 2));
+        let names = strategies(rows);
+        let floor = 1e-9;
+        for (panel, metric) in panels.iter().zip([Metric::Rmse, Metric::Flip]) {
+            let xs: Vec<f64> = rows.iter().map(|r| r.time.median.max(floor)).collect();
+            let ys: Vec<f64> = rows.iter().map(|r| metric.of(r).max(floor)).collect();
+            let range = |v: &[f64]| {
+                let lo = v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min);
+                let hi = v.iter().copied().filter(|x| x.is_finite()).fold(0.0, f64::max);
+                if !lo.is_finite() || hi <= 0.0 { (1e-3, 1.0) } else { (lo / 1.5, (hi * 1.5).max(lo * 2.0)) }
+            };
+            let (x0, x1) = range(&xs);
+            let (y0, y1) = range(&ys);
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("{} against time", metric.name()), ("sans-serif", 16))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(70)
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(|e| err(&e))?;
             chart
-                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(|e| err(&e))?
-                .label(name.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
-            chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled()))).map_err(|e| err(&e))?;
+                .configure_mesh()
+                .light_line_style(RGBColor(240, 240, 240))
+                .x_desc("seconds (median of the repeats)")
+                .y_desc(metric.name())
+                .x_label_formatter(&|x| format!("{x:.2e}"))
+                .y_label_formatter(&|y| format!("{y:.1e}"))
+                .draw()
+                .map_err(|e| err(&e))?;
+            for (k, name) in names.iter().enumerate() {
+                let (r, g, b) = COLORS[k % COLORS.len()];
+                let color = RGBColor(r, g, b);
+                let pts: Vec<(f64, f64)> = rows
+                    .iter()
+                    .zip(xs.iter().zip(&ys))
+                    .filter(|(row, _)| &row.strategy == name)
+                    .map(|(_, (x, y))| (*x, *y))
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
+                    .map_err(|e| err(&e))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                chart.draw_series(pts.iter().map(|p| Circle::new(*p, 3, color.filled()))).map_err(|e| err(&e))?;
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| err(&e))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| err(&e))?;
+        root.present().map_err(|e| err(&e))?;
     }
-    root.present().map_err(|e| err(&e))?;
-    Ok(())
+    Ok(svg)
 }
 
 /// FNV-1a, 64 bits: a hash that stays the same across builds and
@@ -482,15 +484,10 @@ mod tests {
 
     #[test]
     fn svg_plot_is_written() {
-        let dir = std::env::temp_dir().join(format!("shade-report-test-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("p.svg");
         let rows = vec![row("a", 0.1, 0.5), row("a", 0.2, 0.25), row("b", 0.15, 0.1), row("b", 0.3, 0.0)];
-        plot_svg(&path, "test", &rows).unwrap();
-        let text = std::fs::read_to_string(&path).unwrap();
+        let text = plot_svg("test", &rows).unwrap();
         assert!(text.starts_with("<svg") && text.contains("polyline"), "{}", &text[..text.len().min(200)]);
         assert!(text.contains("\na\n</text>") && text.contains("\nb\n</text>"), "legend");
-        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

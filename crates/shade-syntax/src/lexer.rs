@@ -335,6 +335,11 @@ fn malformed_number<'s>(lex: &mut Lexer<'s, Token<'s>>) -> &'s str {
 /// The message for a character that starts no token.
 fn unknown_character(file: FileId, text: &str, range: std::ops::Range<usize>) -> Diagnostic {
     let c = text[range.start..].chars().next().unwrap_or('\u{fffd}');
+    if c == '\u{fffd}' {
+        return Diagnostic::error(UNKNOWN_CHARACTER, "invalid UTF-8")
+            .with_primary(Span::new(file, range), "these bytes are not UTF-8 (shown as U+FFFD)")
+            .with_help("save the file as UTF-8");
+    }
     let shown = if c.is_control() || c.is_whitespace() { c.escape_unicode().to_string() } else { c.to_string() };
     let mut d = Diagnostic::error(UNKNOWN_CHARACTER, format!("unknown character `{shown}`"))
         .with_primary(Span::new(file, range), "not part of any token");
@@ -342,6 +347,7 @@ fn unknown_character(file: FileId, text: &str, range: std::ops::Range<usize>) ->
         '\u{201c}' | '\u{201d}' => d = d.with_help("to write a string, use the ASCII quote `\"`"),
         '&' => d = d.with_help("the logical and is written `&&`"),
         '|' => d = d.with_help("the logical or is written `||`"),
+        '^' => d = d.with_help("to raise to a power, write `pow(x, y)`"),
         _ if !c.is_ascii() => d = d.with_note("outside strings and comments, only ASCII characters are allowed"),
         _ => {}
     }
@@ -363,9 +369,13 @@ pub fn tokenize(file: FileId, text: &str) -> (Vec<(usize, Token<'_>, usize)>, Ve
                 // One diagnostic per character, even if logos skipped several.
                 let mut start = range.start;
                 while start < range.end {
-                    let len = text[start..].chars().next().map_or(1, char::len_utf8);
+                    let c = text[start..].chars().next();
+                    let len = c.map_or(1, char::len_utf8);
                     let end = (start + len).min(range.end);
-                    unknown.push(unknown_character(file, text, start..end));
+                    // A byte-order mark at the start is not text.
+                    if !(start == 0 && c == Some('\u{feff}')) {
+                        unknown.push(unknown_character(file, text, start..end));
+                    }
                     start = end;
                 }
             }

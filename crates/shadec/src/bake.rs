@@ -80,59 +80,11 @@ fn read_obj(path: &Path) -> Result<Loaded, (u8, String)> {
     if !path.is_file() {
         return Err((2, format!("cannot read `{}`: no such file", path.display())));
     }
-    let opts = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
-    let (models, _) =
-        tobj::load_obj(path, &opts).map_err(|e| (1, format!("cannot load mesh `{}`: {e}", path.display())))?;
-    let (mut pos, mut nrm, mut uvs, mut idx) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut all_normals, mut all_uvs) = (true, true);
-    for m in &models {
-        let mesh = &m.mesh;
-        let base = pos.len() as u32;
-        let nv = mesh.positions.len() / 3;
-        let f = |v: &[f32], k: usize| v[k] as f64;
-        for k in 0..nv {
-            pos.push(glam::DVec3::new(
-                f(&mesh.positions, 3 * k),
-                f(&mesh.positions, 3 * k + 1),
-                f(&mesh.positions, 3 * k + 2),
-            ));
-        }
-        if mesh.normals.len() == 3 * nv {
-            for k in 0..nv {
-                nrm.push(glam::DVec3::new(
-                    f(&mesh.normals, 3 * k),
-                    f(&mesh.normals, 3 * k + 1),
-                    f(&mesh.normals, 3 * k + 2),
-                ));
-            }
-        } else {
-            all_normals = false;
-        }
-        if mesh.texcoords.len() == 2 * nv && nv > 0 {
-            for k in 0..nv {
-                uvs.push(glam::DVec2::new(f(&mesh.texcoords, 2 * k), f(&mesh.texcoords, 2 * k + 1)));
-            }
-        } else {
-            all_uvs = false;
-        }
-        for t in mesh.indices.chunks_exact(3) {
-            idx.push([base + t[0], base + t[1], base + t[2]]);
-        }
-    }
-    if idx.is_empty() {
-        return Err((1, format!("mesh `{}` has no triangles", path.display())));
-    }
-    if !pos.iter().all(|p| p.is_finite()) || !nrm.iter().all(|n| n.is_finite()) || !uvs.iter().all(|t| t.is_finite()) {
-        return Err((1, format!("mesh `{}` has non-finite vertex data", path.display())));
-    }
-    if !all_normals {
-        nrm.clear();
-    }
-    if !all_uvs {
-        uvs.clear();
-    }
-    let has_uvs = all_uvs;
-    Ok(Loaded { mesh: Mesh::new(pos.clone(), pos, nrm, uvs, idx), has_uvs })
+    let m =
+        shade_render::obj::read_obj(path).map_err(|e| (1, format!("cannot load mesh `{}`: {e}", path.display())))?;
+    let has_uvs = !m.uvs.is_empty();
+    let pos = m.positions;
+    Ok(Loaded { mesh: Mesh::new(pos.clone(), pos, m.normals, m.uvs, m.triangles), has_uvs })
 }
 
 pub fn run(args: &BakeArgs) -> ExitCode {
@@ -146,8 +98,13 @@ pub fn run(args: &BakeArgs) -> ExitCode {
         eprintln!("error: --max-distance must be positive and finite, not {d}");
         return ExitCode::from(2);
     }
-    if !(1..=16384).contains(&args.size) {
-        eprintln!("error: --size {} is not in 1..=16384", args.size);
+    if !(1..=shade_bake::MAX_SIZE).contains(&args.size) {
+        eprintln!(
+            "error: --size {} is not in 1..={}: a bake holds about {} bytes a texel",
+            args.size,
+            shade_bake::MAX_SIZE,
+            shade_bake::BYTES_PER_TEXEL
+        );
         return ExitCode::from(2);
     }
     let load = |p: &Path| {
@@ -231,13 +188,14 @@ pub fn run(args: &BakeArgs) -> ExitCode {
     if s.degenerate_uv > 0 {
         eprintln!("warning: {} triangles of `{simple_name}` have no uv area and get no texels", s.degenerate_uv);
     }
-    let saved = if args.bits == 16 {
-        image::DynamicImage::ImageRgb16(map.to_rgb16()).save(&args.output)
+    let img = if args.bits == 16 {
+        image::DynamicImage::ImageRgb16(map.to_rgb16())
     } else {
-        map.to_rgb8().save(&args.output)
+        image::DynamicImage::ImageRgb8(map.to_rgb8())
     };
-    if let Err(e) = saved {
-        eprintln!("error: cannot write `{}`: {e}", args.output.display());
+    let inputs = [args.detailed.clone(), args.simple.clone()];
+    if let Err(e) = crate::output::write_image(&args.output, &img, image::ImageFormat::Png, &inputs) {
+        eprintln!("error: {e}");
         return ExitCode::from(2);
     }
     if !args.quiet {

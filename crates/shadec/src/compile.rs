@@ -55,7 +55,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let checked = match crate::load(&args.file) {
+    let checked = match crate::load(&args.file, args.root.as_deref()) {
         Ok(c) => c,
         Err(msg) => {
             eprintln!("error: {msg}");
@@ -154,7 +154,9 @@ pub fn run(args: Args) -> ExitCode {
         Ok(out) => out,
         Err(code) => return code,
     };
-    if let Err(msg) = write_output(args.output.as_deref(), out.code.as_bytes()) {
+    if let Err(msg) =
+        write_output(args.output.as_deref(), out.code.as_bytes(), &checked.sources.paths().collect::<Vec<_>>())
+    {
         eprintln!("error: {msg}");
         return ExitCode::from(2);
     }
@@ -232,11 +234,13 @@ fn scene_uses(
     Ok((uses, caps))
 }
 
-fn write_output(path: Option<&Path>, bytes: &[u8]) -> Result<(), String> {
+/// Writes the module to `path` (atomically, never over one of `inputs`) or
+/// to standard output.
+fn write_output(path: Option<&Path>, bytes: &[u8], inputs: &[PathBuf]) -> Result<(), String> {
     match path {
         None => write_stdout(bytes),
         Some(p) if p.as_os_str() == "-" => write_stdout(bytes),
-        Some(p) => std::fs::write(p, bytes).map_err(|e| format!("cannot write `{}`: {e}", p.display())),
+        Some(p) => crate::output::write_atomically(p, bytes, inputs),
     }
 }
 

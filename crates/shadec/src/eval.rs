@@ -4,57 +4,60 @@
 use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
-use shade_check::FsLoader;
 use shade_diag::{Code, Diagnostic, Span};
 use shade_eval::kernels::Real;
 use shade_eval::kernels::vec::{V2, V3};
 use shade_eval::textures::{TextureCache, default_paths};
 use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
+use shade_ir::Global;
 
-/// Which global a group of input columns sets.
+/// Which global a group of input columns sets: any global of the
+/// shading point except the surface derivatives `dPdu` and `dPdv` (which
+/// the renderer derives), named and sized as `shade_ir::Global` says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Column {
-    P,
-    Po,
-    N,
-    Ng,
-    Uv,
-    T,
-    B,
-    I,
-    Time,
-    DPdx,
-    DPdy,
-    DUvdx,
-    DUvdy,
-}
+pub struct Column(pub Global);
 
 impl Column {
     pub fn parse(name: &str) -> Option<Column> {
-        Some(match name {
-            "P" => Column::P,
-            "Po" => Column::Po,
-            "N" => Column::N,
-            "Ng" => Column::Ng,
-            "uv" => Column::Uv,
-            "T" => Column::T,
-            "B" => Column::B,
-            "I" => Column::I,
-            "time" => Column::Time,
-            "dPdx" => Column::DPdx,
-            "dPdy" => Column::DPdy,
-            "duvdx" => Column::DUvdx,
-            "duvdy" => Column::DUvdy,
-            _ => return None,
-        })
+        Global::from_name(name).filter(|g| !matches!(g, Global::DPdu | Global::DPdv)).map(Column)
+    }
+    /// Every column name, in the order of `Global::ALL`.
+    pub fn names() -> Vec<&'static str> {
+        Global::ALL.iter().filter(|g| Column::parse(g.name()).is_some()).map(|g| g.name()).collect()
+    }
+    pub fn name(self) -> &'static str {
+        self.0.name()
     }
     fn width(self) -> usize {
-        match self {
-            Column::Uv | Column::DUvdx | Column::DUvdy => 2,
-            Column::Time => 1,
-            _ => 3,
+        self.0.ty().width()
+    }
+}
+
+/// One line of `eval` input: `None` for a blank or comment line, else the
+/// `width` numbers it holds. A `#` starts a comment, also after numbers.
+pub fn parse_line(line: &str, width: usize, names: &[&str]) -> Result<Option<Vec<f64>>, String> {
+    let data = line.split('#').next().unwrap_or("").trim();
+    if data.is_empty() {
+        return Ok(None);
+    }
+    let mut values = Vec::with_capacity(width);
+    for f in data.split_whitespace() {
+        match f.parse::<f64>() {
+            Ok(v) => values.push(v),
+            Err(_) => return Err(format!("`{f}` is not a number")),
         }
     }
+    if values.len() != width {
+        return Err(format!("expected {width} numbers ({}), found {}", names.join(" "), values.len()));
+    }
+    Ok(Some(values))
+}
+
+/// A result as `eval` prints it: the shortest form that reads back to the
+/// same value, in exponent form when that is shorter (`1e308`, not 309
+/// digits).
+pub fn format_value(plain: String, exponent: String) -> String {
+    if exponent.len() < plain.len() { exponent } else { plain }
 }
 
 pub struct EvalArgs {
@@ -64,6 +67,8 @@ pub struct EvalArgs {
     pub columns: Vec<Column>,
     pub lights: Vec<[f64; 6]>,
     pub ambient: [f64; 3],
+    /// The asset root of the imports (default: the current directory).
+    pub root: Option<std::path::PathBuf>,
     pub color: bool,
 }
 
@@ -71,28 +76,32 @@ fn set<R: Real>(p: &mut ShadingPoint<R>, col: Column, v: &[f64]) {
     let r = |k: usize| R::from_f64(v[k]);
     let v3 = || V3::new(r(0), r(1), r(2));
     let v2 = || V2::new(r(0), r(1));
-    match col {
-        Column::P => {
+    match col.0 {
+        Global::P => {
             p.p = v3();
             p.po = v3();
         }
-        Column::Po => p.po = v3(),
-        Column::N => p.n = v3(),
-        Column::Ng => p.ng = v3(),
-        Column::Uv => p.uv = v2(),
-        Column::T => p.t = v3(),
-        Column::B => p.b = v3(),
-        Column::I => p.i = v3(),
-        Column::Time => p.time = r(0),
-        Column::DPdx => p.dpdx = v3(),
-        Column::DPdy => p.dpdy = v3(),
-        Column::DUvdx => p.duvdx = v2(),
-        Column::DUvdy => p.duvdy = v2(),
+        Global::Po => p.po = v3(),
+        Global::N => p.n = v3(),
+        Global::Ng => p.ng = v3(),
+        Global::Uv => p.uv = v2(),
+        Global::T => p.t = v3(),
+        Global::B => p.b = v3(),
+        Global::I => p.i = v3(),
+        Global::Time => p.time = r(0),
+        Global::DPdx => p.dpdx = v3(),
+        Global::DPdy => p.dpdy = v3(),
+        Global::DUvdx => p.duvdx = v2(),
+        Global::DUvdy => p.duvdy = v2(),
+        Global::DPdu => p.dpdu = v3(),
+        Global::DPdv => p.dpdv = v3(),
     }
 }
 
 pub fn run(args: &EvalArgs) -> ExitCode {
-    let checked = shade_check::check_expression(&args.expr, &args.imports, &mut FsLoader);
+    let sandbox = shade_check::Sandbox::new(args.root.as_deref().unwrap_or(std::path::Path::new(".")));
+    let checked =
+        shade_check::check_expression(&args.expr, &args.imports, &mut shade_check::SandboxLoader { sandbox: &sandbox });
     if checked.has_errors() {
         eprint!("{}", shade_diag::render(&checked.diagnostics, &checked.sources, args.color));
         return ExitCode::from(1);
@@ -136,7 +145,11 @@ pub fn texture_diagnostic(e: &shade_eval::textures::TextureLoadError) -> Diagnos
     }
 }
 
-fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eval::SlotTextures>) -> ExitCode {
+fn evaluate<R: Real + std::fmt::LowerExp>(
+    args: &EvalArgs,
+    surface: &Surface,
+    textures: Vec<shade_eval::SlotTextures>,
+) -> ExitCode {
     let mut env: Env<R> = Env::defaults(surface.tree());
     env.textures = textures;
     env.lights = args
@@ -149,7 +162,7 @@ fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eva
         .collect();
     env.ambient = V3::new(R::from_f64(args.ambient[0]), R::from_f64(args.ambient[1]), R::from_f64(args.ambient[2]));
     let width: usize = args.columns.iter().map(|c| c.width()).sum();
-    let names: Vec<String> = args.columns.iter().map(|c| format!("{c:?}")).collect();
+    let names: Vec<&str> = args.columns.iter().map(|c| c.name()).collect();
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
@@ -161,7 +174,12 @@ fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eva
         }
         let col = surface.eval(&env, batch, ws);
         for i in 0..batch.len() {
-            let comps: Vec<String> = (0..col.width).map(|c| format!("{}", col.get(c, i, batch.len()))).collect();
+            let comps: Vec<String> = (0..col.width)
+                .map(|c| {
+                    let v = col.get(c, i, batch.len());
+                    format_value(format!("{v}"), format!("{v:e}"))
+                })
+                .collect();
             writeln!(out, "{}", comps.join(" "))?;
         }
         batch.clear();
@@ -175,34 +193,16 @@ fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eva
                 return ExitCode::from(2);
             }
         };
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = trimmed.split_whitespace().collect();
-        let mut values = Vec::with_capacity(fields.len());
-        for f in &fields {
-            match f.parse::<f64>() {
-                Ok(v) => values.push(v),
-                Err(_) => {
-                    let _ = flush(&mut batch, &mut ws, &mut out);
-                    let _ = out.flush();
-                    eprintln!("error: line {}: `{f}` is not a number", lineno + 1);
-                    return ExitCode::from(1);
-                }
+        let values = match parse_line(&line, width, &names) {
+            Ok(Some(v)) => v,
+            Ok(None) => continue,
+            Err(e) => {
+                let _ = flush(&mut batch, &mut ws, &mut out);
+                let _ = out.flush();
+                eprintln!("error: line {}: {e}", lineno + 1);
+                return ExitCode::from(1);
             }
-        }
-        if values.len() != width {
-            let _ = flush(&mut batch, &mut ws, &mut out);
-            let _ = out.flush();
-            eprintln!(
-                "error: line {}: expected {width} numbers ({}), found {}",
-                lineno + 1,
-                names.join(" "),
-                values.len()
-            );
-            return ExitCode::from(1);
-        }
+        };
         let mut point = ShadingPoint::default();
         let mut k = 0;
         for c in &args.columns {

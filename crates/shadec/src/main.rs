@@ -10,10 +10,11 @@ use clap::{Parser, Subcommand, ValueEnum};
 mod bake;
 mod compile;
 mod eval;
+mod output;
 mod render;
 mod report;
 mod stress;
-use shade_check::{Checked, FsLoader};
+use shade_check::{Checked, Sandbox, SandboxLoader};
 use shade_diag::Severity;
 
 const EXAMPLES: &str = "\
@@ -63,7 +64,7 @@ enum Command {
         output: PathBuf,
         /// Samples per pixel (stratified; rounded up to a square number, at
         /// most 65,536).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, value_parser = render::parse_spp)]
         spp: u32,
         /// Image size WIDTHxHEIGHT (default: the scene's).
         #[arg(long, value_parser = render::parse_size)]
@@ -71,14 +72,15 @@ enum Command {
         /// Shading precision.
         #[arg(long, value_enum, default_value = "f32")]
         precision: Precision,
-        /// Scene time in seconds (the shaders' `time`).
-        #[arg(long, default_value_t = 0.0)]
+        /// Scene time in seconds (the shaders' `time`; may be negative).
+        #[arg(long, default_value_t = 0.0, value_parser = render::parse_finite, allow_hyphen_values = true)]
         time: f64,
         /// Render frames A..B (inclusive); `time` advances by 1/fps a frame
         /// and `-o` takes a pattern such as frame_%04d.png.
         #[arg(long, value_parser = render::parse_frames)]
         frames: Option<(u32, u32)>,
-        #[arg(long, default_value_t = 24.0)]
+        /// Frames per second of --frames (above zero).
+        #[arg(long, default_value_t = 24.0, value_parser = render::parse_positive)]
         fps: f64,
         /// Directory assets may be read from (default: the scene's directory,
         /// or its `root` key).
@@ -162,6 +164,10 @@ enum Command {
         /// Ambient radiance `r,g,b`, multiplied by each material's ka.
         #[arg(long, value_delimiter = ',', default_value = "0,0,0")]
         ambient: Vec<f64>,
+        /// Directory the imports (and what they import) may be read from
+        /// (default: the current directory).
+        #[arg(long)]
+        root: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -176,6 +182,10 @@ enum Command {
         /// Treat warnings as errors (exit 1 when there are any).
         #[arg(long)]
         deny_warnings: bool,
+        /// Directory imports and textures may be read from (default: the
+        /// current directory, or the file's own when it lies outside).
+        #[arg(long)]
+        root: Option<PathBuf>,
         /// Colour the human output.
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
@@ -196,9 +206,11 @@ enum Command {
         /// scene does not use are left out.
         #[arg(long)]
         scene: Option<PathBuf>,
-        /// Directory the scene's assets may be read from (default: the
-        /// scene's directory, or its `root` key).
-        #[arg(long, requires = "scene")]
+        /// Directory the file's imports and textures, and the scene's assets,
+        /// may be read from (default: the current directory, or the file's
+        /// own when it lies outside; for the scene, its directory or its
+        /// `root` key).
+        #[arg(long)]
         root: Option<PathBuf>,
         /// Samples per pixel the scene will be rendered with: with --scene,
         /// octave counts are clamped to what the footprints of such a render
@@ -250,12 +262,44 @@ enum Command {
         /// filtering built-ins receive).
         #[arg(long)]
         expanded: bool,
+        /// Directory imports and textures may be read from (default: the
+        /// current directory, or the file's own when it lies outside).
+        #[arg(long)]
+        root: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
 }
 
+/// What happens when shadec cannot write to its standard output or error
+/// (a closed pipe, `2>&-`): it stops quietly with exit status 2, the code
+/// of I/O problems, instead of a panic's 101. A write past a file-size
+/// limit (`ulimit -f`) fails as an error the command reports, instead of
+/// killing the process (SIGXFSZ is ignored).
+fn quiet_on_closed_streams() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to "ignore" at start-up, before
+    // any thread exists; no handler code runs.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.starts_with("failed printing to std") {
+            std::process::exit(2);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    quiet_on_closed_streams();
     let cli = Cli::parse();
     match cli.command {
         Command::Render { scene, output, spp, size, precision, time, frames, fps, root, quiet, gpu, color } => {
@@ -299,10 +343,12 @@ fn main() -> ExitCode {
             quiet,
             color: use_color(color),
         }),
-        Command::Eval { expr, precision, imports, columns, lights, ambient, color } => {
-            eval_command(expr, precision, imports, columns, lights, ambient, color)
+        Command::Eval { expr, precision, imports, columns, lights, ambient, root, color } => {
+            eval_command(expr, precision, imports, columns, lights, ambient, root, color)
         }
-        Command::Check { files, format, deny_warnings, color } => check(&files, format, deny_warnings, color),
+        Command::Check { files, format, deny_warnings, root, color } => {
+            check(&files, format, deny_warnings, root.as_deref(), color)
+        }
         Command::Compile { file, output, surfaces, scene, root, spp, sets, target, entry, stats, color } => {
             compile::run(compile::Args {
                 file,
@@ -320,7 +366,9 @@ fn main() -> ExitCode {
         }
         Command::BakeNormals(args) => bake::run(&args),
         Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
-        Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
+        Command::Tree { file, surface, expanded, root, color } => {
+            tree(&file, surface.as_deref(), expanded, root.as_deref(), color)
+        }
     }
 }
 
@@ -337,6 +385,7 @@ fn eval_command(
     columns: Vec<String>,
     lights: Vec<f64>,
     ambient: Vec<f64>,
+    root: Option<PathBuf>,
     color: ColorChoice,
 ) -> ExitCode {
     let mut cols = Vec::new();
@@ -344,7 +393,7 @@ fn eval_command(
         match eval::Column::parse(c.trim()) {
             Some(col) => cols.push(col),
             None => {
-                eprintln!("error: unknown column `{c}` (known: P Po N Ng uv T B I time dPdx dPdy duvdx duvdy)");
+                eprintln!("error: unknown column `{c}` (known: {})", eval::Column::names().join(" "));
                 return ExitCode::from(2);
             }
         }
@@ -368,6 +417,7 @@ fn eval_command(
         columns: cols,
         lights,
         ambient: [ambient[0], ambient[1], ambient[2]],
+        root,
         color: use_color(color),
     };
     eval::run(&args)
@@ -381,20 +431,30 @@ fn use_color(choice: ColorChoice) -> bool {
     }
 }
 
+/// The asset root of a command that reads the `.shade` file `path`:
+/// `--root` when given, else [`Sandbox::for_file`].
+fn sandbox_for(path: &Path, root: Option<&Path>) -> Sandbox {
+    match root {
+        Some(r) => Sandbox::new(r),
+        None => Sandbox::for_file(path),
+    }
+}
+
 /// Reads and checks one root file; `Err` is an I/O problem (exit 2).
-fn load(path: &Path) -> Result<Checked, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+/// Its imports and texture defaults are confined to the asset root.
+fn load(path: &Path, root: Option<&Path>) -> Result<Checked, String> {
+    let text = shade_check::sandbox::read_source(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
     let name = path.display().to_string();
-    let mut checked = shade_check::check_source(&name, path, text, &mut FsLoader);
-    confine_textures(&mut checked);
+    let sandbox = sandbox_for(path, root);
+    let mut checked = shade_check::check_source(&name, path, text, &mut SandboxLoader { sandbox: &sandbox });
+    confine_textures(&mut checked, &sandbox);
     Ok(checked)
 }
 
 /// The rule scenes follow, applied to texture defaults: a path is relative
 /// to its `.shade` file and stays inside the asset root (here, the current
 /// directory). A file that does not exist is a warning: a scene may set it.
-fn confine_textures(checked: &mut Checked) {
-    let sandbox = shade_render::load::Sandbox::new(Path::new("."));
+fn confine_textures(checked: &mut Checked, sandbox: &Sandbox) {
     let mut seen = std::collections::BTreeSet::new();
     let mut found = Vec::new();
     for tree in &checked.program.surfaces {
@@ -443,27 +503,40 @@ fn report(checked: &Checked, format: Format, color: bool) {
     }
 }
 
-fn check(files: &[PathBuf], format: Format, deny_warnings: bool, color: ColorChoice) -> ExitCode {
+fn check(files: &[PathBuf], format: Format, deny_warnings: bool, root: Option<&Path>, color: ColorChoice) -> ExitCode {
     let color = use_color(color);
     let mut failed = false;
     let mut io_error = false;
     let (mut errors, mut warnings) = (0, 0);
+    // Files that share an asset root are checked together, so that a file
+    // imported by several of them is read and checked once.
+    let mut groups: Vec<(Sandbox, Vec<(String, PathBuf, String)>)> = Vec::new();
     for path in files {
-        match load(path) {
-            Err(msg) => {
-                eprintln!("error: {msg}");
+        let text = match shade_check::sandbox::read_source(path) {
+            Ok(t) => t,
+            Err(e) => {
+                eprintln!("error: cannot read `{}`: {e}", path.display());
                 io_error = true;
+                continue;
             }
-            Ok(checked) => {
-                report(&checked, format, color);
-                let e = checked.diagnostics.iter().filter(|d| d.severity == Severity::Error).count();
-                let w = checked.diagnostics.len() - e;
-                errors += e;
-                warnings += w;
-                if e > 0 || (deny_warnings && w > 0) {
-                    failed = true;
-                }
-            }
+        };
+        let sandbox = sandbox_for(path, root);
+        let root_file = (path.display().to_string(), path.clone(), text);
+        match groups.iter_mut().find(|(s, _)| s.root() == sandbox.root()) {
+            Some((_, roots)) => roots.push(root_file),
+            None => groups.push((sandbox, vec![root_file])),
+        }
+    }
+    for (sandbox, roots) in groups {
+        let mut checked = shade_check::check_sources(roots, &mut SandboxLoader { sandbox: &sandbox });
+        confine_textures(&mut checked, &sandbox);
+        report(&checked, format, color);
+        let e = checked.diagnostics.iter().filter(|d| d.severity == Severity::Error).count();
+        let w = checked.diagnostics.len() - e;
+        errors += e;
+        warnings += w;
+        if e > 0 || (deny_warnings && w > 0) {
+            failed = true;
         }
     }
     if format == Format::Human && (errors > 0 || warnings > 0) {
@@ -478,8 +551,8 @@ fn check(files: &[PathBuf], format: Format, deny_warnings: bool, color: ColorCho
     }
 }
 
-fn tree(path: &Path, surface: Option<&str>, expanded: bool, color: ColorChoice) -> ExitCode {
-    let checked = match load(path) {
+fn tree(path: &Path, surface: Option<&str>, expanded: bool, root: Option<&Path>, color: ColorChoice) -> ExitCode {
+    let checked = match load(path, root) {
         Ok(c) => c,
         Err(msg) => {
             eprintln!("error: {msg}");

@@ -53,19 +53,101 @@ pub fn parse_frames(s: &str) -> Result<(u32, u32), String> {
     Ok((a, b))
 }
 
-fn frame_path(pattern: &Path, frame: u32) -> PathBuf {
-    let s = pattern.to_string_lossy();
-    // %04d style: digits between % and d give the width.
-    if let Some(start) = s.find('%') {
-        if let Some(len) = s[start + 1..].find('d') {
-            let width: usize = s[start + 1..start + 1 + len].trim_start_matches('0').parse().unwrap_or(0);
-            let num = format!("{frame:0width$}");
-            return PathBuf::from(format!("{}{}{}", &s[..start], num, &s[start + 2 + len..]));
+/// The widest frame number a pattern may ask for (`%016d`).
+pub const MAX_FRAME_WIDTH: usize = 16;
+
+/// An output path with one frame-number field: `%d` or `%0Nd` (`N` up to
+/// [`MAX_FRAME_WIDTH`]), and `%%` for a literal `%`. A path without a
+/// field gets `_NNNN` before its extension.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FramePattern {
+    before: String,
+    width: Option<usize>,
+    after: String,
+}
+
+impl FramePattern {
+    pub fn parse(pattern: &Path) -> Result<FramePattern, String> {
+        let s = pattern.to_string_lossy();
+        let bad = |why: &str| format!("the output pattern `{s}` {why}; write `frame_%04d.png` (and `%%` for a `%`)");
+        let mut before = String::new();
+        let mut after = String::new();
+        let mut width = None;
+        let mut chars = s.char_indices().peekable();
+        while let Some((_, c)) = chars.next() {
+            let out = if width.is_some() { &mut after } else { &mut before };
+            if c != '%' {
+                out.push(c);
+                continue;
+            }
+            if chars.peek().map(|(_, c)| *c) == Some('%') {
+                chars.next();
+                out.push('%');
+                continue;
+            }
+            let mut digits = String::new();
+            while let Some(&(_, d)) = chars.peek() {
+                if !d.is_ascii_digit() {
+                    break;
+                }
+                digits.push(d);
+                chars.next();
+            }
+            if chars.next().map(|(_, c)| c) != Some('d') {
+                return Err(bad("has a `%` that is not `%d`, `%0Nd` or `%%`"));
+            }
+            if width.is_some() {
+                return Err(bad("has more than one frame-number field"));
+            }
+            let w = digits.trim_start_matches('0');
+            let w: usize = if w.is_empty() { 0 } else { w.parse().unwrap_or(usize::MAX) };
+            if w > MAX_FRAME_WIDTH || digits.len() > MAX_FRAME_WIDTH + 1 {
+                return Err(bad(&format!("asks for a frame-number width above {MAX_FRAME_WIDTH}")));
+            }
+            width = Some(w);
+        }
+        Ok(FramePattern { before, width, after })
+    }
+
+    /// The path of frame `frame`.
+    pub fn path(&self, frame: u32) -> PathBuf {
+        match self.width {
+            Some(width) => PathBuf::from(format!("{}{frame:0width$}{}", self.before, self.after)),
+            None => {
+                let p = Path::new(&self.before);
+                let stem = p.file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_default();
+                let ext = p.extension().map(|x| x.to_string_lossy().into_owned()).unwrap_or_else(|| "png".into());
+                p.with_file_name(format!("{stem}_{frame:04}.{ext}"))
+            }
         }
     }
-    let stem = pattern.file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = pattern.extension().map(|x| x.to_string_lossy().into_owned()).unwrap_or_else(|| "png".into());
-    pattern.with_file_name(format!("{stem}_{frame:04}.{ext}"))
+}
+
+/// `--spp`: 1 to 65,536.
+pub fn parse_spp(s: &str) -> Result<u32, String> {
+    let n: u32 = s.trim().parse().map_err(|_| format!("`{s}` is not a whole number"))?;
+    if !(1..=shade_render::render::MAX_SPP).contains(&n) {
+        return Err(format!("samples per pixel run from 1 to {}", shade_render::render::MAX_SPP));
+    }
+    Ok(n)
+}
+
+/// A finite number (`--time`).
+pub fn parse_finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| format!("`{s}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not finite"));
+    }
+    Ok(v)
+}
+
+/// A finite number above zero (`--fps`).
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    let v = parse_finite(s)?;
+    if v <= 0.0 {
+        return Err(format!("`{s}` must be above zero"));
+    }
+    Ok(v)
 }
 
 fn write_default_scene() -> Result<PathBuf, String> {
@@ -121,12 +203,20 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             return ExitCode::from(1);
         }
     };
-    let frames: Vec<(u32, f64, PathBuf)> = match args.frames {
-        None => vec![(0, args.time, args.output.clone())],
-        Some((a, b)) => {
-            (a..=b).map(|f| (f, args.time + f as f64 / args.fps.max(1e-9), frame_path(&args.output, f))).collect()
+    // Frames are made one at a time, never listed first.
+    let pattern = match args.frames.map(|_| FramePattern::parse(&args.output)).transpose() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
         }
     };
+    let (first, last) = args.frames.unwrap_or((0, 0));
+    let frames = (first..=last).map(|f| match &pattern {
+        None => (f, args.time, args.output.clone()),
+        Some(p) => (f, args.time + f as f64 / args.fps, p.path(f)),
+    });
+    let inputs = scene.files.clone();
     let gpu = if args.gpu {
         if args.f64 {
             eprintln!("error: `--gpu` renders in f32; drop `--precision f64`");
@@ -191,12 +281,14 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             b.finish_and_clear();
         }
         let saved = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
-            image::DynamicImage::ImageRgb32F(image.to_rgb32f()).save(&path)
+            let img = image::DynamicImage::ImageRgb32F(image.to_rgb32f());
+            crate::output::write_image(&path, &img, image::ImageFormat::Hdr, &inputs)
         } else {
-            image.to_srgb8().save(&path)
+            let img = image::DynamicImage::ImageRgb8(image.to_srgb8());
+            crate::output::write_image(&path, &img, image::ImageFormat::Png, &inputs)
         };
         if let Err(e) = saved {
-            eprintln!("error: cannot write `{}`: {e}", path.display());
+            eprintln!("error: {e}");
             return ExitCode::from(2);
         }
         if !args.quiet {

@@ -240,10 +240,7 @@ fn write_reference(path: &Path, r: &Reference) -> std::io::Result<()> {
             bytes.extend_from_slice(&c.to_le_bytes());
         }
     }
-    // Write then rename, so an interrupted run leaves no half file.
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    crate::output::write_atomically(path, &bytes, &[]).map_err(std::io::Error::other)
 }
 
 /// Renders the reference: n x n strata, n doubling from 4, until the RMSE
@@ -365,9 +362,10 @@ pub fn run(args: &ReportArgs) -> ExitCode {
         }
     };
     bar.inc(1);
-    if let Err(e) = reference.image.to_srgb8().save(args.out.join("reference.png")) {
+    let png = image::DynamicImage::ImageRgb8(reference.image.to_srgb8());
+    if let Err(e) = crate::output::write_image(&args.out.join("reference.png"), &png, image::ImageFormat::Png, &[]) {
         bar.finish_and_clear();
-        return fail(format!("cannot write `{}`: {e}", args.out.join("reference.png").display()));
+        return fail(e);
     }
     let ref_srgb = reference.image.to_srgb8().into_raw();
 
@@ -425,11 +423,13 @@ pub fn run(args: &ReportArgs) -> ExitCode {
     let md_path = args.out.join("report.md");
     let svg_path = args.out.join("report.svg");
     for (path, body) in [(&csv_path, shade_report::csv(&rows)), (&md_path, md)] {
-        if let Err(e) = std::fs::write(path, body) {
-            return fail(format!("cannot write `{}`: {e}", path.display()));
+        if let Err(e) = crate::output::write_atomically(path, body.as_bytes(), &[]) {
+            return fail(e);
         }
     }
-    if let Err(e) = shade_report::plot_svg(&svg_path, &format!("{title}: error against time"), &rows) {
+    let svg = shade_report::plot_svg(&format!("{title}: error against time"), &rows)
+        .and_then(|svg| crate::output::write_atomically(&svg_path, svg.as_bytes(), &[]));
+    if let Err(e) = svg {
         return fail(e);
     }
     if !args.quiet {

@@ -2,8 +2,7 @@
 //! generic over [`Real`], so the same code runs in f64 (the accuracy
 //! reference) and in f32 (the arithmetic the GPU does).
 
-mod real;
-pub use real::Real;
+pub use shade_math::Real;
 
 pub mod mapping;
 pub mod noise;

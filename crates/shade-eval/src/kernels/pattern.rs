@@ -41,56 +41,7 @@ pub const FILTER_WIDTH_MIN: f64 = 9.5367431640625e-7;
 /// width still gives the mean value and never Inf - Inf.
 const FILTER_WIDTH_MAX: f64 = 1e30;
 
-/// GLSL `smoothstep`: 0 for `x <= e0`, 1 for `x >= e1`, and the Hermite
-/// cubic `t^2 (3 - 2t)` of `t = (x - e0) / (e1 - e0)` in between.
-///
-/// * `e0 == e1` is defined (GLSL leaves it undefined): it is
-///   `step(e0, x)`.
-/// * `e0 > e1` gives the mirrored (falling) curve, as the formula does.
-/// * `x - e0` is clamped to the interval between 0 and `e1 - e0` before
-///   dividing, so the quotient is in [0, 1] and never overflows.
-///
-/// Range [0, 1].
-pub fn smoothstep<R: Real>(e0: R, e1: R, x: R) -> R {
-    let d = e1 - e0;
-    if d == R::ZERO {
-        return step(e0, x);
-    }
-    let n = (x - e0).clamp(d.min(R::ZERO), d.max(R::ZERO));
-    let t = (n / d).clamp(R::ZERO, R::ONE);
-    t * t * (R::from_f64(3.0) - R::TWO * t)
-}
-
-/// GLSL `step`: 0 when `x < edge`, otherwise 1 (so `step(e, e) = 1`).
-pub fn step<R: Real>(edge: R, x: R) -> R {
-    if x < edge { R::ZERO } else { R::ONE }
-}
-
-/// GLSL `mix`: `a (1 - t) + b t`. This form is exact at both ends
-/// (`t = 0` gives `a`, `t = 1` gives `b`) and does not overflow for
-/// `a = -b = R::MAX`. `t` is not clamped.
-pub fn mix<R: Real>(a: R, b: R, t: R) -> R {
-    a * (R::ONE - t) + b * t
-}
-
-/// Floored modulo `x - y floor(x / y)`, with the sign of `y`.
-///
-/// * Range: `[0, y)` for `y > 0`, `(y, 0]` for `y < 0`; `y == 0` gives 0.
-///   Rounding can push the raw formula onto `y` itself (`x = -1e-9`,
-///   `y = 1` in f32) or just past 0; the result is clamped back inside,
-///   to `y (1 - eps)` or 0, which are the nearest representatives.
-/// * Accuracy: exact when `y` is a power of two; otherwise the error is
-///   about `ulp(x)` (the rounding of `y * floor(x / y)`).
-/// * Computed entirely in float, so it is safe for huge `x` (no integer
-///   conversion); non-finite `x` gives 0 on the CPU.
-pub fn fmod_floored<R: Real>(x: R, y: R) -> R {
-    if y == R::ZERO {
-        return R::ZERO;
-    }
-    let r = x - y * (x / y).floor();
-    let top = y - y * R::EPSILON;
-    if y > R::ZERO { r.max(R::ZERO).min(top) } else { r.max(top).min(R::ZERO) }
-}
+pub use shade_math::scalar::{fmod_floored, mix_raw as mix, smoothstep, step};
 
 /// `x - floor(x)`, kept in [0, 1) (see [`Real::fract`]: a result that
 /// rounds up to 1, e.g. for `x = -1e-9`, becomes `1 - eps/2`).

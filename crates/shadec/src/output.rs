@@ -1,0 +1,140 @@
+//! Writing output files without ever losing one.
+//!
+//! Every file shadec writes (images, WGSL, normal maps, reports) goes to a
+//! temporary file in the destination's folder first and is renamed over the
+//! destination only once it is complete, so a failed write (a full disk, a
+//! file-size limit, an interrupted run) leaves the previous file as it was.
+//! A destination that is one of the command's inputs (also through a
+//! symbolic or hard link) is refused before anything is written.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Whether `a` and `b` name the same existing file.
+fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+            return x.dev() == y.dev() && x.ino() == y.ino();
+        }
+        false
+    }
+    #[cfg(not(unix))]
+    {
+        match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+            (Ok(x), Ok(y)) => x == y,
+            _ => false,
+        }
+    }
+}
+
+/// Refuses `output` when it is one of `inputs`.
+pub fn check_not_input(output: &Path, inputs: &[PathBuf]) -> Result<(), String> {
+    match inputs.iter().find(|i| same_file(output, i)) {
+        Some(i) => Err(format!(
+            "refusing to write `{}`: it is the input `{}`; choose another output path",
+            output.display(),
+            i.display()
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename.
+pub fn write_atomically(path: &Path, bytes: &[u8], inputs: &[PathBuf]) -> Result<(), String> {
+    check_not_input(path, inputs)?;
+    let cannot = |e: std::io::Error| format!("cannot write `{}`: {e}", path.display());
+    let name = path.file_name().ok_or_else(|| format!("cannot write `{}`: not a file name", path.display()))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if path.is_dir() {
+        return Err(format!("cannot write `{}`: it is a directory", path.display()));
+    }
+    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(cannot(e));
+    }
+    Ok(())
+}
+
+/// Encodes an image in the format `format` and writes it atomically.
+pub fn write_image(
+    path: &Path,
+    image: &image::DynamicImage,
+    format: image::ImageFormat,
+    inputs: &[PathBuf],
+) -> Result<(), String> {
+    check_not_input(path, inputs)?;
+    let mut bytes = Vec::new();
+    image
+        .write_to(&mut std::io::Cursor::new(&mut bytes), format)
+        .map_err(|e| format!("cannot write `{}`: {e}", path.display()))?;
+    write_atomically(path, &bytes, inputs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn temp_dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("shadec-output-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn replaces_the_file_and_leaves_no_temporary() {
+        let d = temp_dir("replace");
+        let p = d.join("out.wgsl");
+        std::fs::write(&p, "old").unwrap();
+        write_atomically(&p, b"new", &[]).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn refuses_an_input_also_through_a_link() {
+        let d = temp_dir("input");
+        let src = d.join("x.shade");
+        std::fs::write(&src, "surface s() { return emission(color(1.0)); }").unwrap();
+        assert!(write_atomically(&src, b"oops", std::slice::from_ref(&src)).is_err());
+        #[cfg(unix)]
+        {
+            let link = d.join("link.wgsl");
+            std::os::unix::fs::symlink(&src, &link).unwrap();
+            let e = write_atomically(&link, b"oops", std::slice::from_ref(&src)).unwrap_err();
+            assert!(e.contains("it is the input"), "{e}");
+        }
+        assert!(std::fs::read_to_string(&src).unwrap().starts_with("surface"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_failed_write_keeps_the_old_file() {
+        let d = temp_dir("fail");
+        let p = d.join("missing-dir").join("out.png");
+        assert!(write_atomically(&p, b"x", &[]).is_err());
+        let q = d.join("keep.png");
+        std::fs::write(&q, "good").unwrap();
+        // A directory in the way of the temporary file's rename target.
+        let dir_target = d.join("adir");
+        std::fs::create_dir(&dir_target).unwrap();
+        assert!(write_atomically(&dir_target, b"x", &[]).is_err());
+        assert_eq!(std::fs::read_to_string(&q).unwrap(), "good");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 2);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}
