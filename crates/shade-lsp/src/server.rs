@@ -186,9 +186,9 @@ impl Server {
         self.docs.iter().map(|(p, d)| (p.clone(), d.text.clone())).collect()
     }
 
-    /// Checks every open document again and publishes what changed: every
-    /// open document's own diagnostics, and those of the files they import
-    /// that are not open.
+    /// Checks every open document again and publishes the diagnostics of
+    /// every open document, and of the files they import where those
+    /// changed.
     fn refresh(&mut self) -> Vec<Message> {
         let open = self.open_texts();
         let mut analyses = HashMap::new();
@@ -200,11 +200,14 @@ impl Server {
         for path in open.keys() {
             by_file.entry(path.clone()).or_default();
         }
-        for (root, an) in &self.analyses {
+        // A file's diagnostics are those of every check that read it: its
+        // own, and those of the open files that import it (an import cycle
+        // is only seen from the importing side).
+        let mut roots: Vec<&PathBuf> = self.analyses.keys().collect();
+        roots.sort();
+        for root in roots {
+            let an = &self.analyses[root];
             for (path, diags) in diagnostics::to_lsp(&an.checked.diagnostics, &an.checked.sources) {
-                if path != *root && open.contains_key(&path) {
-                    continue; // an open file's diagnostics come from its own check
-                }
                 let entry = by_file.entry(path).or_default();
                 for d in diags {
                     if !entry.contains(&d) {
