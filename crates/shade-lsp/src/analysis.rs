@@ -92,10 +92,10 @@ impl Analysis {
             for item in &ast.items {
                 if let Item::Import(imp) = item {
                     let target = normalize(&dir.join(&imp.path));
-                    if sources.find_path(&target).is_none() {
-                        if let Ok(text) = loader.read(&target) {
-                            sources.add(target.display().to_string(), &target, text);
-                        }
+                    if sources.find_path(&target).is_none()
+                        && let Ok(text) = loader.read(&target)
+                    {
+                        sources.add(target.display().to_string(), &target, text);
                     }
                 }
             }

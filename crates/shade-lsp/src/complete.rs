@@ -149,7 +149,14 @@ fn code(an: &Analysis, file: FileId, offset: usize) -> Vec<CompletionItem> {
             .map(|f| {
                 f.params
                     .iter()
-                    .map(|p| p.default.map(|d| an.text(loc.file).get(an.files[loc.file.0 as usize].ast.expr(d).span.range()).unwrap_or("").to_string()))
+                    .map(|p| {
+                        p.default.map(|d| {
+                            an.text(loc.file)
+                                .get(an.files[loc.file.0 as usize].ast.expr(d).span.range())
+                                .unwrap_or("")
+                                .to_string()
+                        })
+                    })
                     .collect()
             })
             .unwrap_or_default();

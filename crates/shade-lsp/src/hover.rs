@@ -67,7 +67,10 @@ fn picked_overload(
     }
     let ast = &an.files.get(file.0 as usize)?.ast;
     let all = expr_types(an, file);
-    let e = ast.exprs.iter().find(|e| matches!(&e.kind, ExprKind::Call { callee, .. } if callee.span.start as usize == start))?;
+    let e = ast
+        .exprs
+        .iter()
+        .find(|e| matches!(&e.kind, ExprKind::Call { callee, .. } if callee.span.start as usize == start))?;
     let ExprKind::Call { args, .. } = &e.kind else { return None };
     let arg_types: Vec<(Option<&str>, Option<shade_ir::Type>, bool)> = args
         .iter()

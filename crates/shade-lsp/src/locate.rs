@@ -126,8 +126,15 @@ pub fn place_at(text: &str, offset: usize) -> Place {
                     return Place::Nothing;
                 }
                 Token::OuterDoc(_) | Token::InnerDoc(_) => return Place::Nothing,
-                Token::Ident(_) | Token::Type(_) | Token::Surface | Token::Import | Token::If | Token::Else
-                | Token::Return | Token::True | Token::False => {
+                Token::Ident(_)
+                | Token::Type(_)
+                | Token::Surface
+                | Token::Import
+                | Token::If
+                | Token::Else
+                | Token::Return
+                | Token::True
+                | Token::False => {
                     if matches!(prev, Some(Token::Dot)) {
                         return Place::Member;
                     }
@@ -173,8 +180,8 @@ pub fn comments(text: &str) -> Vec<(usize, usize)> {
                 let len = rest.find('\n').unwrap_or(rest.len());
                 out.push((s + i, s + i + len));
                 i += len;
-            } else if rest.starts_with("/*") {
-                let len = rest[2..].find("*/").map_or(rest.len(), |k| k + 4);
+            } else if let Some(body) = rest.strip_prefix("/*") {
+                let len = body.find("*/").map_or(rest.len(), |k| k + 4);
                 out.push((s + i, s + i + len));
                 i += len;
             } else {

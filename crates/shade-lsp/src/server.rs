@@ -10,8 +10,8 @@ use lsp_types::notification::{
     Notification as _, PublishDiagnostics,
 };
 use lsp_types::request::{
-    Completion, DocumentSymbolRequest, GotoDefinition, HoverRequest, References, RegisterCapability,
-    Request as _, SemanticTokensFullRequest, SignatureHelpRequest,
+    Completion, DocumentSymbolRequest, GotoDefinition, HoverRequest, References, RegisterCapability, Request as _,
+    SemanticTokensFullRequest, SignatureHelpRequest,
 };
 use lsp_types::{
     CompletionOptions, CompletionResponse, DidChangeTextDocumentParams, DidChangeWatchedFilesRegistrationOptions,
@@ -110,7 +110,10 @@ pub fn serve(conn: &Connection) -> Result<(), Error> {
                 .ok(),
             }],
         };
-        conn.sender.send(Request::new(RequestId::from("register-watchers".to_string()), RegisterCapability::METHOD.into(), reg).into())?;
+        conn.sender.send(
+            Request::new(RequestId::from("register-watchers".to_string()), RegisterCapability::METHOD.into(), reg)
+                .into(),
+        )?;
     }
     for msg in &conn.receiver {
         match msg {
@@ -150,9 +153,8 @@ fn watches_files(init: &InitializeParams) -> bool {
 }
 
 fn params<P: serde::de::DeserializeOwned>(id: &RequestId, value: serde_json::Value) -> Result<P, Response> {
-    serde_json::from_value(value).map_err(|e| {
-        Response::new_err(id.clone(), ErrorCode::InvalidParams as i32, format!("invalid parameters: {e}"))
-    })
+    serde_json::from_value(value)
+        .map_err(|e| Response::new_err(id.clone(), ErrorCode::InvalidParams as i32, format!("invalid parameters: {e}")))
 }
 
 /// A stand-in path for a document that is not a file (`untitled:`).
@@ -281,15 +283,17 @@ impl Server {
     pub fn request(&mut self, req: Request) -> Response {
         let id = req.id.clone();
         let result = match req.method.as_str() {
-            HoverRequest::METHOD => self.at_position(req.params, |an, file, offset| {
-                serde_json::to_value(hover::hover(an, file, offset))
-            }),
+            HoverRequest::METHOD => {
+                self.at_position(req.params, |an, file, offset| serde_json::to_value(hover::hover(an, file, offset)))
+            }
             GotoDefinition::METHOD => self.at_position(req.params, |an, file, offset| {
                 let loc = an.index.at(file, offset).and_then(|o| definition(an, o.def));
                 serde_json::to_value(loc.map(GotoDefinitionResponse::Scalar))
             }),
             References::METHOD => match params::<lsp_types::ReferenceParams>(&id, req.params) {
-                Ok(p) => serde_json::to_value(self.references(&p.text_document_position, p.context.include_declaration)),
+                Ok(p) => {
+                    serde_json::to_value(self.references(&p.text_document_position, p.context.include_declaration))
+                }
                 Err(e) => return e,
             },
             Completion::METHOD => self.at_position(req.params, |an, file, offset| {
@@ -300,21 +304,23 @@ impl Server {
             }),
             DocumentSymbolRequest::METHOD => match params::<lsp_types::DocumentSymbolParams>(&id, req.params) {
                 Ok(p) => {
-                    let syms = self.with_analysis(&p.text_document.uri, |an, f| symbols::document_symbols(an, f));
+                    let syms = self.with_analysis(&p.text_document.uri, symbols::document_symbols);
                     serde_json::to_value(syms.map(DocumentSymbolResponse::Nested))
                 }
                 Err(e) => return e,
             },
             SemanticTokensFullRequest::METHOD => match params::<lsp_types::SemanticTokensParams>(&id, req.params) {
                 Ok(p) => {
-                    let toks = self.with_analysis(&p.text_document.uri, |an, f| semantic::tokens(an, f));
-                    serde_json::to_value(toks.map(|data| {
-                        SemanticTokensResult::Tokens(SemanticTokens { result_id: None, data })
-                    }))
+                    let toks = self.with_analysis(&p.text_document.uri, semantic::tokens);
+                    serde_json::to_value(
+                        toks.map(|data| SemanticTokensResult::Tokens(SemanticTokens { result_id: None, data })),
+                    )
                 }
                 Err(e) => return e,
             },
-            _ => return Response::new_err(id, ErrorCode::MethodNotFound as i32, format!("unsupported: {}", req.method)),
+            _ => {
+                return Response::new_err(id, ErrorCode::MethodNotFound as i32, format!("unsupported: {}", req.method));
+            }
         };
         match result {
             Ok(v) => Response { id, response_result: Ok(v) },

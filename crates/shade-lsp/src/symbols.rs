@@ -43,7 +43,11 @@ pub fn document_symbols(an: &Analysis, file: FileId) -> Vec<DocumentSymbol> {
                         children: None,
                     })
                     .collect();
-                let detail = if surface { "surface".to_string() } else { g.ret.map(|r| r.name.as_str()).unwrap_or("").to_string() };
+                let detail = if surface {
+                    "surface".to_string()
+                } else {
+                    g.ret.map(|r| r.name.as_str()).unwrap_or("").to_string()
+                };
                 out.push(DocumentSymbol {
                     name: g.name.name.clone(),
                     detail: Some(detail),

@@ -21,7 +21,8 @@ pub fn confine(checked: &mut Checked, root: &Path) {
             }
             let p = Path::new(written);
             let outside = |why: String| {
-                Diagnostic::error(Code("E0607"), format!("texture path `{written}` is not allowed")).with_primary(t.span, why)
+                Diagnostic::error(Code("E0607"), format!("texture path `{written}` is not allowed"))
+                    .with_primary(t.span, why)
             };
             if p.is_absolute() || p.components().any(|c| matches!(c, Component::Prefix(_) | Component::RootDir)) {
                 found.push(outside(format!(

@@ -209,10 +209,10 @@ pub fn resolve(name: &str, args: &[(Option<&str>, Option<Type>, bool)]) -> Optio
         } else {
             bind_cost(&params, args)
         };
-        if let Some(c) = cost {
-            if best.is_none_or(|(b, _)| c < b) {
-                best = Some((c, o));
-            }
+        if let Some(c) = cost
+            && best.is_none_or(|(b, _)| c < b)
+        {
+            best = Some((c, o));
         }
     }
     best.map(|(_, o)| o).or_else(|| {

@@ -41,11 +41,7 @@ fn decode(s: &str) -> Option<Vec<u8>> {
 
 /// The `file:` URI of a path (made absolute against the current directory).
 pub fn from_path(path: &Path) -> Option<Uri> {
-    let abs = if path.is_absolute() {
-        path.to_path_buf()
-    } else {
-        std::env::current_dir().ok()?.join(path)
-    };
+    let abs = if path.is_absolute() { path.to_path_buf() } else { std::env::current_dir().ok()?.join(path) };
     let s = abs.to_string_lossy().replace('\\', "/");
     let mut out = String::from("file://");
     if !s.starts_with('/') {

@@ -23,7 +23,7 @@ impl Client {
         let (server, conn) = Connection::memory();
         let handle = shade_lsp::spawn(server).expect("server thread");
         let mut c = Client { conn, handle: Some(handle), next_id: 0, pending: Vec::new() };
-        let root_uri = root.map(|r| uri(r));
+        let root_uri = root.map(uri);
         let result = c.request("initialize", json!({ "processId": null, "rootUri": root_uri, "capabilities": {} }));
         assert!(result["capabilities"]["hoverProvider"].as_bool().unwrap_or(false), "{result}");
         c.notify("initialized", json!({}));
@@ -91,7 +91,10 @@ impl Client {
     }
 
     pub fn at(&mut self, method: &str, uri: &str, line: u32, character: u32) -> Value {
-        self.request(method, json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } }))
+        self.request(
+            method,
+            json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } }),
+        )
     }
 
     pub fn shutdown(mut self) {

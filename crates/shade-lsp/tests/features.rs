@@ -124,7 +124,10 @@ fn hover_shows_signatures_docs_types_and_defaults() {
 
 fn range_text<'a>(text: &'a str, r: &Value) -> &'a str {
     let index = LineIndex::new(text);
-    let p = |v: &Value| lsp_types::Position { line: v["line"].as_u64().unwrap() as u32, character: v["character"].as_u64().unwrap() as u32 };
+    let p = |v: &Value| lsp_types::Position {
+        line: v["line"].as_u64().unwrap() as u32,
+        character: v["character"].as_u64().unwrap() as u32,
+    };
     &text[index.offset(p(&r["start"]))..index.offset(p(&r["end"]))]
 }
 

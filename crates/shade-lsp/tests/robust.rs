@@ -27,7 +27,9 @@ fn runner() -> TestRunner {
 /// Every request kind at one position; none may be an error.
 fn poke(c: &mut Client, uri: &str, line: u32, character: u32) {
     let at = json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } });
-    for method in ["textDocument/hover", "textDocument/definition", "textDocument/completion", "textDocument/signatureHelp"] {
+    for method in
+        ["textDocument/hover", "textDocument/definition", "textDocument/completion", "textDocument/signatureHelp"]
+    {
         let r = c.request_raw(method, at.clone());
         assert!(r.response_result.is_ok(), "{method} at {line}:{character} of {uri}: {:?}", r.response_result);
     }
@@ -56,7 +58,12 @@ fn poke_all(c: &mut Client, uri: &str, text: &str, stride: usize) {
 
 fn shade_files(dir: &str) -> Vec<PathBuf> {
     let mut out: Vec<PathBuf> = std::fs::read_dir(workspace().join(dir))
-        .map(|rd| rd.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.extension().is_some_and(|x| x == "shade")).collect())
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "shade"))
+                .collect()
+        })
         .unwrap_or_default();
     out.sort();
     out
@@ -85,12 +92,93 @@ fn every_bad_warn_and_example_file() {
 }
 
 const VOCABULARY: &[&str] = &[
-    "surface", "import", "if", "else", "return", "true", "false", "bool", "int", "float", "vec2", "vec3", "vec4",
-    "color", "texture", "material", "P", "N", "uv", "time", "x", "y", "m", "noise", "fbm", "phong", "mix", "layer",
-    "checker", "sample", "normal", "kd", "ks", "q", "clamp", "spline", "0", "1", "2147483648", "1.5", ".5", "1.",
-    "2e-3", "1e39", "\"a.png\"", "\"", "+", "-", "*", "/", "%", "=", "+=", "-=", "*=", "/=", "==", "!=", "<", "<=",
-    ">", ">=", "&&", "||", "!", "?", ":", ",", ";", ".", "(", ")", "{", "}", "//", "/*", "*/", "///", "//!", "@",
-    "#", "é", "\n", "import \"lib.shade\";", "import \"main.shade\";", "import \"gone.shade\";", "😀",
+    "surface",
+    "import",
+    "if",
+    "else",
+    "return",
+    "true",
+    "false",
+    "bool",
+    "int",
+    "float",
+    "vec2",
+    "vec3",
+    "vec4",
+    "color",
+    "texture",
+    "material",
+    "P",
+    "N",
+    "uv",
+    "time",
+    "x",
+    "y",
+    "m",
+    "noise",
+    "fbm",
+    "phong",
+    "mix",
+    "layer",
+    "checker",
+    "sample",
+    "normal",
+    "kd",
+    "ks",
+    "q",
+    "clamp",
+    "spline",
+    "0",
+    "1",
+    "2147483648",
+    "1.5",
+    ".5",
+    "1.",
+    "2e-3",
+    "1e39",
+    "\"a.png\"",
+    "\"",
+    "+",
+    "-",
+    "*",
+    "/",
+    "%",
+    "=",
+    "+=",
+    "-=",
+    "*=",
+    "/=",
+    "==",
+    "!=",
+    "<",
+    "<=",
+    ">",
+    ">=",
+    "&&",
+    "||",
+    "!",
+    "?",
+    ":",
+    ",",
+    ";",
+    ".",
+    "(",
+    ")",
+    "{",
+    "}",
+    "//",
+    "/*",
+    "*/",
+    "///",
+    "//!",
+    "@",
+    "#",
+    "é",
+    "\n",
+    "import \"lib.shade\";",
+    "import \"main.shade\";",
+    "import \"gone.shade\";",
+    "😀",
 ];
 
 #[derive(Clone, Debug)]
@@ -204,7 +292,10 @@ fn fuzz_inputs_never_fail() {
             })
             .unwrap_or_else(|e| panic!("{name}: {e}"));
     };
-    run("random bytes", prop::collection::vec(any::<u8>(), 0..400).prop_map(|b| String::from_utf8_lossy(&b).into_owned()).boxed());
+    run(
+        "random bytes",
+        prop::collection::vec(any::<u8>(), 0..400).prop_map(|b| String::from_utf8_lossy(&b).into_owned()).boxed(),
+    );
     run(
         "token streams",
         prop::collection::vec(prop::sample::select(VOCABULARY), 0..80).prop_map(|t| t.join(" ")).boxed(),
@@ -238,7 +329,7 @@ fn random_incremental_edits() {
             while !text.is_char_boundary(b) {
                 b -= 1;
             }
-            let index = shade_lsp::text::LineIndex::new(&text);
+            let index = shade_lsp::text::LineIndex::new(text);
             let (ra, rb) = (index.position(a), index.position(b));
             f.version += 1;
             f.c.notify(
@@ -247,7 +338,7 @@ fn random_incremental_edits() {
             );
             text.replace_range(a..b, ins);
             let _ = f.c.diagnostics(&f.uri);
-            let p = shade_lsp::text::LineIndex::new(&text).position(a);
+            let p = shade_lsp::text::LineIndex::new(text).position(a);
             let uri = f.uri.clone();
             poke(&mut f.c, &uri, p.line, p.character);
             Ok(())
@@ -297,7 +388,12 @@ fn latency() {
     let dir = TempDir::new("latency");
     let big_path = dir.write("big.shade", &big);
     for (label, path, text, bound) in [
-        (largest.file_name().unwrap().to_string_lossy().into_owned(), largest.clone(), std::fs::read_to_string(&largest).unwrap(), Some(Duration::from_millis(200))),
+        (
+            largest.file_name().unwrap().to_string_lossy().into_owned(),
+            largest.clone(),
+            std::fs::read_to_string(&largest).unwrap(),
+            Some(Duration::from_millis(200)),
+        ),
         (format!("big.shade ({} bytes)", big.len()), big_path, big.clone(), None),
     ] {
         let mut c = Client::start(Some(&workspace()));
@@ -332,7 +428,9 @@ fn latency() {
             );
             let _ = c.diagnostics(&uri);
         });
-        for method in ["textDocument/hover", "textDocument/definition", "textDocument/completion", "textDocument/signatureHelp"] {
+        for method in
+            ["textDocument/hover", "textDocument/definition", "textDocument/completion", "textDocument/signatureHelp"]
+        {
             time(method.trim_start_matches("textDocument/"), &mut |c| {
                 let _ = c.request(method, at.clone());
             });
@@ -364,4 +462,3 @@ fn replace_word(text: &str, word: &str, with: &str) -> String {
     out.push_str(rest);
     out
 }
-
