@@ -240,6 +240,9 @@ enum Command {
         #[arg(long, default_value = "examples/shaders")]
         examples: PathBuf,
     },
+    /// Run the language server on standard input and output (see
+    /// docs/editors.md).
+    Lsp,
     /// Print the typed shade tree of each surface of a file.
     Tree {
         file: PathBuf,
@@ -321,6 +324,13 @@ fn main() -> ExitCode {
         Command::BakeNormals(args) => bake::run(&args),
         Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
         Command::Tree { file, surface, expanded, color } => tree(&file, surface.as_deref(), expanded, color),
+        Command::Lsp => match shade_lsp::run_stdio() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
     }
 }
 
