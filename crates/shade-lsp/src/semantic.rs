@@ -11,7 +11,6 @@ use shade_syntax::lexer::{self, Token};
 use crate::analysis::Analysis;
 use crate::index::Def;
 use crate::locate::comments;
-use crate::text::LineIndex;
 
 pub const TYPES: &[SemanticTokenType] = &[
     SemanticTokenType::KEYWORD,
@@ -93,29 +92,47 @@ pub fn tokens(an: &Analysis, file: FileId) -> Vec<SemanticToken> {
     encode(text, &raw)
 }
 
-/// Relative encoding, one token per line piece (tokens may not span lines).
+/// Relative encoding, one token per line piece (tokens may not span
+/// lines). One pass over the text: positions are counted as the sorted
+/// tokens go, so a single very long line costs no more than many short ones.
 fn encode(text: &str, raw: &[(usize, usize, u32, u32)]) -> Vec<SemanticToken> {
-    let index = LineIndex::new(text);
     let mut out = Vec::new();
-    let (mut line, mut col) = (0u32, 0u32);
+    // The cursor: a byte offset and its line and UTF-16 column.
+    let (mut at, mut line, mut col) = (0usize, 0u32, 0u32);
+    let advance = |to: usize, at: &mut usize, line: &mut u32, col: &mut u32| {
+        for ch in text[*at..to].chars() {
+            if ch == '\n' {
+                *line += 1;
+                *col = 0;
+            } else {
+                *col += ch.len_utf16() as u32;
+            }
+        }
+        *at = to;
+    };
+    let (mut prev_line, mut prev_col) = (0u32, 0u32);
     for &(s, e, t, m) in raw {
+        if s < at {
+            continue; // overlapping: cannot happen for tokens and comment gaps
+        }
         let mut start = s;
         while start < e {
             let piece_end = text[start..e].find('\n').map_or(e, |i| start + i);
-            let a = index.position(start);
-            let b = index.position(piece_end);
-            if b.character > a.character && b.line == a.line {
-                let delta_line = a.line - line;
-                let delta_start = if delta_line == 0 { a.character - col } else { a.character };
+            advance(start, &mut at, &mut line, &mut col);
+            let (a_line, a_col) = (line, col);
+            advance(piece_end, &mut at, &mut line, &mut col);
+            if col > a_col && line == a_line {
+                let delta_line = a_line - prev_line;
+                let delta_start = if delta_line == 0 { a_col - prev_col } else { a_col };
                 out.push(SemanticToken {
                     delta_line,
                     delta_start,
-                    length: b.character - a.character,
+                    length: col - a_col,
                     token_type: t,
                     token_modifiers_bitset: m,
                 });
-                line = a.line;
-                col = a.character;
+                prev_line = a_line;
+                prev_col = a_col;
             }
             start = piece_end + 1;
         }

@@ -462,3 +462,28 @@ fn replace_word(text: &str, word: &str, with: &str) -> String {
     out.push_str(rest);
     out
 }
+
+/// Very deep inputs (as the front end's deep tests make them): a sum of
+/// 100,000 terms, blocks nested past the limit, 20,000 nested parentheses.
+#[test]
+fn deep_inputs() {
+    let dir = TempDir::new("deep");
+    let sum = format!("float f() {{ return {}1.0; }}\n", "1.0 + ".repeat(100_000));
+    let blocks = format!("surface s() {{ {} return phong(); {} }}\n", "{ ".repeat(1500), "} ".repeat(1500));
+    let parens = format!("float g() {{ return {}1.0{}; }}\n", "(".repeat(20_000), ")".repeat(20_000));
+    let mut c = Client::start(Some(&dir.0));
+    for (name, text) in [("sum", sum), ("blocks", blocks), ("parens", parens)] {
+        let path = dir.write(&format!("{name}.shade"), &text);
+        let uri = c.open(&path, &text);
+        let _ = c.diagnostics(&uri);
+        let index = shade_lsp::text::LineIndex::new(&text);
+        for o in [0, 20, text.len() / 2, text.len() - 5, text.len()] {
+            let p = index.position(o);
+            poke(&mut c, &uri, p.line, p.character);
+        }
+        whole_file(&mut c, &uri);
+        c.notify("textDocument/didClose", json!({ "textDocument": { "uri": uri } }));
+        c.drain();
+    }
+    c.shutdown();
+}
