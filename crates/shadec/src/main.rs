@@ -252,6 +252,9 @@ enum Command {
         #[arg(long, default_value = "examples/shaders")]
         examples: PathBuf,
     },
+    /// Run the language server on standard input and output (see
+    /// docs/editors.md).
+    Lsp,
     /// Print the typed shade tree of each surface of a file.
     Tree {
         file: PathBuf,
@@ -369,6 +372,13 @@ fn main() -> ExitCode {
         Command::Tree { file, surface, expanded, root, color } => {
             tree(&file, surface.as_deref(), expanded, root.as_deref(), color)
         }
+        Command::Lsp => match shade_lsp::run_stdio() {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
     }
 }
 
