@@ -475,6 +475,7 @@ fn documented_limits_match_the_code() {
     let (code, _, err) =
         shadec_in(&d, &["render", "scene.toml", "--size", "1x1", "--frames", "0..0", "-o", "f%016d.png", "--quiet"]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, _) = shadec_in(&d, &["render", "scene.toml", "--size", "1x1", "--frames", "0..0", "-o", "f%017d.png"]);
+    let (code, _, _) =
+        shadec_in(&d, &["render", "scene.toml", "--size", "1x1", "--frames", "0..0", "-o", "f%017d.png"]);
     assert_eq!(code, 2);
 }

@@ -26,8 +26,8 @@ use shade_ir::{Constant, Node, Program, Type};
 use shade_syntax::ast::Item;
 
 use check::{Checker, ItemRef, type_of};
-pub use modules::{FsLoader, Loader, normalize};
 pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES};
+pub use modules::{FsLoader, Loader, normalize};
 pub use sandbox::{Sandbox, SandboxLoader};
 
 /// The result of checking a file.

@@ -130,7 +130,8 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
             let span = e.span().unwrap_or(0..0);
             // Points and colours are read as lists (their length is checked
             // later, with the others): say what serde's "sequence" means.
-            let msg = e.message().trim().replace("expected a sequence", "expected an array of numbers such as [0, 1, 0]");
+            let msg =
+                e.message().trim().replace("expected a sequence", "expected an array of numbers such as [0, 1, 0]");
             let code = if msg.contains("missing field") {
                 codes::MISSING_KEY
             } else if msg.contains("invalid type") || msg.contains("invalid value") || msg.contains("invalid length") {
