@@ -1,6 +1,7 @@
 //! The CPU side of shadec: the built-in kernels (noise, filtering, textures,
 //! mappings, shading) generic over [`kernels::Real`] (f32 or f64).
 
+pub mod input;
 pub mod interp;
 pub mod kernels;
 pub mod textures;

@@ -6,56 +6,12 @@ use std::process::ExitCode;
 
 use shade_check::FsLoader;
 use shade_diag::{Code, Diagnostic, Span};
+pub use shade_eval::input::Column;
+use shade_eval::input::{LineError, parse_line};
 use shade_eval::kernels::Real;
-use shade_eval::kernels::vec::{V2, V3};
+use shade_eval::kernels::vec::V3;
 use shade_eval::textures::{TextureCache, default_paths};
-use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
-
-/// Which global a group of input columns sets.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Column {
-    P,
-    Po,
-    N,
-    Ng,
-    Uv,
-    T,
-    B,
-    I,
-    Time,
-    DPdx,
-    DPdy,
-    DUvdx,
-    DUvdy,
-}
-
-impl Column {
-    pub fn parse(name: &str) -> Option<Column> {
-        Some(match name {
-            "P" => Column::P,
-            "Po" => Column::Po,
-            "N" => Column::N,
-            "Ng" => Column::Ng,
-            "uv" => Column::Uv,
-            "T" => Column::T,
-            "B" => Column::B,
-            "I" => Column::I,
-            "time" => Column::Time,
-            "dPdx" => Column::DPdx,
-            "dPdy" => Column::DPdy,
-            "duvdx" => Column::DUvdx,
-            "duvdy" => Column::DUvdy,
-            _ => return None,
-        })
-    }
-    fn width(self) -> usize {
-        match self {
-            Column::Uv | Column::DUvdx | Column::DUvdy => 2,
-            Column::Time => 1,
-            _ => 3,
-        }
-    }
-}
+use shade_eval::{Batch, Env, Light, Surface, Workspace};
 
 pub struct EvalArgs {
     pub expr: String,
@@ -65,30 +21,6 @@ pub struct EvalArgs {
     pub lights: Vec<[f64; 6]>,
     pub ambient: [f64; 3],
     pub color: bool,
-}
-
-fn set<R: Real>(p: &mut ShadingPoint<R>, col: Column, v: &[f64]) {
-    let r = |k: usize| R::from_f64(v[k]);
-    let v3 = || V3::new(r(0), r(1), r(2));
-    let v2 = || V2::new(r(0), r(1));
-    match col {
-        Column::P => {
-            p.p = v3();
-            p.po = v3();
-        }
-        Column::Po => p.po = v3(),
-        Column::N => p.n = v3(),
-        Column::Ng => p.ng = v3(),
-        Column::Uv => p.uv = v2(),
-        Column::T => p.t = v3(),
-        Column::B => p.b = v3(),
-        Column::I => p.i = v3(),
-        Column::Time => p.time = r(0),
-        Column::DPdx => p.dpdx = v3(),
-        Column::DPdy => p.dpdy = v3(),
-        Column::DUvdx => p.duvdx = v2(),
-        Column::DUvdy => p.duvdy = v2(),
-    }
 }
 
 pub fn run(args: &EvalArgs) -> ExitCode {
@@ -148,7 +80,6 @@ fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eva
         })
         .collect();
     env.ambient = V3::new(R::from_f64(args.ambient[0]), R::from_f64(args.ambient[1]), R::from_f64(args.ambient[2]));
-    let width: usize = args.columns.iter().map(|c| c.width()).sum();
     let names: Vec<String> = args.columns.iter().map(|c| format!("{c:?}")).collect();
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
@@ -175,40 +106,23 @@ fn evaluate<R: Real>(args: &EvalArgs, surface: &Surface, textures: Vec<shade_eva
                 return ExitCode::from(2);
             }
         };
-        let trimmed = line.trim();
-        if trimmed.is_empty() || trimmed.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = trimmed.split_whitespace().collect();
-        let mut values = Vec::with_capacity(fields.len());
-        for f in &fields {
-            match f.parse::<f64>() {
-                Ok(v) => values.push(v),
-                Err(_) => {
-                    let _ = flush(&mut batch, &mut ws, &mut out);
-                    let _ = out.flush();
-                    eprintln!("error: line {}: `{f}` is not a number", lineno + 1);
-                    return ExitCode::from(1);
+        let point = match parse_line::<R>(&line, &args.columns) {
+            Ok(Some(p)) => p,
+            Ok(None) => continue,
+            Err(e) => {
+                let _ = flush(&mut batch, &mut ws, &mut out);
+                let _ = out.flush();
+                match e {
+                    LineError::NotANumber(f) => eprintln!("error: line {}: `{f}` is not a number", lineno + 1),
+                    LineError::Count { expected, found } => eprintln!(
+                        "error: line {}: expected {expected} numbers ({}), found {found}",
+                        lineno + 1,
+                        names.join(" ")
+                    ),
                 }
+                return ExitCode::from(1);
             }
-        }
-        if values.len() != width {
-            let _ = flush(&mut batch, &mut ws, &mut out);
-            let _ = out.flush();
-            eprintln!(
-                "error: line {}: expected {width} numbers ({}), found {}",
-                lineno + 1,
-                names.join(" "),
-                values.len()
-            );
-            return ExitCode::from(1);
-        }
-        let mut point = ShadingPoint::default();
-        let mut k = 0;
-        for c in &args.columns {
-            set(&mut point, *c, &values[k..k + c.width()]);
-            k += c.width();
-        }
+        };
         batch.push(&point);
         if batch.len() >= 256 && flush(&mut batch, &mut ws, &mut out).is_err() {
             return ExitCode::from(2);
