@@ -193,7 +193,7 @@ pub fn image(data: &[u8]) {
     use shade_eval::kernels::texture::{ColorSpace, Texture, Wrap};
     let path = scratch().join("texture");
     std::fs::write(&path, data).expect("write texture");
-    let space = if data.len() % 2 == 0 { ColorSpace::Srgb } else { ColorSpace::Linear };
+    let space = if data.len().is_multiple_of(2) { ColorSpace::Srgb } else { ColorSpace::Linear };
     let Ok(t) = Texture::load(&path, space) else { return };
     assert!(t.width() >= 1 && t.height() >= 1 && t.level_count() >= 1);
     let last = t.level(t.level_count() - 1);
