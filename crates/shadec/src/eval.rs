@@ -5,53 +5,12 @@ use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
 use shade_diag::{Code, Diagnostic, Span};
+pub use shade_eval::input::Column;
+use shade_eval::input::parse_line;
 use shade_eval::kernels::Real;
-use shade_eval::kernels::vec::{V2, V3};
+use shade_eval::kernels::vec::V3;
 use shade_eval::textures::{TextureCache, default_paths};
-use shade_eval::{Batch, Env, Light, ShadingPoint, Surface, Workspace};
-use shade_ir::Global;
-
-/// Which global a group of input columns sets: any global of the
-/// shading point except the surface derivatives `dPdu` and `dPdv` (which
-/// the renderer derives), named and sized as `shade_ir::Global` says.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Column(pub Global);
-
-impl Column {
-    pub fn parse(name: &str) -> Option<Column> {
-        Global::from_name(name).filter(|g| !matches!(g, Global::DPdu | Global::DPdv)).map(Column)
-    }
-    /// Every column name, in the order of `Global::ALL`.
-    pub fn names() -> Vec<&'static str> {
-        Global::ALL.iter().filter(|g| Column::parse(g.name()).is_some()).map(|g| g.name()).collect()
-    }
-    pub fn name(self) -> &'static str {
-        self.0.name()
-    }
-    fn width(self) -> usize {
-        self.0.ty().width()
-    }
-}
-
-/// One line of `eval` input: `None` for a blank or comment line, else the
-/// `width` numbers it holds. A `#` starts a comment, also after numbers.
-pub fn parse_line(line: &str, width: usize, names: &[&str]) -> Result<Option<Vec<f64>>, String> {
-    let data = line.split('#').next().unwrap_or("").trim();
-    if data.is_empty() {
-        return Ok(None);
-    }
-    let mut values = Vec::with_capacity(width);
-    for f in data.split_whitespace() {
-        match f.parse::<f64>() {
-            Ok(v) => values.push(v),
-            Err(_) => return Err(format!("`{f}` is not a number")),
-        }
-    }
-    if values.len() != width {
-        return Err(format!("expected {width} numbers ({}), found {}", names.join(" "), values.len()));
-    }
-    Ok(Some(values))
-}
+use shade_eval::{Batch, Env, Light, Surface, Workspace};
 
 /// A result as `eval` prints it: the shortest form that reads back to the
 /// same value, in exponent form when that is shorter (`1e308`, not 309
@@ -70,32 +29,6 @@ pub struct EvalArgs {
     /// The asset root of the imports (default: the current directory).
     pub root: Option<std::path::PathBuf>,
     pub color: bool,
-}
-
-fn set<R: Real>(p: &mut ShadingPoint<R>, col: Column, v: &[f64]) {
-    let r = |k: usize| R::from_f64(v[k]);
-    let v3 = || V3::new(r(0), r(1), r(2));
-    let v2 = || V2::new(r(0), r(1));
-    match col.0 {
-        Global::P => {
-            p.p = v3();
-            p.po = v3();
-        }
-        Global::Po => p.po = v3(),
-        Global::N => p.n = v3(),
-        Global::Ng => p.ng = v3(),
-        Global::Uv => p.uv = v2(),
-        Global::T => p.t = v3(),
-        Global::B => p.b = v3(),
-        Global::I => p.i = v3(),
-        Global::Time => p.time = r(0),
-        Global::DPdx => p.dpdx = v3(),
-        Global::DPdy => p.dpdy = v3(),
-        Global::DUvdx => p.duvdx = v2(),
-        Global::DUvdy => p.duvdy = v2(),
-        Global::DPdu => p.dpdu = v3(),
-        Global::DPdv => p.dpdv = v3(),
-    }
 }
 
 pub fn run(args: &EvalArgs) -> ExitCode {
@@ -161,8 +94,6 @@ fn evaluate<R: Real + std::fmt::LowerExp>(
         })
         .collect();
     env.ambient = V3::new(R::from_f64(args.ambient[0]), R::from_f64(args.ambient[1]), R::from_f64(args.ambient[2]));
-    let width: usize = args.columns.iter().map(|c| c.width()).sum();
-    let names: Vec<&str> = args.columns.iter().map(|c| c.name()).collect();
     let stdin = std::io::stdin();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
@@ -193,22 +124,16 @@ fn evaluate<R: Real + std::fmt::LowerExp>(
                 return ExitCode::from(2);
             }
         };
-        let values = match parse_line(&line, width, &names) {
-            Ok(Some(v)) => v,
+        let point = match parse_line::<R>(&line, &args.columns) {
+            Ok(Some(p)) => p,
             Ok(None) => continue,
             Err(e) => {
                 let _ = flush(&mut batch, &mut ws, &mut out);
                 let _ = out.flush();
-                eprintln!("error: line {}: {e}", lineno + 1);
+                eprintln!("error: line {}: {}", lineno + 1, e.message(&args.columns));
                 return ExitCode::from(1);
             }
         };
-        let mut point = ShadingPoint::default();
-        let mut k = 0;
-        for c in &args.columns {
-            set(&mut point, *c, &values[k..k + c.width()]);
-            k += c.width();
-        }
         batch.push(&point);
         if batch.len() >= 256 && flush(&mut batch, &mut ws, &mut out).is_err() {
             return ExitCode::from(2);
