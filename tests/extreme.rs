@@ -1,5 +1,5 @@
-//! Extreme inputs through the interpreter: cases 1-16 of the numerics notes
-//! (design/numerics.md, "Extreme cases a harness should run"), in f32 and
+//! Extreme inputs through the interpreter: cases 1-16 of docs/numerics.md
+//! ("Extreme cases a harness should run"), in f32 and
 //! f64. docs/accuracy.md holds the table this test prints:
 //!
 //!     cargo test -p shadec --test shadec-tests extreme -- --nocapture

@@ -1,5 +1,5 @@
 //! The case grid: argument values with the extreme cases of the numerics
-//! notes (design/numerics.md 1-18) and shading points built from them.
+//! notes (docs/numerics.md, cases 1-18) and shading points built from them.
 //!
 //! A built-in's arguments are read from the shading point: argument 0 from
 //! `P` (and `time` as a fourth component), argument 1 from `Po` (and
