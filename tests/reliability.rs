@@ -292,6 +292,21 @@ fn thirty_thousand_declarations_check() {
 }
 
 #[test]
+fn a_long_run_of_prefix_operators_before_an_error_recovers_in_linear_time() {
+    // Read as a list now; the recursive rule put one parser state per
+    // operator on the stack, and recovery cost its square (minutes here).
+    let text = format!("surface s() {{ bool b = {}true return emission(color(1.0)); }}\n", "!".repeat(50_000));
+    let checked = check_text(&text);
+    assert!(checked.diagnostics.iter().any(|d| d.code.0 == "E0101"), "{}", rendered(&checked));
+    // The same nodes as before: an even run of `!` is the operand itself.
+    let checked = check_text(&format!(
+        "surface s() {{ bool b = {}(P.x > 0.0); return emission(color(b ? 1.0 : 0.0)); }}\n",
+        "!".repeat(10_000)
+    ));
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+}
+
+#[test]
 fn a_thousand_files_importing_each_other_are_checked_once_each() {
     let d = scratch("import_chain");
     let n = 1000;

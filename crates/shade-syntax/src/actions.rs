@@ -151,6 +151,12 @@ pub fn unary(ast: &mut Ast, file: FileId, op: UnOp, e: ExprId, l: usize, r: usiz
     ast.push(ExprKind::Unary(op, e), sp(file, l, r))
 }
 
+/// `ops` (each with its start) applied to `e`, the last one innermost:
+/// each node spans from its operator to the end of the operand `r`.
+pub fn prefixed(ast: &mut Ast, file: FileId, ops: Vec<(usize, UnOp)>, e: ExprId, r: usize) -> ExprId {
+    ops.into_iter().rev().fold(e, |e, (l, op)| unary(ast, file, op, e, l, r))
+}
+
 pub fn method(
     ast: &mut Ast,
     file: FileId,
