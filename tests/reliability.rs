@@ -32,7 +32,9 @@ fn shadec_stdin(dir: &Path, args: &[&str], input: &str) -> (i32, String, String)
         .stderr(Stdio::piped())
         .spawn()
         .expect("run shadec");
-    child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
+    // shadec may exit (on an error in the expression) before it reads its
+    // input; a closed pipe here is not the test's concern.
+    let _ = child.stdin.take().unwrap().write_all(input.as_bytes());
     let out = child.wait_with_output().unwrap();
     (
         out.status.code().unwrap_or(-1),
