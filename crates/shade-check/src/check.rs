@@ -28,7 +28,8 @@ pub(crate) type ItemRef = (usize, usize);
 const RED_ZONE: usize = 64 * 1024;
 const STACK_GROW: usize = 2 * 1024 * 1024;
 
-pub(crate) fn type_of(name: TypeName) -> Type {
+/// The IR type a type name of the syntax stands for.
+pub fn type_of(name: TypeName) -> Type {
     match name {
         TypeName::Bool => Type::Bool,
         TypeName::Int => Type::Int,

@@ -25,10 +25,11 @@ use shade_diag::{Code, Diagnostic, SourceMap, Span};
 use shade_ir::{Constant, Node, Program, Type};
 use shade_syntax::ast::Item;
 
-use check::{Checker, ItemRef, type_of};
-pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES};
+use check::{Checker, ItemRef};
+pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES, type_of};
 pub use modules::{FsLoader, Loader, normalize};
 pub use sandbox::{Sandbox, SandboxLoader};
+pub use types_help::conversion_cost;
 
 /// The result of checking a file.
 pub struct Checked {

@@ -12,6 +12,7 @@ use std::path::{Component, Path, PathBuf};
 
 use shade_diag::Code;
 
+use crate::Checked;
 use crate::modules::Loader;
 
 /// A path outside the asset root.
@@ -137,4 +138,39 @@ impl Loader for SandboxLoader<'_> {
         let real = self.sandbox.confine(path, &written).map_err(|e| e.message)?;
         read_source(&real)
     }
+}
+
+/// The rule scenes follow, applied to the texture defaults of a checked
+/// file (as `shadec check` and the language server report them): a path is
+/// relative to its `.shade` file and stays inside the root; a path outside
+/// is an error (E0607), a file that does not exist a warning (W0005: a
+/// scene may still set the texture).
+pub fn confine_textures(checked: &mut Checked, sandbox: &Sandbox) {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut found = Vec::new();
+    for tree in &checked.program.surfaces {
+        for t in &tree.textures {
+            let Some(written) = &t.default_path else { continue };
+            if !seen.insert((t.span.file, t.span.start)) {
+                continue;
+            }
+            match sandbox.resolve(&t.base_dir, written) {
+                Ok(_) => {}
+                Err(why) if why.code == PATH_OUTSIDE_ROOT => found.push(
+                    shade_diag::Diagnostic::error(
+                        PATH_OUTSIDE_ROOT,
+                        format!("texture path `{written}` is not allowed"),
+                    )
+                    .with_primary(t.span, why),
+                ),
+                Err(why) => found.push(
+                    shade_diag::Diagnostic::warning(Code("W0005"), format!("texture file `{written}` not found"))
+                        .with_primary(t.span, why)
+                        .with_note("a scene may still set this texture; rendering without it is an error"),
+                ),
+            }
+        }
+    }
+    checked.diagnostics.extend(found);
+    checked.diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
 }

@@ -21,7 +21,6 @@ pub mod server;
 pub mod signature;
 pub mod symbols;
 pub mod text;
-pub mod textures;
 pub mod types;
 pub mod uri;
 

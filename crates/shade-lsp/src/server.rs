@@ -28,7 +28,7 @@ use crate::analysis::Analysis;
 use crate::index::Def;
 use crate::overlay::OverlayLoader;
 use crate::text::{LineIndex, apply_change};
-use crate::{complete, diagnostics, hover, semantic, signature, symbols, textures, uri};
+use crate::{complete, diagnostics, hover, semantic, signature, symbols, uri};
 
 pub type Error = Box<dyn std::error::Error + Send + Sync>;
 
@@ -180,7 +180,7 @@ impl Server {
 
     fn analyze(&self, path: &Path, text: String, open: &HashMap<PathBuf, String>) -> Analysis {
         let mut an = Analysis::new(path, text, &mut OverlayLoader { open });
-        textures::confine(&mut an.checked, &self.asset_root());
+        shade_check::sandbox::confine_textures(&mut an.checked, &shade_check::Sandbox::new(&self.asset_root()));
         an
     }
 

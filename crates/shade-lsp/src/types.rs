@@ -6,37 +6,12 @@
 use shade_diag::FileId;
 use shade_ir::builtins::{self, Lowering, Overload};
 use shade_ir::{Type, Wrap};
-use shade_syntax::ast::{Arg, BinOp, ExprId, ExprKind, TypeName, UnOp};
+use shade_syntax::ast::{Arg, BinOp, ExprId, ExprKind, UnOp};
 
 use crate::analysis::Analysis;
 use crate::index::Def;
 
-pub fn type_of(name: TypeName) -> Type {
-    match name {
-        TypeName::Bool => Type::Bool,
-        TypeName::Int => Type::Int,
-        TypeName::Float => Type::Float,
-        TypeName::Vec2 => Type::Vec2,
-        TypeName::Vec3 => Type::Vec3,
-        TypeName::Vec4 => Type::Vec4,
-        TypeName::Color => Type::Color,
-        TypeName::Texture => Type::Texture,
-        TypeName::Material => Type::Material,
-    }
-}
-
-/// Cost of an implicit conversion (as the checker counts it).
-pub fn conversion_cost(from: Type, to: Type) -> Option<u32> {
-    if from == to {
-        return Some(0);
-    }
-    match (from, to) {
-        (Type::Int, Type::Float) => Some(1),
-        (Type::Float, t) if t.is_vector() => Some(2),
-        (Type::Int, t) if t.is_vector() => Some(3),
-        _ => None,
-    }
-}
+pub use shade_check::{conversion_cost, type_of};
 
 /// The type of a name's definition, for variables, parameters and globals.
 pub fn def_type(an: &Analysis, def: Def) -> Option<Type> {

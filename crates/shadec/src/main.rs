@@ -457,44 +457,8 @@ fn load(path: &Path, root: Option<&Path>) -> Result<Checked, String> {
     let name = path.display().to_string();
     let sandbox = sandbox_for(path, root);
     let mut checked = shade_check::check_source(&name, path, text, &mut SandboxLoader { sandbox: &sandbox });
-    confine_textures(&mut checked, &sandbox);
+    shade_check::sandbox::confine_textures(&mut checked, &sandbox);
     Ok(checked)
-}
-
-/// The rule scenes follow, applied to texture defaults: a path is relative
-/// to its `.shade` file and stays inside the asset root (here, the current
-/// directory). A file that does not exist is a warning: a scene may set it.
-fn confine_textures(checked: &mut Checked, sandbox: &Sandbox) {
-    let mut seen = std::collections::BTreeSet::new();
-    let mut found = Vec::new();
-    for tree in &checked.program.surfaces {
-        for t in &tree.textures {
-            let Some(written) = &t.default_path else { continue };
-            if !seen.insert((t.span.file, t.span.start)) {
-                continue;
-            }
-            match sandbox.resolve(&t.base_dir, written) {
-                Ok(_) => {}
-                Err(why) if why.code == shade_render::load::codes::PATH_OUTSIDE_ROOT => found.push(
-                    shade_diag::Diagnostic::error(
-                        shade_diag::Code("E0607"),
-                        format!("texture path `{written}` is not allowed"),
-                    )
-                    .with_primary(t.span, why),
-                ),
-                Err(why) => found.push(
-                    shade_diag::Diagnostic::warning(
-                        shade_diag::Code("W0005"),
-                        format!("texture file `{written}` not found"),
-                    )
-                    .with_primary(t.span, why)
-                    .with_note("a scene may still set this texture; rendering without it is an error"),
-                ),
-            }
-        }
-    }
-    checked.diagnostics.extend(found);
-    checked.diagnostics.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
 }
 
 fn report(checked: &Checked, format: Format, color: bool) {
@@ -539,7 +503,7 @@ fn check(files: &[PathBuf], format: Format, deny_warnings: bool, root: Option<&P
     }
     for (sandbox, roots) in groups {
         let mut checked = shade_check::check_sources(roots, &mut SandboxLoader { sandbox: &sandbox });
-        confine_textures(&mut checked, &sandbox);
+        shade_check::sandbox::confine_textures(&mut checked, &sandbox);
         report(&checked, format, color);
         let e = checked.diagnostics.iter().filter(|d| d.severity == Severity::Error).count();
         let w = checked.diagnostics.len() - e;
