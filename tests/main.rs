@@ -10,6 +10,9 @@
 //! - `wgsl`: the WGSL back end and `shadec compile`: snapshots of every
 //!   example's WGSL, re-parsing and validation, determinism, every target,
 //!   a corpus calling every built-in overload.
+//! - `differential`: generated programs on every executor (folded against
+//!   run time, specialized against plain, f32 against f64, the interpreter
+//!   against lavapipe and Tint).
 //! - `wgsl_corpus`: 1,000 generated well-typed programs compile to WGSL,
 //!   plain and specialized, and validate.
 //! - `extreme`: the extreme inputs of the numerics notes through the
@@ -41,6 +44,7 @@ mod bake;
 mod browser_tint;
 mod cli;
 mod deep;
+mod differential;
 mod docs;
 mod eval;
 mod examples;

@@ -82,10 +82,27 @@
       await popAll();
       return JSON.stringify({ compile: errors.map((m) => `${m.lineNum}:${m.linePos}: ${m.message}`).join('\n') });
     }
+    // The layout is the job's resources, as the wgpu runner makes it: a
+    // binding the entry point does not read is still bound (an 'auto'
+    // layout would leave it out and refuse the bind group).
+    const layoutEntries = new Map();
+    for (const r of job.resources) {
+      if (!layoutEntries.has(r.group)) layoutEntries.set(r.group, []);
+      let entry = { binding: r.binding, visibility: GPUShaderStage.COMPUTE };
+      if (r.kind === 'uniform') entry.buffer = { type: 'uniform' };
+      else if (r.kind === 'storage') entry.buffer = { type: r.read_only ? 'read-only-storage' : 'storage' };
+      else entry.texture = { sampleType: 'unfilterable-float', viewDimension: '2d' };
+      layoutEntries.get(r.group).push(entry);
+    }
+    const groupCount = Math.max(-1, ...layoutEntries.keys()) + 1;
+    const bindGroupLayouts = [];
+    for (let g = 0; g < groupCount; g++) {
+      bindGroupLayouts.push(device.createBindGroupLayout({ entries: layoutEntries.get(g) || [] }));
+    }
     let pipeline;
     try {
       pipeline = await device.createComputePipelineAsync({
-        layout: 'auto',
+        layout: device.createPipelineLayout({ bindGroupLayouts }),
         compute: { module, entryPoint: job.entry },
       });
     } catch (e) {
@@ -137,7 +154,7 @@
     pass.setPipeline(pipeline);
     const maxGroup = Math.max(-1, ...groups.keys());
     for (let g = 0; g <= maxGroup; g++) {
-      const layout = pipeline.getBindGroupLayout(g);
+      const layout = bindGroupLayouts[g];
       pass.setBindGroup(g, device.createBindGroup({ layout, entries: groups.get(g) || [] }));
     }
     pass.dispatchWorkgroups(job.workgroups[0], job.workgroups[1], job.workgroups[2]);

@@ -66,6 +66,8 @@ pub enum Inputs {
     Filter,
     /// `P`, `Po`, `N`, `T`, `B`, `I`, `dPdu`, `dPdv`: shading.
     Frame,
+    /// Every input of the shading point (a generated program).
+    All,
 }
 
 impl Inputs {
@@ -74,6 +76,7 @@ impl Inputs {
             Inputs::Args => (0..6).chain(9..14).chain([23]).collect(),
             Inputs::Filter => (0..3).chain(24..30).collect(),
             Inputs::Frame => (0..9).chain(14..23).chain(34..40).collect(),
+            Inputs::All => (0..40).collect(),
         }
     }
 }
@@ -149,6 +152,10 @@ pub struct Case {
     pub own: Own,
     /// Where `own` comes from.
     pub source: String,
+    /// Sensitivity to the rounding of intermediate values, per point and
+    /// component, added to the inputs' (a generated program's perturbation
+    /// sites, see [`crate::corpus::Gen::perturbing`]).
+    pub sites: Option<Arc<Vec<[f64; 3]>>>,
 }
 
 /// The cases of one built-in name: one module, one job.
@@ -219,6 +226,7 @@ fn cases_for(sig: &str, expr: &str, ty: Type, inputs: Inputs, own: Own, source: 
             periodic: false,
             own: own.clone(),
             source: source.into(),
+            sites: None,
         })
         .collect()
 }
@@ -862,6 +870,13 @@ pub fn measure(probe: &Probe, cases: &[Case], runner: Option<&mut dyn Runner>) -
             for i in 0..n {
                 for c in 0..3 {
                     sens[i][c] += best[i][c];
+                }
+            }
+        }
+        if let Some(extra) = &case.sites {
+            for i in 0..n {
+                for c in 0..3 {
+                    sens[i][c] += extra[i][c];
                 }
             }
         }

@@ -18,6 +18,8 @@
 //! implementation (wgpu here, a browser elsewhere) plugs in.
 
 pub mod builtins;
+pub mod corpus;
+pub mod differential;
 pub mod points;
 pub mod stress;
 mod wgpu_runner;

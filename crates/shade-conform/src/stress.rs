@@ -60,6 +60,7 @@ fn case(name: &str, body: &str, width: usize, inputs: Inputs, floor_v: f64, sour
         periodic: false,
         own: floor(floor_v),
         source: source.into(),
+        sites: None,
     }
 }
 

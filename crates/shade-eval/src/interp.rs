@@ -270,6 +270,25 @@ impl<R: Real> Workspace<R> {
     pub fn new() -> Self {
         Workspace { cols: Vec::new() }
     }
+
+    /// The largest magnitude of any node's value at point `i` of the last
+    /// [`Surface::eval`] (a batch of `len` points): how close the program
+    /// came to the end of the f32 range there.
+    pub fn max_abs_at(&self, i: usize, len: usize) -> R {
+        let mut m = R::ZERO;
+        for col in &self.cols {
+            if col.data.is_empty() {
+                continue;
+            }
+            for c in 0..col.width {
+                let x = col.get(c, i, len).abs();
+                if !(x <= m) {
+                    m = x;
+                }
+            }
+        }
+        m
+    }
 }
 
 /// A surface ready to evaluate: expanded and verified.
@@ -946,7 +965,9 @@ fn call<R: Real>(
                 for i in 0..n {
                     let t = a[2].get(0, i, n);
                     let (x, y) = (a[0].get(k, i, n), a[1].get(k, i, n));
-                    out.data[k * n + i] = sat(x + (y - x) * t);
+                    // The one `mix` (exact at t = 0 and t = 1, where
+                    // specialization prunes to one side).
+                    out.data[k * n + i] = shade_math::scalar::mix(x, y, t);
                 }
             }
         }

@@ -33,7 +33,11 @@ pub fn mul<R: Real>(x: R, y: R) -> R {
     sat(x * y)
 }
 /// Division that saturates instead of producing Inf, and gives 0 for 0/0.
+/// A zero divisor counts as +0: `x / 0` is the largest finite value of
+/// `x`'s sign whatever the zero's sign, as WGSL implementations need not
+/// keep the sign of a zero (SwiftShader's does not).
 pub fn div<R: Real>(x: R, y: R) -> R {
+    let y = if y == R::ZERO { R::ZERO } else { y };
     let q = x / y;
     if q.is_nan() { R::ZERO } else { sat(q) }
 }
@@ -157,8 +161,12 @@ pub fn clamp<R: Real>(x: R, lo: R, hi: R) -> R {
     x.max(lo).min(hi)
 }
 /// The language's `mix`: [`mix_raw`], saturated.
+/// The language's `mix` (and `layer`'s): [`mix_raw`] with each product
+/// saturated before the sum, so that a product beyond the f32 range (an
+/// extreme weight) saturates in both precisions alike instead of
+/// overflowing in f32 only.
 pub fn mix<R: Real>(a: R, b: R, t: R) -> R {
-    sat(mix_raw(a, b, t))
+    sat(sat(a * (R::ONE - t)) + sat(b * t))
 }
 
 /// GLSL `mix`: `a (1 - t) + b t`. This form is exact at both ends

@@ -143,7 +143,6 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
             },
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 0.0) => args[0],
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 1.0) => args[1],
-            Node::Call(Op::Mix | Op::MixMaterial, ref args) if args[0] == args[1] => args[0],
             Node::Binary(op, x, y) if identity(&b, op, x, y, ty).is_some() => match identity(&b, op, x, y, ty) {
                 Some(Simplified::Operand(id)) => id,
                 Some(Simplified::Constant(c)) => b.constant_node(c, span),

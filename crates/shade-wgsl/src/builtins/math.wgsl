@@ -55,12 +55,12 @@ fn sh_hsum_vec4f(v: vec4<f32>) -> f32 {
 }
 
 //@ div<T>
-// x / y saturated: x / 0 is the largest finite value of x's sign (times the
-// sign of the zero), 0 / 0 is 0.
+// x / y saturated: x / 0 is the largest finite value of x's sign (the sign
+// of a zero divisor is not used: implementations need not keep it), 0 / 0 is 0.
 fn sh_div_$S(x: $T, y: $T) -> $T {
     let zero = y == $T(0.0);
     let q = x / select(y, $T(1.0), zero);
-    let neg = (bitcast<$U>(x) ^ bitcast<$U>(y)) >= $U(0x80000000u);
+    let neg = x < $T(0.0);
     let inf = select($T(0x1.fffffep+127f), $T(-0x1.fffffep+127f), neg);
     let z = select(inf, $T(0.0), x == $T(0.0));
     return select(clamp(q, $T(-0x1.fffffep+127f), $T(0x1.fffffep+127f)), z, zero);
@@ -210,9 +210,10 @@ fn sh_atan2_$S(y: $T, x: $T) -> $T {
 }
 
 //@ mix<T> uses sat<T>
-// a (1 - t) + b t, exact at both ends; saturated.
+// a (1 - t) + b t, exact at both ends; each product saturated before the
+// sum (as the CPU's mix), and the sum saturated.
 fn sh_mix_$S(a: $T, b: $T, t: $T) -> $T {
-    return sh_sat_$S(a * ($T(1.0) - t) + b * t);
+    return sh_sat_$S(sh_sat_$S(a * ($T(1.0) - t)) + sh_sat_$S(b * t));
 }
 
 //@ smoothstep<T>

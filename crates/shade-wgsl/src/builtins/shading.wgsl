@@ -159,7 +159,8 @@ fn sh_phong(
 }
 
 //@ mix_material uses sat<vec3f>
-// mix of two materials' radiance: a + (b - a) t, saturated.
+// mix of two materials' radiance: a (1 - t) + b t (exact at t = 0 and 1),
+// each product and the sum saturated, as the CPU's mix.
 fn sh_mix_material(a: vec3<f32>, b: vec3<f32>, t: f32) -> vec3<f32> {
-    return sh_sat_vec3f(a + (b - a) * t);
+    return sh_sat_vec3f(sh_sat_vec3f(a * (1.0 - t)) + sh_sat_vec3f(b * t));
 }
