@@ -4,6 +4,8 @@
 //!   diagnostics are snapshotted (tests/snapshots/).
 //! - `examples`: every example under examples/shaders/ checks clean; its typed
 //!   shade tree is snapshotted.
+//! - `expand`: inlining, flattening, folding and derivative expansion, with
+//!   the resulting trees stated in the test (expect-test).
 //! - `fuzz`: random bytes, token streams and mutated examples never panic.
 //! - `deep`: very deep input is checked or rejected without a stack overflow.
 //! - `cli`: exit codes and output formats of the `shadec` binary.
@@ -22,6 +24,8 @@
 //!   for every foldable operation over a grid of inputs.
 //! - `report`: `shadec report` end to end on a tiny image (CSV columns and
 //!   values, the cached reference reused), bad input, the `filter` switch.
+//! - `builtin_values`: hand-stated values of built-ins
+//!   (tests/data/builtin-values.txt) on the interpreter, lavapipe and Tint.
 //! - `bake`: `shadec bake-normals`: a known answer (sphere onto sphere),
 //!   bad input, and the baked map rendered against the detailed mesh.
 //! - `gpu_builtins`: every built-in overload on a wgpu adapter (lavapipe)
@@ -42,12 +46,14 @@ mod common;
 mod bad;
 mod bake;
 mod browser_tint;
+mod builtin_values;
 mod cli;
 mod deep;
 mod differential;
 mod docs;
 mod eval;
 mod examples;
+mod expand;
 mod extreme;
 mod fold;
 mod fuzz;
