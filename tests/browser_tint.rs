@@ -191,36 +191,6 @@ fn points<R: Real>(n: usize) -> Vec<ShadingPoint<R>> {
         .collect()
 }
 
-/// The 208-byte `ShadeInput` of docs/wgsl-interface.md; the word at 204
-/// (after `dPdv`) is all ones: every light visible.
-fn pack_input(s: &ShadingPoint<f32>, out: &mut Vec<u8>) {
-    let mut b = [0u8; 208];
-    let mut put = |offset: usize, values: &[f32]| {
-        for (k, v) in values.iter().enumerate() {
-            b[offset + 4 * k..offset + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
-        }
-    };
-    let v3 = |v: V3<f32>| [v.x, v.y, v.z];
-    let v2 = |v: V2<f32>| [v.x, v.y];
-    put(0, &v3(s.p));
-    put(16, &v3(s.po));
-    put(32, &v3(s.n));
-    put(48, &v3(s.ng));
-    put(64, &v2(s.uv));
-    put(80, &v3(s.t));
-    put(96, &v3(s.b));
-    put(112, &v3(s.i));
-    put(124, &[s.time]);
-    put(128, &v3(s.dpdx));
-    put(144, &v3(s.dpdy));
-    put(160, &v2(s.duvdx));
-    put(168, &v2(s.duvdy));
-    put(176, &v3(s.dpdu));
-    put(192, &v3(s.dpdv));
-    b[204..208].copy_from_slice(&u32::MAX.to_le_bytes());
-    out.extend_from_slice(&b);
-}
-
 const LIGHT_POSITION: [f32; 3] = [3.0, 4.0, 5.0];
 const LIGHT_COLOR: f32 = 30.0;
 const AMBIENT: f32 = 0.05;
@@ -291,13 +261,7 @@ fn job(program: &Program, env: &Env<f32>, points: &[ShadingPoint<f32>]) -> Job {
                     .collect();
                 ResourceKind::Texture(JobTexture { levels })
             }
-            Resource::Inputs => {
-                let mut data = Vec::with_capacity(208 * points.len());
-                for p in points {
-                    pack_input(p, &mut data);
-                }
-                ResourceKind::Storage { data, read_only: true }
-            }
+            Resource::Inputs => ResourceKind::Storage { data: shade_conform::input_bytes(points), read_only: true },
             Resource::Outputs => ResourceKind::Storage { data: vec![0; 16 * points.len()], read_only: false },
         };
         resources.push(JobResource { group: b.group, binding: b.binding, kind });

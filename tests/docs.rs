@@ -44,3 +44,15 @@ fn diagnostics_reference_lists_every_code() {
     let missing: Vec<&String> = codes.iter().filter(|c| !doc.contains(c.as_str())).collect();
     assert!(missing.is_empty(), "docs/diagnostics.md lacks: {missing:?}");
 }
+
+#[test]
+fn wgsl_interface_lists_the_shading_point_table() {
+    let doc = std::fs::read_to_string(root().join("docs/wgsl-interface.md")).expect("docs/wgsl-interface.md");
+    for row in shade_ir::SHADING_POINT {
+        let line = format!("| `{}` | `{}` | {} |", row.name, row.wgsl, row.offset);
+        assert!(doc.contains(&line), "docs/wgsl-interface.md lacks `{line}`");
+    }
+    let visible = format!("| `visible` | `u32` | {} |", shade_ir::SHADE_INPUT_VISIBLE_OFFSET);
+    assert!(doc.contains(&visible), "docs/wgsl-interface.md lacks `{visible}`");
+    assert!(doc.contains(&format!("Size {} bytes", shade_ir::SHADE_INPUT_SIZE)));
+}

@@ -1335,27 +1335,7 @@ fn compile(shader: &Shader, dir: &Path) -> Vec<Surface> {
 }
 
 fn cast<R: Real>(p: &Pt) -> ShadingPoint<R> {
-    let r = R::from_f64;
-    let v = |a: V3<f64>| V3::new(r(a.x), r(a.y), r(a.z));
-    let w = |a: V2<f64>| V2::new(r(a.x), r(a.y));
-    ShadingPoint {
-        p: v(p.p),
-        po: v(p.po),
-        n: v(p.n),
-        ng: v(p.ng),
-        uv: w(p.uv),
-        t: v(p.t),
-        b: v(p.b),
-        i: v(p.i),
-        time: r(p.time),
-        dpdx: v(p.dpdx),
-        dpdy: v(p.dpdy),
-        duvdx: w(p.duvdx),
-        duvdy: w(p.duvdy),
-        dpdu: v(p.dpdu),
-        dpdv: v(p.dpdv),
-        visible: p.visible,
-    }
+    p.convert()
 }
 
 /// The values of every surface at every point, concatenated per point.

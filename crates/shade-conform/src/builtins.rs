@@ -76,47 +76,43 @@ impl Inputs {
             Inputs::Args => (0..6).chain(9..14).chain([23]).collect(),
             Inputs::Filter => (0..3).chain(24..30).collect(),
             Inputs::Frame => (0..9).chain(14..23).chain(34..40).collect(),
-            Inputs::All => (0..40).collect(),
+            Inputs::All => (0..SCALARS).collect(),
         }
     }
 }
 
-fn comp3(v: &mut shade_eval::kernels::vec::V3<f64>, i: usize) -> &mut f64 {
-    match i {
-        0 => &mut v.x,
-        1 => &mut v.y,
-        _ => &mut v.z,
+/// Scalar input `k` of a shading point (40 of them: the components of
+/// every global, in `shade_ir::SHADING_POINT` order).
+pub fn scalar(p: &mut Pt, k: usize) -> &mut f64 {
+    let mut k = k.min(SCALARS - 1);
+    for g in shade_ir::Global::ALL {
+        if k < g.components() {
+            return p.component_mut(g, k);
+        }
+        k -= g.components();
     }
+    unreachable!("k < SCALARS")
 }
 
-/// Scalar input `k` of a shading point (40 of them, in `ShadeInput` order).
-pub fn scalar(p: &mut Pt, k: usize) -> &mut f64 {
-    match k {
-        0..=2 => comp3(&mut p.p, k),
-        3..=5 => comp3(&mut p.po, k - 3),
-        6..=8 => comp3(&mut p.n, k - 6),
-        9..=11 => comp3(&mut p.ng, k - 9),
-        12 => &mut p.uv.x,
-        13 => &mut p.uv.y,
-        14..=16 => comp3(&mut p.t, k - 14),
-        17..=19 => comp3(&mut p.b, k - 17),
-        20..=22 => comp3(&mut p.i, k - 20),
-        23 => &mut p.time,
-        24..=26 => comp3(&mut p.dpdx, k - 24),
-        27..=29 => comp3(&mut p.dpdy, k - 27),
-        30 => &mut p.duvdx.x,
-        31 => &mut p.duvdx.y,
-        32 => &mut p.duvdy.x,
-        33 => &mut p.duvdy.y,
-        34..=36 => comp3(&mut p.dpdu, k - 34),
-        _ => comp3(&mut p.dpdv, (k - 37).min(2)),
+/// How many scalar inputs a shading point has.
+pub const SCALARS: usize = {
+    let mut n = 0;
+    let mut i = 0;
+    while i < shade_ir::SHADING_POINT.len() {
+        n += match shade_ir::SHADING_POINT[i].ty {
+            Type::Float => 1,
+            Type::Vec2 => 2,
+            _ => 3,
+        };
+        i += 1;
     }
-}
+    n
+};
 
 /// Maps every scalar input of `p` through `f`.
 pub fn map_point(p: &Pt, f: impl Fn(f64) -> f64) -> Pt {
     let mut q = *p;
-    for k in 0..40 {
+    for k in 0..SCALARS {
         let s = scalar(&mut q, k);
         *s = f(*s);
     }

@@ -27,7 +27,7 @@ mod wgpu_runner;
 use std::sync::Arc;
 
 use shade_eval::kernels::mapping::Mat4;
-use shade_eval::kernels::vec::{V2, V3};
+use shade_eval::kernels::vec::V3;
 use shade_eval::{Batch, Env, Light, ShadingPoint, SlotTextures, Surface, Workspace};
 use shade_ir::{Constant, Program};
 use shade_job::{Job, Level, Resource, ResourceKind, RunError, Runner, Texture};
@@ -88,50 +88,12 @@ pub struct Results {
 
 /// Rounds a shading point to f32 (as a GPU receives it).
 pub fn to_f32(p: &ShadingPoint<f64>) -> ShadingPoint<f32> {
-    let v3 = |v: V3<f64>| V3::new(v.x as f32, v.y as f32, v.z as f32);
-    let v2 = |v: V2<f64>| V2::new(v.x as f32, v.y as f32);
-    ShadingPoint {
-        p: v3(p.p),
-        po: v3(p.po),
-        n: v3(p.n),
-        ng: v3(p.ng),
-        uv: v2(p.uv),
-        t: v3(p.t),
-        b: v3(p.b),
-        i: v3(p.i),
-        time: p.time as f32,
-        dpdx: v3(p.dpdx),
-        dpdy: v3(p.dpdy),
-        duvdx: v2(p.duvdx),
-        duvdy: v2(p.duvdy),
-        dpdu: v3(p.dpdu),
-        dpdv: v3(p.dpdv),
-        visible: p.visible,
-    }
+    p.convert()
 }
 
 /// The f64 point of an f32 one (exact).
 pub fn to_f64(p: &ShadingPoint<f32>) -> ShadingPoint<f64> {
-    let v3 = |v: V3<f32>| V3::new(v.x as f64, v.y as f64, v.z as f64);
-    let v2 = |v: V2<f32>| V2::new(v.x as f64, v.y as f64);
-    ShadingPoint {
-        p: v3(p.p),
-        po: v3(p.po),
-        n: v3(p.n),
-        ng: v3(p.ng),
-        uv: v2(p.uv),
-        t: v3(p.t),
-        b: v3(p.b),
-        i: v3(p.i),
-        time: p.time as f64,
-        dpdx: v3(p.dpdx),
-        dpdy: v3(p.dpdy),
-        duvdx: v2(p.duvdx),
-        duvdy: v2(p.duvdy),
-        dpdu: v3(p.dpdu),
-        dpdv: v3(p.dpdv),
-        visible: p.visible,
-    }
+    p.convert()
 }
 
 pub(crate) fn env_f64(e: &SurfaceEnv, l: &Lighting) -> Env<f64> {
@@ -235,34 +197,22 @@ fn put(buf: &mut [u8], off: usize, v: &[f32]) {
     }
 }
 
-/// Size of `ShadeInput` (docs/wgsl-interface.md).
-pub const SHADE_INPUT_SIZE: usize = 208;
+/// Size of `ShadeInput` (docs/wgsl-interface.md): `shade_ir::SHADE_INPUT_SIZE`.
+pub const SHADE_INPUT_SIZE: usize = shade_ir::SHADE_INPUT_SIZE as usize;
 
-/// Packs shading points as `array<ShadeInput>`. The word at offset 204
-/// (padding after `dPdv`) is set to all ones: it is where a light-visibility
-/// mask goes, and all ones means every light is visible.
+/// Packs shading points as `array<ShadeInput>`, each global at its offset
+/// of `shade_ir::SHADING_POINT`. The `visible` word is set to all ones:
+/// every light is visible.
 pub fn input_bytes(pts: &[ShadingPoint<f32>]) -> Vec<u8> {
     let mut out = vec![0u8; SHADE_INPUT_SIZE * pts.len()];
     for (k, s) in pts.iter().enumerate() {
         let b = &mut out[SHADE_INPUT_SIZE * k..SHADE_INPUT_SIZE * (k + 1)];
-        let v3 = |v: V3<f32>| [v.x, v.y, v.z];
-        let v2 = |v: V2<f32>| [v.x, v.y];
-        put(b, 0, &v3(s.p));
-        put(b, 16, &v3(s.po));
-        put(b, 32, &v3(s.n));
-        put(b, 48, &v3(s.ng));
-        put(b, 64, &v2(s.uv));
-        put(b, 80, &v3(s.t));
-        put(b, 96, &v3(s.b));
-        put(b, 112, &v3(s.i));
-        put(b, 124, &[s.time]);
-        put(b, 128, &v3(s.dpdx));
-        put(b, 144, &v3(s.dpdy));
-        put(b, 160, &v2(s.duvdx));
-        put(b, 168, &v2(s.duvdy));
-        put(b, 176, &v3(s.dpdu));
-        put(b, 192, &v3(s.dpdv));
-        b[204..208].copy_from_slice(&0xFFFF_FFFFu32.to_le_bytes());
+        for row in shade_ir::SHADING_POINT {
+            let v = s.global(row.global);
+            put(b, row.offset as usize, &v[..row.global.components()]);
+        }
+        let at = shade_ir::SHADE_INPUT_VISIBLE_OFFSET as usize;
+        b[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes());
     }
     out
 }

@@ -6,7 +6,6 @@ use shade_ir::Global;
 
 use crate::interp::ShadingPoint;
 use crate::kernels::Real;
-use crate::kernels::vec::{V2, V3};
 
 /// Which global a group of input columns sets: any global of the shading
 /// point except the surface derivatives `dPdu` and `dPdv` (which the
@@ -90,28 +89,12 @@ pub fn parse_line<R: Real>(line: &str, columns: &[Column]) -> Result<Option<Shad
 }
 
 fn set<R: Real>(p: &mut ShadingPoint<R>, col: Column, v: &[f64]) {
-    let r = |k: usize| R::from_f64(v[k]);
-    let v3 = || V3::new(r(0), r(1), r(2));
-    let v2 = || V2::new(r(0), r(1));
-    match col.0 {
-        Global::P => {
-            p.p = v3();
-            p.po = v3();
-        }
-        Global::Po => p.po = v3(),
-        Global::N => p.n = v3(),
-        Global::Ng => p.ng = v3(),
-        Global::Uv => p.uv = v2(),
-        Global::T => p.t = v3(),
-        Global::B => p.b = v3(),
-        Global::I => p.i = v3(),
-        Global::Time => p.time = r(0),
-        Global::DPdx => p.dpdx = v3(),
-        Global::DPdy => p.dpdy = v3(),
-        Global::DUvdx => p.duvdx = v2(),
-        Global::DUvdy => p.duvdy = v2(),
-        Global::DPdu => p.dpdu = v3(),
-        Global::DPdv => p.dpdv = v3(),
+    for (c, x) in v.iter().enumerate().take(col.0.components()) {
+        *p.component_mut(col.0, c) = R::from_f64(*x);
+    }
+    // A P column also sets Po (object space is world space for eval).
+    if col.0 == Global::P {
+        p.po = p.p;
     }
 }
 

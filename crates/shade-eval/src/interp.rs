@@ -64,6 +64,90 @@ pub struct ShadingPoint<R> {
     pub visible: u64,
 }
 
+fn pick3<R>(v: &mut V3<R>, c: usize) -> &mut R {
+    match c {
+        0 => &mut v.x,
+        1 => &mut v.y,
+        _ => &mut v.z,
+    }
+}
+
+impl<R: Real> ShadingPoint<R> {
+    /// The value of a global, its components first (unused ones zero).
+    pub fn global(&self, g: Global) -> [R; 3] {
+        let v3 = |v: V3<R>| [v.x, v.y, v.z];
+        let v2 = |v: V2<R>| [v.x, v.y, R::ZERO];
+        match g {
+            Global::P => v3(self.p),
+            Global::Po => v3(self.po),
+            Global::N => v3(self.n),
+            Global::Ng => v3(self.ng),
+            Global::Uv => v2(self.uv),
+            Global::T => v3(self.t),
+            Global::B => v3(self.b),
+            Global::I => v3(self.i),
+            Global::Time => [self.time, R::ZERO, R::ZERO],
+            Global::DPdx => v3(self.dpdx),
+            Global::DPdy => v3(self.dpdy),
+            Global::DUvdx => v2(self.duvdx),
+            Global::DUvdy => v2(self.duvdy),
+            Global::DPdu => v3(self.dpdu),
+            Global::DPdv => v3(self.dpdv),
+        }
+    }
+
+    /// Component `c` of a global, to read or write.
+    pub fn component_mut(&mut self, g: Global, c: usize) -> &mut R {
+        match g {
+            Global::P => pick3(&mut self.p, c),
+            Global::Po => pick3(&mut self.po, c),
+            Global::N => pick3(&mut self.n, c),
+            Global::Ng => pick3(&mut self.ng, c),
+            Global::Uv => {
+                if c == 0 {
+                    &mut self.uv.x
+                } else {
+                    &mut self.uv.y
+                }
+            }
+            Global::T => pick3(&mut self.t, c),
+            Global::B => pick3(&mut self.b, c),
+            Global::I => pick3(&mut self.i, c),
+            Global::Time => &mut self.time,
+            Global::DPdx => pick3(&mut self.dpdx, c),
+            Global::DPdy => pick3(&mut self.dpdy, c),
+            Global::DUvdx => {
+                if c == 0 {
+                    &mut self.duvdx.x
+                } else {
+                    &mut self.duvdx.y
+                }
+            }
+            Global::DUvdy => {
+                if c == 0 {
+                    &mut self.duvdy.x
+                } else {
+                    &mut self.duvdy.y
+                }
+            }
+            Global::DPdu => pick3(&mut self.dpdu, c),
+            Global::DPdv => pick3(&mut self.dpdv, c),
+        }
+    }
+
+    /// The same point in another precision (each value converted through f64).
+    pub fn convert<S: Real>(&self) -> ShadingPoint<S> {
+        let mut out = ShadingPoint::<S> { visible: self.visible, ..ShadingPoint::default() };
+        for g in Global::ALL {
+            let v = self.global(g);
+            for c in 0..g.components() {
+                *out.component_mut(g, c) = S::from_f64(v[c].to_f64());
+            }
+        }
+        out
+    }
+}
+
 impl<R: Real> Default for ShadingPoint<R> {
     /// A point at the origin of a plane facing +z, seen from +z, with no
     /// footprint.
@@ -985,4 +1069,39 @@ fn length<R: Real>(v: &[R]) -> R {
         s + y * y
     });
     sat(m * s.sqrt())
+}
+
+#[cfg(test)]
+mod shading_point_tests {
+    use super::*;
+
+    /// `global`, `component_mut` and `convert` cover every component of
+    /// every row of `shade_ir::SHADING_POINT`, each its own field.
+    #[test]
+    fn accessors_cover_the_table() {
+        let mut p = ShadingPoint::<f64>::default();
+        let mut k = 0.0;
+        for g in Global::ALL {
+            for c in 0..g.components() {
+                k += 1.0;
+                *p.component_mut(g, c) = k;
+            }
+        }
+        let mut k = 0.0;
+        for g in Global::ALL {
+            let v = p.global(g);
+            for (c, x) in v.iter().enumerate() {
+                if c < g.components() {
+                    k += 1.0;
+                    assert_eq!(*x, k, "{} component {c}", g.name());
+                } else {
+                    assert_eq!(*x, 0.0);
+                }
+            }
+        }
+        let q: ShadingPoint<f32> = p.convert();
+        for g in Global::ALL {
+            assert_eq!(q.global(g).map(f64::from), p.global(g), "{}", g.name());
+        }
+    }
 }

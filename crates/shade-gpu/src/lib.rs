@@ -125,7 +125,7 @@ pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
                 surfaces: Vec::new(),
                 bindings: Vec::new(),
             };
-            wgsl.push_str(SHADE_INPUT_ONLY);
+            wgsl.push_str(&shade_ir::shade_input_wgsl());
             empty
         }
     };
@@ -138,9 +138,6 @@ pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
     wgsl.push_str("        default: {\n            return vec3<f32>(0.0);\n        }\n    }\n}\n");
     Ok(SceneModule { wgsl, output })
 }
-
-/// `ShadeInput` as shade-wgsl writes it, for a scene without objects.
-const SHADE_INPUT_ONLY: &str = "struct ShadeInput {\n    P: vec3<f32>,\n    Po: vec3<f32>,\n    N: vec3<f32>,\n    Ng: vec3<f32>,\n    uv: vec2<f32>,\n    T: vec3<f32>,\n    B: vec3<f32>,\n    I: vec3<f32>,\n    time: f32,\n    dPdx: vec3<f32>,\n    dPdy: vec3<f32>,\n    duvdx: vec2<f32>,\n    duvdy: vec2<f32>,\n    dPdu: vec3<f32>,\n    dPdv: vec3<f32>,\n    visible: u32,\n}\n";
 
 /// Validates WGSL text with naga (the same naga wgpu uses); the error with
 /// its location.

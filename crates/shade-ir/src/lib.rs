@@ -30,5 +30,7 @@ pub use ir::{
     BinaryOp, Constant, Node, NodeId, ParamId, ParamInfo, Program, ProjectorId, ShadeTree, Swizzle, TextureId,
     TextureInfo, UnaryOp,
 };
-pub use types::{Global, Type, Wrap};
+pub use types::{
+    Global, GlobalRow, SHADE_INPUT_SIZE, SHADE_INPUT_VISIBLE_OFFSET, SHADING_POINT, Type, Wrap, shade_input_wgsl,
+};
 pub use verify::{VerifyError, verify, verify_any_root};

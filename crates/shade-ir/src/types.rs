@@ -137,48 +137,119 @@ pub enum Global {
     DPdv,
 }
 
+/// One row of the shading point's table.
+#[derive(Clone, Copy, Debug)]
+pub struct GlobalRow {
+    pub global: Global,
+    /// The name in the language and the member of WGSL's `ShadeInput`.
+    pub name: &'static str,
+    pub ty: Type,
+    /// The member's WGSL type.
+    pub wgsl: &'static str,
+    /// Byte offset of the member in `ShadeInput` (uniform and storage
+    /// layout rules alike: a `vec3<f32>` is 16-aligned).
+    pub offset: u32,
+}
+
+const fn row(global: Global, name: &'static str, ty: Type, offset: u32) -> GlobalRow {
+    let wgsl = match ty {
+        Type::Float => "f32",
+        Type::Vec2 => "vec2<f32>",
+        _ => "vec3<f32>",
+    };
+    GlobalRow { global, name, ty, wgsl, offset }
+}
+
+/// The shading point: the one definition of its fields, in order, with
+/// their types and their place in WGSL's `ShadeInput` (docs/wgsl-interface.md).
+/// The interpreter's point, the emitted `ShadeInput` struct, the GPU
+/// renderer's copy and the hosts' packers are derived from it.
+pub const SHADING_POINT: [GlobalRow; 15] = [
+    row(Global::P, "P", Type::Vec3, 0),
+    row(Global::Po, "Po", Type::Vec3, 16),
+    row(Global::N, "N", Type::Vec3, 32),
+    row(Global::Ng, "Ng", Type::Vec3, 48),
+    row(Global::Uv, "uv", Type::Vec2, 64),
+    row(Global::T, "T", Type::Vec3, 80),
+    row(Global::B, "B", Type::Vec3, 96),
+    row(Global::I, "I", Type::Vec3, 112),
+    row(Global::Time, "time", Type::Float, 124),
+    row(Global::DPdx, "dPdx", Type::Vec3, 128),
+    row(Global::DPdy, "dPdy", Type::Vec3, 144),
+    row(Global::DUvdx, "duvdx", Type::Vec2, 160),
+    row(Global::DUvdy, "duvdy", Type::Vec2, 168),
+    row(Global::DPdu, "dPdu", Type::Vec3, 176),
+    row(Global::DPdv, "dPdv", Type::Vec3, 192),
+];
+
+/// `ShadeInput`'s last member, after the globals: `visible: u32`, the
+/// per-light shadow mask (bit k clear: light k is in shadow).
+pub const SHADE_INPUT_VISIBLE_OFFSET: u32 = 204;
+/// Size of `ShadeInput` in bytes.
+pub const SHADE_INPUT_SIZE: u32 = 208;
+
+// The table is in the enum's order, and its offsets follow WGSL's layout
+// rules (each member aligned to 16 bytes for a vec3, 8 for a vec2, 4 for a
+// scalar, right after the previous one), ending where `visible` starts.
+const _: () = {
+    let mut end: u32 = 0;
+    let mut i = 0;
+    while i < SHADING_POINT.len() {
+        let r = SHADING_POINT[i];
+        assert!(r.global as usize == i);
+        let (align, size): (u32, u32) = match r.ty {
+            Type::Float => (4, 4),
+            Type::Vec2 => (8, 8),
+            _ => (16, 12),
+        };
+        let at = end.div_ceil(align) * align;
+        assert!(r.offset == at);
+        end = at + size;
+        i += 1;
+    }
+    assert!(SHADE_INPUT_VISIBLE_OFFSET == end);
+    assert!(SHADE_INPUT_SIZE == (end + 4).div_ceil(16) * 16);
+};
+
+/// WGSL's `struct ShadeInput`, from [`SHADING_POINT`].
+pub fn shade_input_wgsl() -> String {
+    let mut s = String::from("struct ShadeInput {\n");
+    for r in SHADING_POINT {
+        s.push_str(&format!("    {}: {},\n", r.name, r.wgsl));
+    }
+    s.push_str("    visible: u32,\n}\n");
+    s
+}
+
 impl Global {
-    pub const ALL: [Global; 15] = [
-        Global::P,
-        Global::Po,
-        Global::N,
-        Global::Ng,
-        Global::Uv,
-        Global::T,
-        Global::B,
-        Global::I,
-        Global::Time,
-        Global::DPdx,
-        Global::DPdy,
-        Global::DUvdx,
-        Global::DUvdy,
-        Global::DPdu,
-        Global::DPdv,
-    ];
-    pub fn name(self) -> &'static str {
-        match self {
-            Global::P => "P",
-            Global::Po => "Po",
-            Global::N => "N",
-            Global::Ng => "Ng",
-            Global::Uv => "uv",
-            Global::T => "T",
-            Global::B => "B",
-            Global::I => "I",
-            Global::Time => "time",
-            Global::DPdx => "dPdx",
-            Global::DPdy => "dPdy",
-            Global::DUvdx => "duvdx",
-            Global::DUvdy => "duvdy",
-            Global::DPdu => "dPdu",
-            Global::DPdv => "dPdv",
+    pub const ALL: [Global; 15] = {
+        let mut all = [Global::P; 15];
+        let mut i = 0;
+        while i < 15 {
+            all[i] = SHADING_POINT[i].global;
+            i += 1;
         }
+        all
+    };
+    pub fn row(self) -> &'static GlobalRow {
+        &SHADING_POINT[self as usize]
+    }
+    pub fn name(self) -> &'static str {
+        self.row().name
     }
     pub fn ty(self) -> Type {
-        match self {
-            Global::Uv | Global::DUvdx | Global::DUvdy => Type::Vec2,
-            Global::Time => Type::Float,
-            _ => Type::Vec3,
+        self.row().ty
+    }
+    /// Byte offset in `ShadeInput`.
+    pub fn offset(self) -> u32 {
+        self.row().offset
+    }
+    /// Scalar components (3, 2 or 1).
+    pub fn components(self) -> usize {
+        match self.ty() {
+            Type::Float => 1,
+            Type::Vec2 => 2,
+            _ => 3,
         }
     }
     pub fn from_name(name: &str) -> Option<Global> {

@@ -90,6 +90,9 @@ fn library() -> &'static Library {
         }
         for (k, item) in items.iter_mut().enumerate() {
             item.order = k;
+            if item.base == "shade_input" {
+                item.body.push_str(&shade_ir::shade_input_wgsl());
+            }
         }
         Library { items }
     })

@@ -355,28 +355,14 @@ fn literal_f32(x: f64) -> Result<Literal, String> {
     if v.is_finite() { Ok(Literal::F32(v)) } else { Err(format!("constant {x} does not fit in f32")) }
 }
 
-/// The member of `ShadeInput` (interface.wgsl) that holds the shadow mask.
-const VISIBLE_MEMBER: u32 = 15;
+/// The member of `ShadeInput` that holds the shadow mask: the one after
+/// the globals (`shade_ir::SHADING_POINT`).
+const VISIBLE_MEMBER: u32 = shade_ir::SHADING_POINT.len() as u32;
 
-/// The member of `ShadeInput` (interface.wgsl) that holds a global.
+/// The member of `ShadeInput` that holds a global: its row of
+/// `shade_ir::SHADING_POINT`, from which the struct is generated.
 fn global_member(g: Global) -> u32 {
-    match g {
-        Global::P => 0,
-        Global::Po => 1,
-        Global::N => 2,
-        Global::Ng => 3,
-        Global::Uv => 4,
-        Global::T => 5,
-        Global::B => 6,
-        Global::I => 7,
-        Global::Time => 8,
-        Global::DPdx => 9,
-        Global::DPdy => 10,
-        Global::DUvdx => 11,
-        Global::DUvdy => 12,
-        Global::DPdu => 13,
-        Global::DPdv => 14,
-    }
+    g as u32
 }
 
 fn wrap_code(w: Wrap) -> u32 {

@@ -3,30 +3,11 @@
 // items an item needs.
 
 //@ shade_input
-// The shading point, world space except Po. Byte layout (uniform and storage
-// rules alike): P 0, Po 16, N 32, Ng 48, uv 64, T 80, B 96, I 112, time 124,
-// dPdx 128, dPdy 144, duvdx 160, duvdy 168, dPdu 176, dPdv 192, visible 204;
-// size 208. Bit k of visible clear: light k is in shadow for this point
-// (lights from the 32nd on are always visible); hosts that cast no shadow
-// rays write 0xFFFFFFFF.
-struct ShadeInput {
-    P: vec3<f32>,
-    Po: vec3<f32>,
-    N: vec3<f32>,
-    Ng: vec3<f32>,
-    uv: vec2<f32>,
-    T: vec3<f32>,
-    B: vec3<f32>,
-    I: vec3<f32>,
-    time: f32,
-    dPdx: vec3<f32>,
-    dPdy: vec3<f32>,
-    duvdx: vec2<f32>,
-    duvdy: vec2<f32>,
-    dPdu: vec3<f32>,
-    dPdv: vec3<f32>,
-    visible: u32,
-}
+// The shading point, world space except Po: `struct ShadeInput`, generated
+// from the one table of globals, shade_ir::SHADING_POINT (names, types and
+// byte offsets; docs/wgsl-interface.md), followed by `visible: u32`. Bit k of
+// visible clear: light k is in shadow for this point (lights from the 32nd
+// on are always visible); hosts that cast no shadow rays write 0xFFFFFFFF.
 
 //@ scene
 // Scene-wide values: ambient radiance (multiplied by ka), how many lights of
