@@ -65,7 +65,7 @@ fn specialized(tree: &ShadeTree) -> Option<ShadeTree> {
 }
 
 fn compile(program: &Program, surfaces: Option<Vec<String>>, entry: Entry) -> shade_wgsl::Output {
-    let options = Options { surfaces, target: Target::Wgsl, entry };
+    let options = Options { surfaces, target: Target::Wgsl, entry, ..Default::default() };
     shade_wgsl::compile(program, &options).unwrap_or_else(|e| panic!("{e}"))
 }
 

@@ -29,7 +29,7 @@ fn program(path: &Path) -> Program {
 }
 
 fn compile(program: &Program, entry: Entry, target: Target) -> shade_wgsl::Output {
-    let options = Options { surfaces: None, target, entry };
+    let options = Options { surfaces: None, target, entry, ..Default::default() };
     shade_wgsl::compile(program, &options).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -117,7 +117,7 @@ fn every_target_writes_output() {
     let two = program(&root().join("tests/data/wgsl/control.shade"));
     let err = shade_wgsl::compile(&two, &Options { target: Target::Glsl, ..Default::default() }).unwrap_err();
     assert!(err.to_string().contains("choose one surface"), "{err}");
-    let one = Options { surfaces: Some(vec!["layer2".into()]), target: Target::Glsl, entry: Entry::Fragment };
+    let one = Options { surfaces: Some(vec!["layer2".into()]), target: Target::Glsl, entry: Entry::Fragment, ..Default::default() };
     assert!(shade_wgsl::compile(&two, &one).is_ok());
 }
 
@@ -327,7 +327,7 @@ fn deep_trees_compile_without_deep_recursion() {
             let out = compile(&checked.program, Entry::Compute, Target::Wgsl);
             let text = out.code.text().unwrap().to_string();
             for target in [Target::SpirV, Target::Msl, Target::Hlsl, Target::Glsl] {
-                let options = Options { surfaces: None, target, entry: Entry::Compute };
+                let options = Options { surfaces: None, target, entry: Entry::Compute, ..Default::default() };
                 shade_wgsl::compile(&checked.program, &options).unwrap();
             }
             text

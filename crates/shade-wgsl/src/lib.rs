@@ -86,6 +86,98 @@ pub struct Options {
     pub surfaces: Option<Vec<String>>,
     pub target: Target,
     pub entry: Entry,
+    /// Where the module's resources go and how its names start.
+    pub layout: Layout,
+    /// Write a [naga_oil] composable module: `#define_import_path` with this
+    /// path (`a::b`) first, no entry points (needs [`Entry::None`] and
+    /// [`Target::Wgsl`]). A shader that imports it calls `shade_<surface>`.
+    ///
+    /// [naga_oil]: https://crates.io/crates/naga_oil
+    pub import_path: Option<String>,
+}
+
+/// The groups, first binding and name prefix of a module, so that it can sit
+/// in a host's own bind group layout (the default is docs/wgsl-interface.md's:
+/// groups 0, 1 and 2, surface bindings from 0, no prefix).
+///
+/// ```
+/// let layout = shade_wgsl::Layout { surface_group: 2, prefix: "my_".into(), ..Default::default() };
+/// assert_eq!(layout.group_of(shade_wgsl::GROUP_SURFACE), 2);
+/// assert_eq!(layout.group_of(shade_wgsl::GROUP_SCENE), 0);
+/// ```
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Layout {
+    /// The group of `sh_scene`, `sh_lights` and `sh_projectors` (bindings 0, 1, 2).
+    pub scene_group: u32,
+    /// The group of the surfaces' uniform blocks and textures.
+    pub surface_group: u32,
+    /// The group of the compute entries' `sh_inputs` and `sh_outputs` (0, 1).
+    pub entry_group: u32,
+    /// The binding of the first surface resource; the others follow.
+    pub first_surface_binding: u32,
+    /// Put before every module-scope name (types, functions, variables,
+    /// constants, entry points): `my_shade_marble`, `my_Params_marble`.
+    /// Empty or a WGSL identifier.
+    pub prefix: String,
+}
+
+impl Default for Layout {
+    fn default() -> Layout {
+        Layout {
+            scene_group: GROUP_SCENE,
+            surface_group: GROUP_SURFACE,
+            entry_group: GROUP_ENTRY,
+            first_surface_binding: 0,
+            prefix: String::new(),
+        }
+    }
+}
+
+impl Layout {
+    /// The group that the default group `group` (a `GROUP_*`) becomes.
+    pub fn group_of(&self, group: u32) -> u32 {
+        match group {
+            GROUP_SCENE => self.scene_group,
+            GROUP_SURFACE => self.surface_group,
+            GROUP_ENTRY => self.entry_group,
+            other => other,
+        }
+    }
+}
+
+fn is_identifier(s: &str) -> bool {
+    let mut chars = s.chars();
+    chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+fn check_options(options: &Options) -> Result<(), Error> {
+    let prefix = &options.layout.prefix;
+    if !prefix.is_empty() && !is_identifier(prefix) {
+        return Err(Error::Unsupported(format!(
+            "name prefix `{prefix}` is not a WGSL identifier (letters, digits and `_`, not starting with a digit)"
+        )));
+    }
+    if prefix.starts_with("__") {
+        return Err(Error::Unsupported(format!("name prefix `{prefix}`: WGSL reserves names that start with `__`")));
+    }
+    if let Some(path) = &options.import_path {
+        if path.split("::").any(|seg| !is_identifier(seg)) {
+            return Err(Error::Unsupported(format!(
+                "import path `{path}` is not a list of identifiers separated by `::`"
+            )));
+        }
+        if options.entry != Entry::None {
+            return Err(Error::Unsupported(format!(
+                "a composable module has no entry points: use entry `none`, not `{}`",
+                options.entry.name()
+            )));
+        }
+        if options.target != Target::Wgsl {
+            return Err(Error::Unsupported(format!("a composable module is WGSL, not {}", options.target.name())));
+        }
+    }
+    Ok(())
 }
 
 /// The compiled module.
@@ -249,6 +341,7 @@ pub fn written_name(base: &str) -> String {
 
 /// Compiles the chosen surfaces of `program` into one module.
 pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
+    check_options(options)?;
     let trees = select(program, options)?;
     if options.target == Target::Glsl && trees.len() != 1 {
         return Err(Error::Unsupported(format!(
@@ -261,17 +354,20 @@ pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
         (_, e) => e,
     };
     let expanded = expand_all(&trees)?;
-    let built = lower::build(&expanded, entry)?;
-    let code = write(&built, options.target)?;
+    let built = lower::build(&expanded, entry, &options.layout)?;
+    let mut code = write(&built, options.target)?;
     let mut surfaces = built.stats.clone();
     if expanded.len() == 1 {
         surfaces[0].bytes = wgsl_bytes(&built, options.target, &code)?;
     } else {
         for (k, tree) in expanded.iter().enumerate() {
-            let alone = lower::build(std::slice::from_ref(tree), entry)?;
+            let alone = lower::build(std::slice::from_ref(tree), entry, &options.layout)?;
             let text = write(&alone, Target::Wgsl)?;
             surfaces[k].bytes = text.as_bytes().len();
         }
+    }
+    if let (Some(path), Code::Text(text)) = (&options.import_path, &code) {
+        code = Code::Text(format!("#define_import_path {path}\n\n{text}"));
     }
     Ok(Output { code, surfaces, bindings: built.bindings.clone() })
 }

@@ -149,6 +149,7 @@ pub fn run(args: Args) -> ExitCode {
             EntryArg::Compute => shade_wgsl::Entry::Compute,
             EntryArg::Fragment => shade_wgsl::Entry::Fragment,
         },
+        ..Default::default()
     };
     let out = match compile_or_report(&special, &options) {
         Ok(out) => out,
