@@ -1238,7 +1238,14 @@ impl<'m> Checker<'m> {
                     let p = path.clone().unwrap_or_default();
                     std::path::Path::new(&p).file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or(p)
                 });
-                self.b.textures.push(shade_ir::TextureInfo { name, default_path: path, base_dir, span });
+                self.b.textures.push(shade_ir::TextureInfo {
+                    name,
+                    default_path: path,
+                    base_dir,
+                    span,
+                    docs: Vec::new(),
+                    meta: Default::default(),
+                });
                 self.b.textures.len() - 1
             }
         };

@@ -261,7 +261,14 @@ fn placeholder(checker: &mut Checker<'_>, ty: Type, name: &str, span: Span, modu
         }
         _ => {
             let id = shade_ir::ParamId(checker.b.params.len() as u32);
-            checker.b.params.push(shade_ir::ParamInfo { name: name.to_string(), ty, default: zero_of(ty), span });
+            checker.b.params.push(shade_ir::ParamInfo {
+                name: name.to_string(),
+                ty,
+                default: zero_of(ty),
+                span,
+                docs: Vec::new(),
+                meta: Default::default(),
+            });
             checker.b.add(Node::Param(id), ty, span).0
         }
     }
@@ -316,6 +323,8 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
                         ty,
                         default: c,
                         span: p.name.span,
+                        docs: Vec::new(),
+                        meta: Default::default(),
                     });
                     checker.b.add(Node::Param(id), ty, p.name.span).0
                 })

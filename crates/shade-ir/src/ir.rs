@@ -5,6 +5,7 @@ use std::hash::{Hash, Hasher};
 use shade_diag::Span;
 
 use crate::builtins::Op;
+use crate::meta::ParamMeta;
 use crate::types::{Global, Type, Wrap};
 
 macro_rules! handle {
@@ -265,6 +266,10 @@ pub struct ParamInfo {
     pub ty: Type,
     pub default: Constant,
     pub span: Span,
+    /// The `///` comments before the parameter, without the marker.
+    pub docs: Vec<String>,
+    /// Its `[[ ... ]]` metadata (empty when none was written).
+    pub meta: ParamMeta,
 }
 
 /// A texture slot: its parameter name and the file it defaults to.
@@ -276,6 +281,10 @@ pub struct TextureInfo {
     /// Directory of the file that wrote the default.
     pub base_dir: std::path::PathBuf,
     pub span: Span,
+    /// The `///` comments before the texture parameter, without the marker.
+    pub docs: Vec<String>,
+    /// The texture parameter's `[[ ... ]]` metadata.
+    pub meta: ParamMeta,
 }
 
 /// The shade tree of one surface, ready for the back ends.

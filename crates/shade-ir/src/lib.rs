@@ -21,6 +21,7 @@ pub mod builtins;
 pub mod deriv;
 pub mod fold;
 pub mod ir;
+pub mod meta;
 pub mod print;
 pub mod types;
 mod verify;
@@ -30,5 +31,6 @@ pub use ir::{
     BinaryOp, Constant, Node, NodeId, ParamId, ParamInfo, Program, ProjectorId, ShadeTree, Swizzle, TextureId,
     TextureInfo, UnaryOp,
 };
+pub use meta::{ParamMeta, Widget};
 pub use types::{Global, Type, Wrap};
 pub use verify::{VerifyError, verify, verify_any_root};

@@ -263,7 +263,14 @@ mod tests {
         use shade_ir::{ParamInfo, Type};
         let span = shade_diag::Span::new(shade_diag::FileId(0), 0..0);
         let mut b = Builder::new();
-        b.params.push(ParamInfo { name: "w".into(), ty: Type::Float, default: Constant::Float(0.3), span });
+        b.params.push(ParamInfo {
+            name: "w".into(),
+            ty: Type::Float,
+            default: Constant::Float(0.3),
+            span,
+            docs: Vec::new(),
+            meta: Default::default(),
+        });
         let black = b.constant_node(Constant::from_components(Type::Color, &[0.0; 4]), span);
         let a = b.add(Node::Call(Op::Emission, vec![black]), Type::Material, span).0;
         let p = b.add(Node::Global(shade_ir::Global::P), Type::Vec3, span).0;

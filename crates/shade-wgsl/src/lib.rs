@@ -69,11 +69,34 @@ pub enum Entry {
 }
 
 impl Entry {
+    /// The entry kinds that add an entry point.
+    pub const POINTS: [Entry; 2] = [Entry::Compute, Entry::Fragment];
+
     pub fn name(self) -> &'static str {
         match self {
             Entry::None => "none",
             Entry::Compute => "compute",
             Entry::Fragment => "fragment",
+        }
+    }
+
+    /// What the entry point's name puts before the surface's: `cs_`, `fs_`
+    /// (empty for [`Entry::None`]).
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Entry::None => "",
+            Entry::Compute => "cs_",
+            Entry::Fragment => "fs_",
+        }
+    }
+
+    /// The name the entry point of `surface` has in the written module
+    /// (`cs_marble`, `fs_layer2_`), the one [`SurfaceStats::entry_point`]
+    /// holds when it is compiled; `None` for [`Entry::None`].
+    pub fn point_name(self, surface: &str) -> Option<String> {
+        match self {
+            Entry::None => None,
+            _ => Some(written_name(&format!("{}{surface}", self.prefix()))),
         }
     }
 }

@@ -1126,7 +1126,7 @@ fn compute_entry(
     let out = b.expr(Expression::GlobalVariable(outputs));
     let dst = b.expr(Expression::Access { base: out, index: i });
     b.stmt(Statement::Store { pointer: dst, value });
-    let name = format!("cs_{surface}");
+    let name = format!("{}{surface}", Entry::Compute.prefix());
     module.entry_points.push(entry_point(name.clone(), naga::ShaderStage::Compute, [64, 1, 1], b.finish()));
     name
 }
@@ -1162,7 +1162,7 @@ fn fragment_entry(
     let input = b.call(helper, vec![arg]);
     let value = b.call(shade, vec![input]);
     b.stmt(Statement::Return { value: Some(value) });
-    let name = format!("fs_{surface}");
+    let name = format!("{}{surface}", Entry::Fragment.prefix());
     module.entry_points.push(entry_point(name.clone(), naga::ShaderStage::Fragment, [0, 0, 0], b.finish()));
     Ok(name)
 }
