@@ -26,6 +26,8 @@ fn diagnostics_reference_lists_every_code() {
         "crates/shade-render/src",
         "crates/shade-opt/src",
         "crates/shadec/src",
+        "crates/shade-eval/src",
+        "crates/shade-build/src",
     ] {
         for entry in std::fs::read_dir(root().join(dir)).expect("source dir").flatten() {
             let text = std::fs::read_to_string(entry.path()).unwrap_or_default();

@@ -31,6 +31,24 @@ impl std::fmt::Display for TextureLoadError {
     }
 }
 
+impl TextureLoadError {
+    /// The error as a diagnostic at the `.shade` location that named the
+    /// file (E0501), or that sampled a slot with no file (E0502).
+    pub fn to_diagnostic(&self) -> shade_diag::Diagnostic {
+        use shade_diag::{Code, Diagnostic};
+        match (&self.path, &self.error) {
+            (Some(path), Some(err)) => {
+                Diagnostic::error(Code("E0501"), format!("cannot load texture `{}`", path.display()))
+                    .with_primary(self.span, err.to_string())
+                    .with_note("texture paths are relative to the .shade file that names them")
+            }
+            _ => Diagnostic::error(Code("E0502"), "texture has no file")
+                .with_primary(self.span, "sampled here, but no file was given")
+                .with_help("give the parameter a default (`texture t = \"file.png\"`) or set it in the scene"),
+        }
+    }
+}
+
 /// Textures shared by every surface of a run, keyed by file and colour space.
 #[derive(Default)]
 pub struct TextureCache {

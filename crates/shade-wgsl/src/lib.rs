@@ -341,6 +341,79 @@ fn internal(surface: Option<&str>, message: impl Into<String>) -> Error {
     Error::Internal { surface: surface.map(str::to_string), message: message.into() }
 }
 
+/// The byte layout of one struct of the interface, as naga lays it out.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct StructLayout {
+    /// The name in WGSL (without any [`Layout::prefix`]).
+    pub name: String,
+    pub size: u32,
+    pub members: Vec<MemberLayout>,
+}
+
+/// One member of a [`StructLayout`].
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MemberLayout {
+    pub name: String,
+    /// `f32`, `u32`, `i32`, `vec2<f32>`, `vec3<f32>`, `vec4<f32>`.
+    pub wgsl_type: String,
+    pub offset: u32,
+    pub size: u32,
+}
+
+/// The structs a host writes into buffers: `Scene`, `Light` and
+/// `ShadeInput` (docs/wgsl-interface.md), read from the library's own
+/// WGSL as naga lays it out, so a host's copy can be checked against it.
+///
+/// ```
+/// let structs = shade_wgsl::host_structs().unwrap();
+/// let scene = structs.iter().find(|s| s.name == "Scene").unwrap();
+/// assert_eq!(scene.size, 32);
+/// assert_eq!(scene.members[1].name, "light_count");
+/// assert_eq!(scene.members[1].offset, 12);
+/// ```
+pub fn host_structs() -> Result<Vec<StructLayout>, Error> {
+    let keys: BTreeSet<library::Key> = ["shade_input", "lights"].into_iter().map(library::Key::plain).collect();
+    let (text, _) = library::closure(&keys).map_err(|m| internal(None, m))?;
+    let module = naga::front::wgsl::parse_str(&text)
+        .map_err(|e| internal(None, format!("the built-in library does not parse: {}", e.emit_to_string(&text))))?;
+    let mut out = Vec::new();
+    for name in ["Scene", "Light", "ShadeInput"] {
+        let (_, t) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .ok_or_else(|| internal(None, format!("the library defines no type `{name}`")))?;
+        let naga::TypeInner::Struct { members, span } = &t.inner else {
+            return Err(internal(None, format!("`{name}` is not a struct")));
+        };
+        let members = members
+            .iter()
+            .map(|m| {
+                let (wgsl_type, size) = match &module.types[m.ty].inner {
+                    naga::TypeInner::Scalar(s) => (scalar_name(*s), 4),
+                    naga::TypeInner::Vector { size, scalar } => {
+                        let n = *size as u32;
+                        (format!("vec{n}<{}>", scalar_name(*scalar)), 4 * n)
+                    }
+                    other => return Err(internal(None, format!("`{name}` has a member of type {other:?}"))),
+                };
+                Ok(MemberLayout { name: m.name.clone().unwrap_or_default(), wgsl_type, offset: m.offset, size })
+            })
+            .collect::<Result<_, Error>>()?;
+        out.push(StructLayout { name: name.to_string(), size: *span, members });
+    }
+    Ok(out)
+}
+
+fn scalar_name(s: naga::Scalar) -> String {
+    match s.kind {
+        naga::ScalarKind::Uint => "u32".into(),
+        naga::ScalarKind::Sint => "i32".into(),
+        naga::ScalarKind::Bool => "bool".into(),
+        _ => "f32".into(),
+    }
+}
+
 /// The name naga's WGSL writer gives an identifier `base` (it collapses
 /// `__`, and appends `_` to a name that ends in a digit or is a WGSL keyword
 /// or built-in), before any suffix that keeps names unique.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::ValueEnum;
-use shade_ir::{Constant, Program, Type};
+use shade_ir::{Constant, Program};
 
 pub const AFTER_HELP: &str = "\
 Examples:
@@ -334,35 +334,4 @@ pub fn stats_comparison(plain: &shade_wgsl::Output, special: &shade_wgsl::Output
     s
 }
 
-/// A literal of type `ty`: `true`/`false`, an integer, a number, or a
-/// comma-separated vector (one number is repeated in every component).
-pub fn parse_value(text: &str, ty: Type) -> Result<Constant, String> {
-    let number = |t: &str| -> Result<f64, String> {
-        let x: f64 = t.trim().parse().map_err(|_| format!("`{}` is not a number", t.trim()))?;
-        if x.is_finite() && (x as f32).is_finite() {
-            Ok(x)
-        } else {
-            Err(format!("`{}` is not a finite 32-bit float", t.trim()))
-        }
-    };
-    match ty {
-        Type::Bool => match text {
-            "true" => Ok(Constant::Bool(true)),
-            "false" => Ok(Constant::Bool(false)),
-            _ => Err(format!("expected `true` or `false`, found `{text}`")),
-        },
-        Type::Int => text.parse::<i32>().map(Constant::Int).map_err(|_| format!("`{text}` is not an int")),
-        Type::Float => number(text).map(Constant::Float),
-        t if t.is_vector() => {
-            let parts: Vec<&str> = text.split(',').collect();
-            let comps: Vec<f64> = parts.iter().map(|p| number(p)).collect::<Result<_, _>>()?;
-            let n = t.width();
-            match comps.len() {
-                1 => Ok(Constant::from_components(t, &vec![comps[0]; n])),
-                k if k == n => Ok(Constant::from_components(t, &comps)),
-                k => Err(format!("expected {n} components, found {k}")),
-            }
-        }
-        other => Err(format!("parameters of type {other} cannot be set")),
-    }
-}
+pub use shade_opt::parse_value;

@@ -4,7 +4,7 @@
 use std::io::{BufRead, Write};
 use std::process::ExitCode;
 
-use shade_diag::{Code, Diagnostic, Span};
+use shade_diag::Diagnostic;
 pub use shade_eval::input::Column;
 use shade_eval::input::parse_line;
 use shade_eval::kernels::Real;
@@ -54,7 +54,7 @@ pub fn run(args: &EvalArgs) -> ExitCode {
     let textures = match cache.load_for(surface.tree(), &default_paths(surface.tree())) {
         Ok(t) => t,
         Err(errors) => {
-            let diags: Vec<Diagnostic> = errors.iter().map(texture_diagnostic).collect();
+            let diags: Vec<Diagnostic> = errors.iter().map(|e| e.to_diagnostic()).collect();
             eprint!("{}", shade_diag::render(&diags, &checked.sources, args.color));
             return ExitCode::from(1);
         }
@@ -62,20 +62,6 @@ pub fn run(args: &EvalArgs) -> ExitCode {
     if args.f64 { evaluate::<f64>(args, &surface, textures) } else { evaluate::<f32>(args, &surface, textures) }
 }
 
-/// A texture that could not be loaded, as a diagnostic at the `.shade`
-/// location that named it.
-pub fn texture_diagnostic(e: &shade_eval::textures::TextureLoadError) -> Diagnostic {
-    let span: Span = e.span;
-    match (&e.path, &e.error) {
-        (Some(path), Some(err)) => {
-            Diagnostic::error(Code("E0501"), format!("cannot load texture `{}`", path.display()))
-                .with_primary(span, err.to_string())
-                .with_note("texture paths are relative to the .shade file that names them")
-        }
-        _ => Diagnostic::error(Code("E0502"), "texture has no file")
-            .with_primary(span, "sampled here, but no file was given")
-            .with_help("give the parameter a default (`texture t = \"file.png\"`) or set it in the scene"),
-    }
 }
 
 fn evaluate<R: Real + std::fmt::LowerExp>(
