@@ -147,6 +147,7 @@ fn write_struct(
         let _ = writeln!(out, "{indent}/// {line}");
     }
     let _ = writeln!(out, "{indent}#[repr(C)]");
+    let _ = writeln!(out, "{indent}#[allow(non_snake_case)]");
     let _ = writeln!(out, "{indent}#[derive(Clone, Copy, Debug, PartialEq)]");
     let _ = writeln!(out, "{indent}pub struct {name} {{");
     for (field, ty, offset, _, fdoc) in &fields {
@@ -258,6 +259,21 @@ pub struct TextureMeta {
     pub default_file: Option<&'static str>,
 }
 
+/// One compiled surface, for hosts that pick surfaces by name.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceMeta {
+    pub name: &'static str,
+    /// `shade_<surface>` as written in the module.
+    pub function: &'static str,
+    /// Its entry point, if the module has entry points.
+    pub entry_point: Option<&'static str>,
+    /// Its uniform block: binding and size (`None`: no parameters).
+    pub params_binding: Option<u32>,
+    pub params_size: u32,
+    pub params: &'static [ParamMeta],
+    pub textures: &'static [TextureMeta],
+}
+
 /// One `@group(g) @binding(b)` of the module.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct BindingMeta {
@@ -356,6 +372,17 @@ pub fn module(info: &Info, structs: &[StructLayout], options: &Options) -> Resul
     for s in &info.surfaces {
         surface(&mut out, s, options)?;
     }
+    let _ = writeln!(out, "\n/// Every compiled surface, in module order.\npub const SURFACES: &[SurfaceMeta] = &[");
+    for s in &info.surfaces {
+        let m = ident(&s.name);
+        let entry = if options.entry == Entry::None { "None".to_string() } else { format!("Some({m}::ENTRY_POINT)") };
+        let binding = if s.params_size > 0 { format!("Some({m}::PARAMS_BINDING)") } else { "None".into() };
+        let _ = writeln!(
+            out,
+            "    SurfaceMeta {{ name: {m}::NAME, function: {m}::FUNCTION, entry_point: {entry}, params_binding: {binding}, params_size: {m}::PARAMS_SIZE, params: {m}::PARAMS, textures: {m}::TEXTURES }},"
+        );
+    }
+    let _ = writeln!(out, "];");
     if options.wgpu {
         wgpu_module(&mut out, info, options);
     }
@@ -653,6 +680,15 @@ fn wgpu_module(out: &mut String, info: &Info, options: &Options) {
         }
         let _ = writeln!(out, "    }}");
     }
+    let _ = writeln!(out, "    /// Each surface's `layout_entries`, in `super::SURFACES` order.");
+    let _ = writeln!(
+        out,
+        "    pub const SURFACE_LAYOUT_ENTRIES: &[fn() -> ::std::vec::Vec<::wgpu::BindGroupLayoutEntry>] = &["
+    );
+    for s in &info.surfaces {
+        let _ = writeln!(out, "        {}::layout_entries,", ident(&s.name));
+    }
+    let _ = writeln!(out, "    ];");
     let _ = writeln!(out, "}}");
 }
 
