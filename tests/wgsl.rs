@@ -117,7 +117,12 @@ fn every_target_writes_output() {
     let two = program(&root().join("tests/data/wgsl/control.shade"));
     let err = shade_wgsl::compile(&two, &Options { target: Target::Glsl, ..Default::default() }).unwrap_err();
     assert!(err.to_string().contains("choose one surface"), "{err}");
-    let one = Options { surfaces: Some(vec!["layer2".into()]), target: Target::Glsl, entry: Entry::Fragment, ..Default::default() };
+    let one = Options {
+        surfaces: Some(vec!["layer2".into()]),
+        target: Target::Glsl,
+        entry: Entry::Fragment,
+        ..Default::default()
+    };
     assert!(shade_wgsl::compile(&two, &one).is_ok());
 }
 

@@ -62,8 +62,6 @@ pub fn run(args: &EvalArgs) -> ExitCode {
     if args.f64 { evaluate::<f64>(args, &surface, textures) } else { evaluate::<f32>(args, &surface, textures) }
 }
 
-}
-
 fn evaluate<R: Real + std::fmt::LowerExp>(
     args: &EvalArgs,
     surface: &Surface,
