@@ -21,6 +21,7 @@ pub mod builtins;
 pub mod deriv;
 pub mod fold;
 pub mod ir;
+pub mod meta;
 pub mod print;
 pub mod types;
 mod verify;
@@ -30,6 +31,7 @@ pub use ir::{
     BinaryOp, Constant, Node, NodeId, ParamId, ParamInfo, Program, ProjectorId, ShadeTree, Swizzle, TextureId,
     TextureInfo, UnaryOp,
 };
+pub use meta::{ParamMeta, Widget};
 pub use types::{
     Global, GlobalRow, SHADE_INPUT_SIZE, SHADE_INPUT_VISIBLE_OFFSET, SHADING_POINT, Type, Wrap, shade_input_wgsl,
 };

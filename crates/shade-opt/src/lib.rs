@@ -262,7 +262,14 @@ mod tests {
         use shade_ir::{ParamInfo, Type};
         let span = shade_diag::Span::new(shade_diag::FileId(0), 0..0);
         let mut b = Builder::new();
-        b.params.push(ParamInfo { name: "w".into(), ty: Type::Float, default: Constant::Float(0.3), span });
+        b.params.push(ParamInfo {
+            name: "w".into(),
+            ty: Type::Float,
+            default: Constant::Float(0.3),
+            span,
+            docs: Vec::new(),
+            meta: Default::default(),
+        });
         let black = b.constant_node(Constant::from_components(Type::Color, &[0.0; 4]), span);
         let a = b.add(Node::Call(Op::Emission, vec![black]), Type::Material, span).0;
         let p = b.add(Node::Global(shade_ir::Global::P), Type::Vec3, span).0;
@@ -282,5 +289,38 @@ mod tests {
         assert_eq!(zero.params.len(), 0);
         assert!(stats.nodes_after < stats.nodes_before);
         shade_ir::verify(&zero).expect("verifies");
+    }
+}
+
+/// A literal of type `ty`: `true`/`false`, an integer, a number, or a
+/// comma-separated vector (one number is repeated in every component).
+pub fn parse_value(text: &str, ty: Type) -> Result<Constant, String> {
+    let number = |t: &str| -> Result<f64, String> {
+        let x: f64 = t.trim().parse().map_err(|_| format!("`{}` is not a number", t.trim()))?;
+        if x.is_finite() && (x as f32).is_finite() {
+            Ok(x)
+        } else {
+            Err(format!("`{}` is not a finite 32-bit float", t.trim()))
+        }
+    };
+    match ty {
+        Type::Bool => match text {
+            "true" => Ok(Constant::Bool(true)),
+            "false" => Ok(Constant::Bool(false)),
+            _ => Err(format!("expected `true` or `false`, found `{text}`")),
+        },
+        Type::Int => text.parse::<i32>().map(Constant::Int).map_err(|_| format!("`{text}` is not an int")),
+        Type::Float => number(text).map(Constant::Float),
+        t if t.is_vector() => {
+            let parts: Vec<&str> = text.split(',').collect();
+            let comps: Vec<f64> = parts.iter().map(|p| number(p)).collect::<Result<_, _>>()?;
+            let n = t.width();
+            match comps.len() {
+                1 => Ok(Constant::from_components(t, &vec![comps[0]; n])),
+                k if k == n => Ok(Constant::from_components(t, &comps)),
+                k => Err(format!("expected {n} components, found {k}")),
+            }
+        }
+        other => Err(format!("parameters of type {other} cannot be set")),
     }
 }
