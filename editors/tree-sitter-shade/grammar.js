@@ -88,7 +88,29 @@ module.exports = grammar({
       field('type', $.primitive_type),
       field('name', $.identifier),
       optional(seq('=', field('default', $._expression))),
+      optional(field('metadata', $.metadata)),
     ),
+
+    // `[[ key = value, ... ]]`: what a user interface needs to know of a
+    // surface parameter (range, label, help, widget, units, choices).
+    metadata: $ => seq('[', '[', commaSep($.metadata_entry), ']', ']'),
+
+    metadata_entry: $ => seq(field('key', $.identifier), '=', field('value', $._metadata_value)),
+
+    _metadata_value: $ => choice(
+      $.integer,
+      $.float,
+      $.negative_number,
+      $.string,
+      $.boolean,
+      $.identifier,
+      alias($.primitive_type, $.identifier),
+      $.metadata_list,
+    ),
+
+    negative_number: $ => seq('-', choice($.integer, $.float)),
+
+    metadata_list: $ => seq('[', commaSep($._metadata_value), ']'),
 
     primitive_type: _ => choice(...TYPES),
 
@@ -265,7 +287,7 @@ module.exports = grammar({
       /\/\*[^*]*\*+([^\/*][^*]*\*+)*\//,
     )),
 
-    // `/// text`: documents the next surface or function.
+    // `/// text`: documents the next surface, function or parameter.
     doc_comment: _ => token(/\/\/\/([^\/\n][^\n]*)?/),
 
     // `//! text`: documents the file.

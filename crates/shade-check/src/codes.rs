@@ -43,3 +43,11 @@ pub const UNUSED_VARIABLE: Code = Code("W0001");
 pub const UNUSED_PARAMETER: Code = Code("W0002");
 pub const UNREACHABLE: Code = Code("W0003");
 pub const NO_EFFECT: Code = Code("W0004");
+
+pub const UNKNOWN_META_KEY: Code = Code("E0801");
+pub const META_WRONG_TYPE: Code = Code("E0802");
+pub const DUPLICATE_META_KEY: Code = Code("E0803");
+pub const INVALID_META_RANGE: Code = Code("E0804");
+pub const DEFAULT_OUT_OF_RANGE: Code = Code("E0805");
+pub const META_UNFIT: Code = Code("E0806");
+pub const META_ON_FUNCTION: Code = Code("E0807");

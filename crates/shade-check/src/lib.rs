@@ -14,6 +14,7 @@
 
 mod check;
 pub mod codes;
+mod meta;
 mod modules;
 pub mod sandbox;
 mod types_help;
@@ -243,6 +244,7 @@ fn check_function(checker: &mut Checker<'_>, item: ItemRef) {
     let mut params = Vec::new();
     for (k, p) in f.params.iter().enumerate() {
         let ty = type_of(p.ty.name);
+        meta::refuse_function_meta(p, &f.name.name, &mut checker.diagnostics);
         if let Some(def) = p.default {
             let _ = checker.default_value_in(item, &f.params[..k], &params, p, def, true);
         }
@@ -316,6 +318,13 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
                         }
                     }
                 };
+                let default_span = p.default.map_or(p.name.span, |d| checker.modules[item.0].ast.expr(d).span);
+                let meta = meta::check_param_meta(
+                    p,
+                    ty,
+                    default.as_ref().map(|c| (c, default_span)),
+                    &mut checker.diagnostics,
+                );
                 default.map(|c| {
                     let id = shade_ir::ParamId(checker.b.params.len() as u32);
                     checker.b.params.push(shade_ir::ParamInfo {
@@ -323,8 +332,8 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
                         ty,
                         default: c,
                         span: p.name.span,
-                        docs: Vec::new(),
-                        meta: Default::default(),
+                        docs: p.docs.clone(),
+                        meta,
                     });
                     checker.b.add(Node::Param(id), ty, p.name.span).0
                 })
@@ -333,11 +342,16 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
         let own_slot = p
             .default
             .is_none_or(|d| matches!(checker.modules[item.0].ast.expr(d).kind, shade_syntax::ast::ExprKind::Str(_)));
-        if ty == Type::Texture && own_slot {
-            if let Some(v) = value {
-                if let Some(Constant::Texture(t)) = checker.b.constant(v) {
-                    if let Some(info) = checker.b.textures.get_mut(t.index()) {
-                        info.name = p.name.name.clone();
+        if matches!(ty, Type::Texture | Type::Material) {
+            let meta = meta::check_param_meta(p, ty, None, &mut checker.diagnostics);
+            if ty == Type::Texture && own_slot {
+                if let Some(v) = value {
+                    if let Some(Constant::Texture(t)) = checker.b.constant(v) {
+                        if let Some(info) = checker.b.textures.get_mut(t.index()) {
+                            info.name = p.name.name.clone();
+                            info.docs = p.docs.clone();
+                            info.meta = meta;
+                        }
                     }
                 }
             }

@@ -11,8 +11,8 @@ use lalrpop_util::ErrorRecovery;
 use shade_diag::{FileId, Span};
 
 use crate::ast::{
-    Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Param, Stmt, StmtKind, TypeName,
-    TypeRef, UnOp,
+    Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Meta, MetaEntry, MetaValue,
+    MetaValueKind, Param, Stmt, StmtKind, TypeName, TypeRef, UnOp,
 };
 use crate::lexer::{LexError, Token};
 
@@ -68,8 +68,47 @@ pub fn function(
     ast.items.push(Item::Function(f));
 }
 
-pub fn param(file: FileId, ty: TypeRef, name: Ident, default: Option<ExprId>, l: usize, r: usize) -> Param {
-    Param { ty, name, default, span: sp(file, l, r) }
+pub fn param(
+    file: FileId,
+    ty: TypeRef,
+    name: Ident,
+    default: Option<ExprId>,
+    meta: Option<Meta>,
+    l: usize,
+    r: usize,
+) -> Param {
+    Param { docs: Vec::new(), ty, name, default, meta, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- metadata
+
+pub fn meta(file: FileId, entries: Vec<MetaEntry>, l: usize, r: usize) -> Meta {
+    Meta { entries, span: sp(file, l, r) }
+}
+
+pub fn meta_entry(file: FileId, key: Ident, value: MetaValue, l: usize, r: usize) -> MetaEntry {
+    MetaEntry { key, value, span: sp(file, l, r) }
+}
+
+pub fn meta_value(file: FileId, kind: MetaValueKind, l: usize, r: usize) -> MetaValue {
+    MetaValue { kind, span: sp(file, l, r) }
+}
+
+/// `-1`, `-0.5`: a negative number literal.
+pub fn meta_negative(file: FileId, digits: &str, l: usize, r: usize) -> MetaValue {
+    meta_value(file, MetaValueKind::Number(format!("-{digits}")), l, r)
+}
+
+/// A metadata value the parser recovered from.
+pub fn meta_error<'s>(
+    file: FileId,
+    errors: &mut Errors<'s>,
+    e: ErrorRecovery<usize, Token<'s>, LexError>,
+    l: usize,
+    r: usize,
+) -> MetaValue {
+    errors.push(e);
+    meta_value(file, MetaValueKind::Error, l, r)
 }
 
 // ---------------------------------------------------------------- statements

@@ -107,10 +107,53 @@ pub struct Function {
 
 #[derive(Clone, Debug)]
 pub struct Param {
+    /// `///` comments directly before the parameter, without the marker.
+    pub docs: Vec<String>,
     pub ty: TypeRef,
     pub name: Ident,
     pub default: Option<ExprId>,
+    /// The `[[ key = value, ... ]]` after the default, if written.
+    pub meta: Option<Meta>,
     pub span: Span,
+}
+
+/// `[[ key = value, ... ]]`: a parameter's metadata, as written (the
+/// checker knows the keys and what each takes).
+#[derive(Clone, Debug)]
+pub struct Meta {
+    pub entries: Vec<MetaEntry>,
+    /// From the first `[` to the last `]`.
+    pub span: Span,
+}
+
+/// `key = value` in [`Meta`].
+#[derive(Clone, Debug)]
+pub struct MetaEntry {
+    pub key: Ident,
+    pub value: MetaValue,
+    pub span: Span,
+}
+
+/// A metadata value: a literal, a name or a list of values.
+#[derive(Clone, Debug)]
+pub struct MetaValue {
+    pub kind: MetaValueKind,
+    pub span: Span,
+}
+
+#[derive(Clone, Debug)]
+pub enum MetaValueKind {
+    /// A number literal as written, with its sign: `-0.5`, `3`, `1e3`.
+    Number(String),
+    /// A string literal, escapes decoded.
+    Str(String),
+    Bool(bool),
+    /// A name such as `slider` (type keywords too: `color`).
+    Name(String),
+    /// `[v, ...]`.
+    List(Vec<MetaValue>),
+    /// A value the parser could not read; its error is already reported.
+    Error,
 }
 
 #[derive(Clone, Debug)]

@@ -162,6 +162,11 @@ pub enum Token<'s> {
     LBrace,
     #[token("}")]
     RBrace,
+    /// `[`: opens parameter metadata `[[ ... ]]` and lists in it.
+    #[token("[")]
+    LBracket,
+    #[token("]")]
+    RBracket,
 }
 
 impl Token<'_> {
@@ -226,6 +231,8 @@ impl Token<'_> {
             Token::RParen => ")",
             Token::LBrace => "{",
             Token::RBrace => "}",
+            Token::LBracket => "[",
+            Token::RBracket => "]",
         }
     }
 }

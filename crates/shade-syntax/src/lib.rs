@@ -107,7 +107,8 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
     limit_nesting(&mut ast, &mut diagnostics);
     diagnostics.sort_by_key(|d| d.primary_span().map_or(0, |s| s.start));
 
-    // Items are in source order.
+    // Items are in source order; a doc comment goes to the item or the
+    // parameter that starts with the next token.
     for (&(_, doc), next) in outer_docs.iter().zip(next_token_start) {
         let Some(start) = next else { continue };
         let i = ast.items.partition_point(|item| item_start(item) < start);
@@ -115,6 +116,12 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
             && f.span.start as usize == start
         {
             f.docs.push(doc.to_string());
+            continue;
+        }
+        if let Some(Item::Surface(f) | Item::Function(f)) = i.checked_sub(1).and_then(|i| ast.items.get_mut(i))
+            && let Some(p) = f.params.iter_mut().find(|p| p.span.start as usize == start)
+        {
+            p.docs.push(doc.to_string());
         }
     }
 

@@ -678,6 +678,48 @@ fn doc_comments_attach_to_items() {
     );
 }
 
+#[test]
+fn parameters_take_docs_and_metadata() {
+    let text = "surface s(\n    /// How big.\n    /// In metres.\n    float size = 2.0 [[ min = -1, max = 1e3, label = \"Size\", widget = slider ]],\n\
+                color c [[ widget = color, choices = [\"a\", \"b\",], ]],\n    int n = 1,\n) { return phong(); }";
+    let (ast, diags) = parse(F, text);
+    assert!(diags.is_empty(), "{}", show_diags(&diags));
+    let Item::Surface(f) = &ast.items[0] else { panic!() };
+    assert_eq!(f.params[0].docs, ["How big.", "In metres."]);
+    assert!(f.params[1].docs.is_empty() && f.params[2].meta.is_none());
+    let meta = f.params[0].meta.as_ref().expect("metadata");
+    assert_eq!(&text[meta.span.range()], "[[ min = -1, max = 1e3, label = \"Size\", widget = slider ]]");
+    let shown: Vec<(String, String)> = meta
+        .entries
+        .iter()
+        .map(|e| {
+            let v = match &e.value.kind {
+                MetaValueKind::Number(n) => n.clone(),
+                MetaValueKind::Str(s) => format!("{s:?}"),
+                MetaValueKind::Name(n) => n.clone(),
+                other => format!("{other:?}"),
+            };
+            (e.key.name.clone(), v)
+        })
+        .collect();
+    let want = [("min", "-1"), ("max", "1e3"), ("label", "\"Size\""), ("widget", "slider")];
+    assert_eq!(shown, want.map(|(k, v)| (k.to_string(), v.to_string())));
+    let meta = f.params[1].meta.as_ref().expect("metadata");
+    assert!(matches!(&meta.entries[0].value.kind, MetaValueKind::Name(n) if n == "color"));
+    let MetaValueKind::List(items) = &meta.entries[1].value.kind else { panic!() };
+    assert_eq!(items.len(), 2);
+    assert_eq!(&text[meta.entries[1].span.range()], "choices = [\"a\", \"b\",]");
+}
+
+#[test]
+fn bad_metadata_is_one_syntax_error() {
+    let text = "surface s(float k = 1 [[ min = 1 + 2 ]]) { return phong(); }";
+    let (ast, diags) = parse(F, text);
+    assert_eq!(codes(&diags), ["E0101"], "{}", show_diags(&diags));
+    let Item::Surface(f) = &ast.items[0] else { panic!("{:?}", ast.items) };
+    assert_eq!(f.params[0].name.name, "k");
+}
+
 // ---------------------------------------------------------------- errors
 
 #[test]

@@ -134,6 +134,8 @@
   ")"
   "{"
   "}"
+  "["
+  "]"
 ] @punctuation.bracket
 
 [
@@ -144,3 +146,11 @@
 
 (named_argument
   ":" @punctuation.delimiter)
+
+; ------------------------------------------------------------ metadata
+
+(metadata_entry
+  key: (identifier) @property)
+
+(metadata_entry
+  value: (identifier) @constant)

@@ -2,6 +2,14 @@
 ; pattern that matches a node wins, so the specific ones come first; this is
 ; queries/highlights.scm in that order and with those names.
 
+; ------------------------------------------------------------ metadata
+
+(metadata_entry
+  key: (identifier) @variable.other.member)
+
+(metadata_entry
+  value: (identifier) @constant)
+
 ; ------------------------------------------------------------ comments
 
 (comment) @comment
@@ -136,6 +144,8 @@
   ")"
   "{"
   "}"
+  "["
+  "]"
 ] @punctuation.bracket
 
 [
