@@ -7,6 +7,8 @@
 //! - `fuzz`: random bytes, token streams and mutated examples never panic.
 //! - `deep`: very deep input is checked or rejected without a stack overflow.
 //! - `cli`: exit codes and output formats of the `shadec` binary.
+//! - `info`: `shadec info`: the JSON of every example against
+//!   docs/info.schema.json, snapshots of marble's JSON and text, bad input.
 //! - `wgsl`: the WGSL back end and `shadec compile`: snapshots of every
 //!   example's WGSL, re-parsing and validation, determinism, every target,
 //!   a corpus calling every built-in overload.
@@ -49,6 +51,7 @@ mod fold;
 mod fuzz;
 mod gpu_builtins;
 mod gpu_parity;
+mod info;
 mod reliability;
 mod render;
 mod report;

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 mod bake;
 mod compile;
 mod eval;
+mod info;
 mod output;
 mod render;
 mod report;
@@ -23,6 +24,7 @@ Examples:
   shadec check --format json marble.shade      one JSON object per diagnostic and line
   shadec tree examples/shaders/marble.shade    print the typed shade tree
   shadec tree checker.shade --surface checker_floor
+  shadec info examples/shaders/marble.shade    describe its surfaces for a host (--format json)
 
 Exit status: 0 when clean, 1 when a file has errors (or warnings with
 --deny-warnings), 2 for usage or I/O problems.";
@@ -272,6 +274,25 @@ enum Command {
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
+    /// Describe a file's surfaces for a host: parameters (types, uniform
+    /// layout, defaults, metadata, docs), texture slots, bindings, entry
+    /// points, globals and built-ins.
+    #[command(after_help = info::AFTER_HELP)]
+    Info {
+        file: PathBuf,
+        /// Only this surface.
+        #[arg(long)]
+        surface: Option<String>,
+        #[arg(long, value_enum, default_value = "human")]
+        format: info::InfoFormat,
+        /// Directory imports may be read from (default: the current
+        /// directory, or the file's own when it lies outside).
+        #[arg(long)]
+        root: Option<PathBuf>,
+        /// Colour of the diagnostics on stderr.
+        #[arg(long, value_enum, default_value = "auto")]
+        color: ColorChoice,
+    },
 }
 
 /// What happens when shadec cannot write to its standard output or error
@@ -371,6 +392,9 @@ fn main() -> ExitCode {
         Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
         Command::Tree { file, surface, expanded, root, color } => {
             tree(&file, surface.as_deref(), expanded, root.as_deref(), color)
+        }
+        Command::Info { file, surface, format, root, color } => {
+            info::run(&file, surface.as_deref(), format, root.as_deref(), use_color(color))
         }
         Command::Lsp => match shade_lsp::run_stdio() {
             Ok(()) => ExitCode::SUCCESS,
