@@ -211,3 +211,63 @@ fn octave_clamping_by_footprint_changes_no_pixel() {
     }
     assert!(clamped > 0, "no fbm was clamped");
 }
+
+/// A parameter value outside its declared `[[ min, max ]]` is a warning at
+/// the scene's line (W0006); the scene loads and the value is used.
+#[test]
+fn value_outside_declared_range_warns_at_the_scene_line() {
+    let path = root().join("tests/data/scenes/out_of_range.toml");
+    let text = std::fs::read_to_string(&path).expect("scene");
+    let scene = load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)));
+    let warnings = scene.render_warnings(false).replace(&root().display().to_string(), "<root>");
+    assert_eq!(warnings.matches("warning[W0006]").count(), 2, "{warnings}");
+    assert!(warnings.contains("`gain` = 50 is outside its declared range [0, 10]"), "{warnings}");
+    assert!(warnings.contains("out_of_range.toml:13:8"), "{warnings}");
+    assert!(warnings.contains("`octaves` = 0 is outside its declared range [1, 10]"), "{warnings}");
+    assert!(warnings.contains("out_of_range.toml:14:11"), "{warnings}");
+    assert!(warnings.contains("`gain` is declared at ") && warnings.contains("marble.shade:10:11"), "{warnings}");
+    // Unspecialized, the value is still a parameter: the one given.
+    let plain = shade_render::load::load_scene_with(&path, &text, None, false)
+        .unwrap_or_else(|e| panic!("{}", e.render(false)));
+    let tree = plain.objects[0].surface.tree();
+    let gain = tree.params.iter().position(|p| p.name == "gain").expect("gain");
+    assert_eq!(plain.objects[0].params[gain].as_f64(), Some(50.0));
+
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .args([
+            "render",
+            "tests/data/scenes/out_of_range.toml",
+            "-o",
+            "target/out_of_range.png",
+            "--quiet",
+            "--color",
+            "never",
+        ])
+        .current_dir(root())
+        .output()
+        .expect("run shadec");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("warning[W0006]") && err.contains("out_of_range.toml:13:8"), "{err}");
+}
+
+/// `shadec compile --set` outside the range warns too, at the declaration.
+#[test]
+fn set_outside_declared_range_warns() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .args(["compile", "examples/shaders/marble.shade", "--set", "gain=-1", "-o", "-", "--color", "never"])
+        .current_dir(root())
+        .output()
+        .expect("run shadec");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("warning[W0006]: `gain` = -1 is outside its declared range [0, 10]"), "{err}");
+    assert!(err.contains("marble.shade:10:11") && err.contains("`--set gain=-1`"), "{err}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .args(["compile", "examples/shaders/marble.shade", "--set", "gain=2", "-o", "-"])
+        .current_dir(root())
+        .output()
+        .expect("run shadec");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && !err.contains("W0006"), "{err}");
+}

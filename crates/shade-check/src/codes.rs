@@ -43,6 +43,8 @@ pub const UNUSED_VARIABLE: Code = Code("W0001");
 pub const UNUSED_PARAMETER: Code = Code("W0002");
 pub const UNREACHABLE: Code = Code("W0003");
 pub const NO_EFFECT: Code = Code("W0004");
+/// A scene or `--set` value outside a parameter's declared range.
+pub const VALUE_OUT_OF_RANGE: Code = Code("W0006");
 
 pub const UNKNOWN_META_KEY: Code = Code("E0801");
 pub const META_WRONG_TYPE: Code = Code("E0802");

@@ -28,6 +28,7 @@ use shade_syntax::ast::Item;
 
 use check::{Checker, ItemRef};
 pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES, type_of};
+pub use meta::range_warning;
 pub use modules::{FsLoader, Loader, normalize};
 pub use sandbox::{Sandbox, SandboxLoader};
 pub use types_help::conversion_cost;

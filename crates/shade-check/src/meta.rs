@@ -6,7 +6,7 @@
 
 use shade_diag::{Diagnostic, Span, suggest::did_you_mean};
 use shade_ir::meta::{KEYS, MetaKind};
-use shade_ir::{Constant, ParamMeta, Type, Widget};
+use shade_ir::{Constant, ParamInfo, ParamMeta, Type, Widget};
 use shade_syntax::ast::{Meta, MetaValue, MetaValueKind, Param};
 
 use crate::codes;
@@ -95,11 +95,7 @@ pub(crate) fn check_param_meta(
         && let Some((i, v)) = m.out_of_range(&comps)
     {
         let which = if comps.len() > 1 { format!("component {i} of ") } else { String::new() };
-        let range = if m.min.is_none() && m.max.is_none() {
-            format!("[0, {}]", m.choices.len().saturating_sub(1))
-        } else {
-            m.range_text()
-        };
+        let range = declared_range(&m);
         let mut d = Diagnostic::error(
             codes::DEFAULT_OUT_OF_RANGE,
             format!("the default of `{}` is outside its range {range}", param.name.name),
@@ -114,6 +110,33 @@ pub(crate) fn check_param_meta(
         out.push(d);
     }
     m
+}
+
+/// The range a value must lie in, as messages write it: `[min, max]`, or
+/// `[0, n - 1]` for `n` choices.
+fn declared_range(m: &ParamMeta) -> String {
+    if m.min.is_none() && m.max.is_none() {
+        format!("[0, {}]", m.choices.len().saturating_sub(1))
+    } else {
+        m.range_text()
+    }
+}
+
+/// W0006: the warning for `value`, given to `param` by a scene or by
+/// `--set`, when it lies outside the declared range (`None` inside it, or
+/// when no range is declared). The caller adds the location it knows.
+pub fn range_warning(param: &ParamInfo, value: &Constant) -> Option<Diagnostic> {
+    let comps = value.components()?;
+    let (i, v) = param.meta.out_of_range(&comps)?;
+    let range = declared_range(&param.meta);
+    let which = if comps.len() > 1 { format!("component {i} of ") } else { String::new() };
+    Some(
+        Diagnostic::warning(
+            codes::VALUE_OUT_OF_RANGE,
+            format!("{which}`{}` = {v} is outside its declared range {range}", param.name),
+        )
+        .with_help(format!("use a value inside {range}; the range is declared in the shader")),
+    )
 }
 
 /// Reports metadata on a parameter of a plain function, where no host

@@ -29,6 +29,16 @@ pub struct Scene {
     /// their imports, textures, meshes), as real paths: outputs may not
     /// overwrite them.
     pub files: Vec<PathBuf>,
+    /// Warnings of a scene that loaded (W0006: a parameter value outside
+    /// its declared range), with the source map they point into.
+    pub warnings: Vec<(Vec<Diagnostic>, SourceMap)>,
+}
+
+impl Scene {
+    /// The warnings as text, as [`LoadError::render`] writes errors.
+    pub fn render_warnings(&self, color: bool) -> String {
+        self.warnings.iter().map(|(d, m)| shade_diag::render(d, m, color)).collect()
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -100,6 +110,8 @@ struct Cx<'a> {
     specialize: bool,
     /// Every texture and mesh file resolved.
     read: Vec<PathBuf>,
+    /// Warnings at the scene's lines.
+    warnings: Vec<Diagnostic>,
 }
 
 impl Cx<'_> {
@@ -166,6 +178,7 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         textures: TextureCache::new(),
         specialize,
         read: Vec::new(),
+        warnings: Vec::new(),
     };
     cx.diags.extend(validate::check_numbers(&scene, file));
     let cam = &scene.camera;
@@ -206,6 +219,7 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         }
     }
     if !cx.diags.is_empty() || !cx.other.is_empty() {
+        cx.diags.append(&mut cx.warnings);
         cx.diags.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
         let mut groups = Vec::new();
         if !cx.diags.is_empty() {
@@ -219,7 +233,9 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
     files.extend(cx.read.iter().cloned());
     files.sort();
     files.dedup();
-    Ok(Scene { camera, ambient: scene.ambient.as_ref().map(v3).unwrap_or(DVec3::ZERO), lights, objects, files })
+    let warnings = if cx.warnings.is_empty() { Vec::new() } else { vec![(cx.warnings, cx.map)] };
+    let ambient = scene.ambient.as_ref().map(v3).unwrap_or(DVec3::ZERO);
+    Ok(Scene { camera, ambient, lights, objects, files, warnings })
 }
 
 fn unknown_field_help(msg: &str) -> Option<String> {
@@ -388,7 +404,21 @@ fn load_object(
         if let Some(k) = st.params.iter().position(|p| &p.name == name) {
             let ty = st.params[k].ty;
             match convert_param(value.get_ref(), ty) {
-                Some(c) => params[k] = c,
+                Some(c) => {
+                    if let Some(w) = shade_check::range_warning(&st.params[k], &c) {
+                        let decl = match checked.sources.get(st.params[k].span.file) {
+                            Some(f) => {
+                                let (line, col) =
+                                    checked.sources.line_col(st.params[k].span.file, st.params[k].span.start as usize);
+                                format!("`{name}` is declared at {}:{line}:{col}", f.name)
+                            }
+                            None => format!("`{name}` is declared in `{}`", o.shader.get_ref()),
+                        };
+                        cx.warnings
+                            .push(w.with_primary(cx.span(value.span()), "outside the declared range").with_note(decl));
+                    }
+                    params[k] = c
+                }
                 None => cx.error(
                     codes::PARAMETER_TYPE,
                     format!("parameter `{name}` has type `{ty}`"),

@@ -105,12 +105,14 @@ pub fn run(args: Args) -> ExitCode {
     } else if selected.is_empty() {
         selected = program.surfaces.iter().map(|s| s.name.clone()).collect();
     }
+    let mut warnings = Vec::new();
     for set in &args.sets {
-        if let Err(msg) = apply_set(&program, &selected, &mut fixed, set) {
+        if let Err(msg) = apply_set(&program, &selected, &mut fixed, set, &mut warnings) {
             eprintln!("error: --set {set}: {msg}");
             return ExitCode::from(2);
         }
     }
+    eprint!("{}", shade_diag::render(&warnings, &checked.sources, args.color));
     let specializing = args.scene.is_some() || !args.sets.is_empty();
     let mut special = Program { surfaces: Vec::new() };
     let mut spec_stats = Vec::new();
@@ -211,6 +213,7 @@ fn scene_uses(
         eprint!("{}", e.render(color));
         ExitCode::from(1)
     })?;
+    eprint!("{}", loaded.render_warnings(color));
     let canonical = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
     let file = canonical(file);
     let mut uses: Vec<Option<Vec<Option<Constant>>>> = vec![None; program.surfaces.len()];
@@ -272,13 +275,21 @@ fn apply_set(
     selected: &[String],
     fixed: &mut [Vec<Option<Constant>>],
     set: &str,
+    warnings: &mut Vec<shade_diag::Diagnostic>,
 ) -> Result<(), String> {
     let (name, value) = set.split_once('=').ok_or("expected NAME=VALUE")?;
     let (name, value) = (name.trim(), value.trim());
     let mut found = false;
     for (k, tree) in program.surfaces.iter().enumerate().filter(|(_, t)| selected.contains(&t.name)) {
         for (i, p) in tree.params.iter().enumerate().filter(|(_, p)| p.name == name) {
-            fixed[k][i] = Some(parse_value(value, p.ty).map_err(|m| format!("`{name}` is a {}: {m}", p.ty))?);
+            let c = parse_value(value, p.ty).map_err(|m| format!("`{name}` is a {}: {m}", p.ty))?;
+            if let Some(w) = shade_check::range_warning(p, &c) {
+                let range = w.with_primary(p.span, format!("`--set {set}`: the range is declared here"));
+                if !warnings.contains(&range) {
+                    warnings.push(range);
+                }
+            }
+            fixed[k][i] = Some(c);
             found = true;
         }
     }

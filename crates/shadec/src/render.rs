@@ -203,6 +203,7 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    eprint!("{}", scene.render_warnings(args.color));
     // Frames are made one at a time, never listed first.
     let pattern = match args.frames.map(|_| FramePattern::parse(&args.output)).transpose() {
         Ok(p) => p,

@@ -308,6 +308,7 @@ pub fn run(args: &ReportArgs) -> ExitCode {
             return ExitCode::from(1);
         }
     };
+    eprint!("{}", specialized.render_warnings(args.color));
     let unspecialized = if wanted("filtered-unspecialized") {
         match load_scene_with(&args.scene, &text, args.root.as_deref(), false) {
             Ok(s) => Some(s),
