@@ -149,6 +149,16 @@ pub fn def_markdown(an: &Analysis, def: Def, from: shade_diag::FileId) -> Option
             if p.default.is_none() {
                 s.push_str(" (no default: callers must give it)");
             }
+            if let Some(meta) = &p.meta
+                && let Some(t) = an.text(loc.file).get(meta.span.range())
+            {
+                s.push_str(&format!("\n\n{}", code(&one_line(t))));
+            }
+            let doc = docs(&p.docs);
+            if !doc.is_empty() {
+                s.push_str("\n\n");
+                s.push_str(&doc);
+            }
             s
         }
         Def::Var(span) => {

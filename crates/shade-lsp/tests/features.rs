@@ -122,6 +122,27 @@ fn hover_shows_signatures_docs_types_and_defaults() {
     c.shutdown();
 }
 
+const ANNOTATED: &str = "surface s(\n    /// Stripes per unit.\n    float scale = 3.0 [[ min = 0.1,\n        max = 20, label = \"Scale\" ]],\n) {\n    return phong(kd: color(scale));\n}\n";
+
+#[test]
+fn hover_on_a_parameter_shows_its_metadata_and_docs() {
+    let dir = TempDir::new("annotated");
+    let main = dir.write("main.shade", ANNOTATED);
+    let mut c = Client::start(Some(&dir.0));
+    let u = c.open(&main, ANNOTATED);
+    let diags = c.diagnostics(&u);
+    assert!(diags.is_empty(), "{diags:?}");
+    for (needle, delta) in [("color(scale)", 7), ("scale = 3.0", 1)] {
+        let (l, ch) = pos(ANNOTATED, needle, delta);
+        let h = c.at("textDocument/hover", &u, l, ch);
+        let text = h["contents"]["value"].as_str().unwrap_or("");
+        assert!(text.contains("float scale = 3.0"), "{text}");
+        assert!(text.contains("[[ min = 0.1, max = 20, label = \"Scale\" ]]"), "{text}");
+        assert!(text.contains("Stripes per unit."), "{text}");
+    }
+    c.shutdown();
+}
+
 fn range_text<'a>(text: &'a str, r: &Value) -> &'a str {
     let index = LineIndex::new(text);
     let p = |v: &Value| lsp_types::Position {
