@@ -434,10 +434,10 @@ fn texture_wraps(tree: &ShadeTree) -> Vec<BTreeSet<shade_ir::Wrap>> {
         let Node::Call(Op::Sample | Op::SampleNormal, args) = node else { continue };
         let tex = args.first().and_then(|a| tree.constant(*a));
         let wrap = args.get(2).and_then(|a| tree.constant(*a));
-        if let (Some(Constant::Texture(t)), Some(Constant::Wrap(w))) = (tex, wrap) {
-            if let Some(set) = out.get_mut(t.index()) {
-                set.insert(*w);
-            }
+        if let (Some(Constant::Texture(t)), Some(Constant::Wrap(w))) = (tex, wrap)
+            && let Some(set) = out.get_mut(t.index())
+        {
+            set.insert(*w);
         }
     }
     out
