@@ -487,6 +487,37 @@ mod tests {
     }
 
     #[test]
+    fn docs_and_metadata_come_from_the_source() {
+        let c = checked(
+            "surface s(\n    /// How far apart.\n    float k = 0.5 [[ min = 0, max = 1, step = 0.1, label = \"K\", units = \"m\" ]],\n\
+             int mode = 1 [[ choices = [\"a\", \"b\"] ]],\n    /// The picture.\n\
+             texture t = \"t.png\" [[ label = \"Picture\", widget = file ]],\n) {\n\
+             return phong(kd: sample(t, uv, wrap: clamp) * k * float(mode));\n}\n",
+        );
+        assert!(!c.has_errors(), "{}", shade_diag::render(&c.diagnostics, &c.sources, false));
+        let info = describe_program(&c.program, &c.sources).expect("describe");
+        let s = &info.surfaces[0];
+        assert_eq!(s.params[0].doc, "How far apart.");
+        let want = Meta {
+            min: Some(0.0),
+            max: Some(1.0),
+            step: Some(0.1),
+            label: Some("K".into()),
+            units: Some("m".into()),
+            ..Meta::default()
+        };
+        assert_eq!(s.params[0].meta, want);
+        assert_eq!(s.params[1].meta.widget, Some(Widget::Choice));
+        assert_eq!(s.params[1].meta.choices, ["a", "b"]);
+        let t = &s.textures[0];
+        assert_eq!((t.name.as_str(), t.doc.as_str(), t.default_file.as_deref()), ("t", "The picture.", Some("t.png")));
+        assert_eq!((t.meta.label.as_deref(), t.meta.widget), (Some("Picture"), Some(Widget::File)));
+        assert_eq!(t.wrap, ["clamp"]);
+        assert_eq!(t.reads.len(), 1);
+        assert_eq!((t.reads[0].sampled_by.as_str(), t.reads[0].color_space), ("sample", ColorSpace::Srgb));
+    }
+
+    #[test]
     fn a_specialized_module_is_refused() {
         let c = checked("surface s(float k = 0.5) { return phong(kd: color(k)); }\n");
         let mut output = shade_wgsl::compile(&c.program, &shade_wgsl::Options::default()).expect("compile");
