@@ -47,14 +47,14 @@ use shade_ir::{Constant, Program};
 pub use shade_wgsl::{Entry, Layout, Target};
 
 /// A surface name that no listed file defines (or defined twice).
-pub const UNKNOWN_SURFACE: Code = Code("E0801");
+pub const UNKNOWN_SURFACE: Code = Code("E0901");
 /// A specialization value that names no parameter or does not parse.
-pub const BAD_VALUE: Code = Code("E0802");
+pub const BAD_VALUE: Code = Code("E0902");
 /// Options the compiler refuses (a bad prefix or import path, two resources
 /// on one binding).
-pub const BAD_OPTIONS: Code = Code("E0803");
+pub const BAD_OPTIONS: Code = Code("E0903");
 /// A binding of the module that the app reserved for itself.
-pub const RESERVED_BINDING: Code = Code("E0804");
+pub const RESERVED_BINDING: Code = Code("E0904");
 
 /// What to compile, and how the generated module looks.
 #[derive(Clone, Debug)]

@@ -94,7 +94,7 @@ fn syntax_and_type_errors_are_rendered_with_line_and_column() {
 #[test]
 fn an_unknown_surface_is_an_error_with_a_suggestion() {
     let e = error_of("unknown", GOOD, |b| b.surface("t"));
-    assert_eq!(e.codes(), ["E0801"]);
+    assert_eq!(e.codes(), ["E0901"]);
     assert!(e.text().contains("no surface `t` in"), "{e}");
     assert!(e.text().contains("the files define: s"), "{e}");
 }
@@ -117,10 +117,10 @@ fn a_texture_that_cannot_be_read_is_an_error_at_its_place() {
 #[test]
 fn a_binding_the_app_reserves_is_an_error_at_the_parameter() {
     let e = error_of("reserved", GOOD, |b| b.reserve(1, 0, "its camera"));
-    assert_eq!(e.codes(), ["E0804"]);
+    assert_eq!(e.codes(), ["E0904"]);
     assert!(
         e.text().starts_with(
-            "error[E0804]: `params_s` would be @group(1) @binding(0), which the app reserves for its camera"
+            "error[E0904]: `params_s` would be @group(1) @binding(0), which the app reserves for its camera"
         ),
         "{e}"
     );
@@ -141,13 +141,13 @@ fn a_binding_the_app_reserves_is_an_error_at_the_parameter() {
 #[test]
 fn bad_options_and_values_are_errors() {
     let e = error_of("prefix", GOOD, |b| b.prefix("9x"));
-    assert_eq!(e.codes(), ["E0803"]);
+    assert_eq!(e.codes(), ["E0903"]);
     assert!(e.text().contains("name prefix `9x` is not a WGSL identifier"), "{e}");
     let e = error_of("collide", "surface s(float k = 1.0) { return phong(kd: color(k)); }\n", |b| b.scene_group(1));
-    assert_eq!(e.codes(), ["E0803"]);
+    assert_eq!(e.codes(), ["E0903"]);
     assert!(e.text().contains("would both be @group(1) @binding(0)"), "{e}");
     let e = error_of("set", GOOD, |b| b.set("k", "red"));
-    assert_eq!(e.codes(), ["E0802"]);
+    assert_eq!(e.codes(), ["E0902"]);
     assert!(e.text().contains("cannot set `k` to `red`"), "{e}");
     assert!(e.text().contains("s.shade:1:"), "{e}");
     let e = error_of("set_unknown", GOOD, |b| b.set("q", "1"));
