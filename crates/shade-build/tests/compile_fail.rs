@@ -71,11 +71,13 @@ fn a_changed_or_removed_parameter_fails_to_compile_where_it_is_used() {
     let (ok, stderr) = compile(&generate("original", &text));
     assert!(ok, "the app does not compile against the original:\n{stderr}");
 
-    let changed = text
-        .replace("float scale  = 3.0,", "vec3 scale = vec3(3.0),")
-        .replace("    float gain   = 5.0,   // how far turbulence bends the stripes\n", "")
-        .replace("gain * t", "5.0 * t")
-        .replace("scale * P.x", "scale.x * P.x");
+    // `scale` becomes a vec3 and `gain` goes (whatever metadata follows them).
+    let changed: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("float gain"))
+        .map(|l| if l.trim_start().starts_with("float scale") { "    vec3 scale = vec3(3.0)," } else { l })
+        .map(|l| format!("{}\n", l.replace("gain * t", "5.0 * t").replace("scale * P.x", "scale.x * P.x")))
+        .collect();
     assert_ne!(changed, text);
     let (ok, stderr) = compile(&generate("changed", &changed));
     assert!(!ok, "the app compiles against the changed file");
