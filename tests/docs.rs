@@ -58,3 +58,38 @@ fn wgsl_interface_lists_the_shading_point_table() {
     assert!(doc.contains(&visible), "docs/wgsl-interface.md lacks `{visible}`");
     assert!(doc.contains(&format!("Size {} bytes", shade_ir::SHADE_INPUT_SIZE)));
 }
+
+/// Every `const NAME: Code = Code("...")` of the workspace names a code no
+/// other constant names: two crates cannot give one code two meanings.
+#[test]
+fn every_diagnostic_code_is_defined_once() {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut files = Vec::new();
+    for krate in std::fs::read_dir(root().join("crates")).expect("crates").flatten() {
+        walk(&krate.path().join("src"), &mut files);
+    }
+    let mut seen: std::collections::BTreeMap<String, String> = std::collections::BTreeMap::new();
+    let mut clashes = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap_or_default();
+        for (k, line) in text.lines().enumerate() {
+            let Some(at) = line.find(": Code = Code(\"") else { continue };
+            let code: String = line[at + 15..].chars().take_while(|c| c.is_ascii_alphanumeric()).collect();
+            let place = format!("{}:{}", f.strip_prefix(root()).unwrap_or(f).display(), k + 1);
+            if let Some(first) = seen.insert(code.clone(), place.clone()) {
+                clashes.push(format!("{code}: {first} and {place}"));
+            }
+        }
+    }
+    assert!(seen.len() > 60, "found only {} code constants", seen.len());
+    assert!(clashes.is_empty(), "codes defined twice:\n{}", clashes.join("\n"));
+}
