@@ -328,9 +328,9 @@ fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
         Op::Mix => (
             own(move |p, c, r| {
                 let (x, y, t) = (a(p, 0, c), a(p, 1, c), a(p, 2, c));
-                ulp32(y - x) * t.abs() + ulp32((y - x) * t) + ulp32(r)
+                ulp32(1.0 - t) * x.abs() + ulp32(x * (1.0 - t)) + ulp32(y * t) + ulp32(r)
             }),
-            "a + (b - a) t in f32: rounding of b - a times |t|, of the product and of the sum",
+            "a (1 - t) + b t in f32: rounding of 1 - t times |a|, of the two products and of the sum",
         ),
         Op::Smoothstep => (
             own(move |p, c, _| {

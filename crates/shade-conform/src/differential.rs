@@ -190,25 +190,7 @@ fn eval_bits<R: Real>(
     };
     let mut batch = Batch::new();
     for p in points {
-        let r2 = |v: V2<f64>| V2::new(R::from_f64(v.x), R::from_f64(v.y));
-        batch.push(&ShadingPoint {
-            p: r3(p.p),
-            po: r3(p.po),
-            n: r3(p.n),
-            ng: r3(p.ng),
-            uv: r2(p.uv),
-            t: r3(p.t),
-            b: r3(p.b),
-            i: r3(p.i),
-            time: R::from_f64(p.time),
-            dpdx: r3(p.dpdx),
-            dpdy: r3(p.dpdy),
-            duvdx: r2(p.duvdx),
-            duvdy: r2(p.duvdy),
-            dpdu: r3(p.dpdu),
-            dpdv: r3(p.dpdv),
-            visible: p.visible,
-        });
+        batch.push(&p.convert::<R>());
     }
     let mut ws = Workspace::new();
     let col = surface.eval(&env, &batch, &mut ws);
