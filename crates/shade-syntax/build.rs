@@ -1,10 +1,11 @@
-//! Compiles `grammar/shade.lalrpop` (at the workspace root) into `$OUT_DIR/shade.rs`.
+//! Compiles `grammar/shade.lalrpop` into `$OUT_DIR/shade.rs` (`grammar` is a
+//! link to the workspace's `grammar/`, so that the packaged crate holds it).
 
 fn main() {
-    println!("cargo:rerun-if-changed=../../grammar/shade.lalrpop");
+    println!("cargo:rerun-if-changed=grammar/shade.lalrpop");
     let out_dir = std::env::var("OUT_DIR").expect("cargo sets OUT_DIR for build scripts");
     let result = lalrpop::Configuration::new()
-        .set_in_dir("../../grammar")
+        .set_in_dir("grammar")
         .set_out_dir(out_dir)
         .emit_rerun_directives(false)
         .process();

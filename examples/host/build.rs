@@ -1,6 +1,7 @@
 //! Compiles every example surface into one module with fragment entry
 //! points (groups 0 and 1 as docs/wgsl-interface.md says; the app's camera
-//! is group 2, binding 0, which the module must leave alone).
+//! is group 2, binding 0, which the module must leave alone), twice: with
+//! filtering (`shade.rs`) and point sampling (`shade_unfiltered.rs`).
 
 fn main() {
     let mut files: Vec<std::path::PathBuf> = std::fs::read_dir("../shaders")
@@ -15,5 +16,6 @@ fn main() {
     for f in &files {
         build = build.file(f);
     }
-    build.wgpu(true).run();
+    build.clone().wgpu(true).run();
+    build.footprint(shade_build::Footprint::Zero).name("shade_unfiltered").run();
 }

@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 use shade_check::{Sandbox, SandboxLoader};
 use shade_diag::{Code, Diagnostic, SourceMap, Span};
 use shade_ir::{Constant, Program};
-pub use shade_wgsl::{Entry, Layout, Target};
+pub use shade_wgsl::{Entry, Footprint, Layout, Target};
 
 /// A surface name that no listed file defines (or defined twice).
 pub const UNKNOWN_SURFACE: Code = Code("E0901");
@@ -64,6 +64,7 @@ pub struct Build {
     surfaces: Option<Vec<String>>,
     target: Target,
     entry: Entry,
+    footprint: Footprint,
     layout: Layout,
     import_path: Option<String>,
     sets: Vec<(Option<String>, String, String)>,
@@ -150,6 +151,7 @@ impl Build {
             surfaces: None,
             target: Target::Wgsl,
             entry: Entry::None,
+            footprint: Footprint::Derivatives,
             layout: Layout::default(),
             import_path: None,
             sets: Vec::new(),
@@ -183,6 +185,12 @@ impl Build {
     }
     pub fn entry(mut self, entry: Entry) -> Build {
         self.entry = entry;
+        self
+    }
+    /// Where the fragment entry points take the pixel footprint from
+    /// (default: the quad's derivatives; `Footprint::Zero` point samples).
+    pub fn footprint(mut self, footprint: Footprint) -> Build {
+        self.footprint = footprint;
         self
     }
     /// The whole layout at once (groups, first binding, prefix).
@@ -296,6 +304,25 @@ impl Build {
     }
 
     /// Checks, compiles and generates; writes nothing on an error.
+    ///
+    /// ```
+    /// let dir = std::env::temp_dir().join(format!("shade-build-doc-{}", std::process::id()));
+    /// std::fs::create_dir_all(&dir).unwrap();
+    /// let file = dir.join("glow.shade");
+    /// std::fs::write(&file, "surface glow(color tint = color(1, 0.5, 0.2)) { return emission(tint); }").unwrap();
+    /// let generated = shade_build::Build::new().root(&dir).file(&file).out_dir(&dir).compile().unwrap();
+    /// let rust = std::fs::read_to_string(&generated.rust).unwrap();
+    /// assert!(rust.contains("pub struct Params"));
+    /// assert!(std::fs::read_to_string(&generated.code).unwrap().contains("fn shade_glow("));
+    /// assert_eq!(generated.read, vec![file.clone()]);
+    ///
+    /// // An error is a value with the file, line and column; nothing is written.
+    /// std::fs::write(&file, "surface glow() { return emission(tint); }").unwrap();
+    /// let error = shade_build::Build::new().root(&dir).file(&file).out_dir(&dir).name("bad").compile().unwrap_err();
+    /// assert!(error.text().contains("glow.shade:1:"), "{error}");
+    /// assert!(!dir.join("bad.rs").exists());
+    /// # std::fs::remove_dir_all(&dir).unwrap();
+    /// ```
     pub fn compile(&self) -> Result<Generated, Error> {
         let out_dir = match &self.out_dir {
             Some(d) => d.clone(),
@@ -419,6 +446,7 @@ impl Build {
             entry: self.entry,
             layout: self.layout.clone(),
             import_path: self.import_path.clone(),
+            footprint: self.footprint,
         };
         let output = shade_wgsl::compile(&special, &options).map_err(|e| match e {
             shade_wgsl::Error::Internal { .. } => Error::message(format!("error[E9001]: {e}")),

@@ -51,6 +51,22 @@ impl Checked {
 
 /// Checks the text of a root file that lives at `path`; its imports are
 /// read through `loader`, relative to the importing file.
+///
+/// ```
+/// use std::path::Path;
+///
+/// let text = "surface glow(color tint = color(1, 0.5, 0.2)) { return emission(tint * 2.0); }";
+/// let checked = shade_check::check_source("glow.shade", Path::new("glow.shade"), text.into(), &mut shade_check::FsLoader);
+/// assert!(!checked.has_errors());
+/// let tree = &checked.program.surfaces[0];
+/// assert_eq!((tree.name.as_str(), tree.params[0].name.as_str()), ("glow", "tint"));
+///
+/// // Errors are values with spans, rendered like rustc's.
+/// let checked = shade_check::check_source("bad.shade", Path::new("bad.shade"), "surface s() { return emission(c); }".into(), &mut shade_check::FsLoader);
+/// assert!(checked.has_errors());
+/// let text = shade_diag::render(&checked.diagnostics, &checked.sources, false);
+/// assert!(text.contains("bad.shade:1:"), "{text}");
+/// ```
 pub fn check_source(name: &str, path: &Path, text: String, loader: &mut dyn Loader) -> Checked {
     check_sources(vec![(name.to_string(), path.to_path_buf(), text)], loader)
 }

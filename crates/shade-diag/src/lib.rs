@@ -213,6 +213,20 @@ fn to_codespan(d: &Diagnostic, map: &SourceMap) -> cs::Diagnostic<usize> {
 }
 
 /// Renders diagnostics as rustc-style text. `color` adds ANSI colours.
+///
+/// ```
+/// use shade_diag::{Code, Diagnostic, SourceMap, Span};
+///
+/// let mut map = SourceMap::new();
+/// let file = map.add("a.shade", "a.shade", "float x = y;\n");
+/// let d = Diagnostic::error(Code("E0301"), "cannot find `y` in this scope")
+///     .with_primary(Span::new(file, 10..11), "not found")
+///     .with_help("declare `y` first");
+/// let text = shade_diag::render(&[d], &map, false);
+/// assert!(text.starts_with("error[E0301]: cannot find `y` in this scope"));
+/// assert!(text.contains("a.shade:1:11"));
+/// assert!(text.contains("help: declare `y` first"));
+/// ```
 pub fn render(diagnostics: &[Diagnostic], map: &SourceMap, color: bool) -> String {
     let files = map.simple_files();
     let config = term::Config::default();

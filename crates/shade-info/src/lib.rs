@@ -27,7 +27,7 @@ pub use shade_ir::Widget;
 pub const FORMAT_VERSION: u32 = 1;
 
 /// The JSON Schema of [`Info`] (draft 2020-12).
-pub const SCHEMA: &str = include_str!("../../../docs/info.schema.json");
+pub const SCHEMA: &str = include_str!("../info.schema.json");
 
 /// The description of the surfaces of one compiled module.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -393,6 +393,18 @@ pub fn describe_program(program: &Program, sources: &SourceMap) -> Result<Info, 
 }
 
 /// As [`describe_program`], for the named surfaces only (in this order).
+///
+/// ```
+/// use std::path::Path;
+///
+/// let text = "surface glow(float power = 2.0 [[ min = 0, max = 10, label = \"Power\" ]]) { return emission(color(power)); }";
+/// let checked = shade_check::check_source("glow.shade", Path::new("glow.shade"), text.into(), &mut shade_check::FsLoader);
+/// let info = shade_info::describe_surfaces(&checked.program, Some(vec!["glow".into()]), &checked.sources).unwrap();
+/// let power = &info.surfaces[0].params[0];
+/// assert_eq!((power.name.as_str(), power.wgsl_type.as_str(), power.offset, power.size), ("power", "f32", 0, 4));
+/// assert_eq!(info.surfaces[0].params_size, 4);
+/// assert!(info.to_json().contains("\"label\": \"Power\""));
+/// ```
 pub fn describe_surfaces(program: &Program, surfaces: Option<Vec<String>>, sources: &SourceMap) -> Result<Info, Error> {
     let options = shade_wgsl::Options { surfaces, ..shade_wgsl::Options::default() };
     let output = shade_wgsl::compile(program, &options).map_err(Error::Compile)?;

@@ -164,6 +164,14 @@ const fn row(global: Global, name: &'static str, ty: Type, offset: u32) -> Globa
 /// their types and their place in WGSL's `ShadeInput` (docs/wgsl-interface.md).
 /// The interpreter's point, the emitted `ShadeInput` struct, the GPU
 /// renderer's copy and the hosts' packers are derived from it.
+///
+/// ```
+/// use shade_ir::types::{SHADING_POINT, Type};
+///
+/// let uv = SHADING_POINT.iter().find(|g| g.name == "uv").unwrap();
+/// assert_eq!((uv.ty, uv.wgsl, uv.offset), (Type::Vec2, "vec2<f32>", 64));
+/// assert!(shade_ir::types::shade_input_wgsl().contains("uv: vec2<f32>,"));
+/// ```
 pub const SHADING_POINT: [GlobalRow; 15] = [
     row(Global::P, "P", Type::Vec3, 0),
     row(Global::Po, "Po", Type::Vec3, 16),

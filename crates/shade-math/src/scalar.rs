@@ -61,6 +61,16 @@ pub fn ceil<R: Real>(x: R) -> R {
 /// `x - floor(x)`, kept in [0, 1) (see [`Real::fract`]: a result that
 /// rounds up to 1, e.g. for `x = -1e-9`, becomes the largest value below
 /// 1); non-finite `x` gives 0.
+///
+/// ```
+/// use shade_math::scalar::fract;
+///
+/// assert_eq!(fract(2.25f64), 0.25);
+/// assert_eq!(fract(-0.25f32), 0.75);
+/// // Never 1, in either precision.
+/// assert!(fract(-1e-9f32) < 1.0);
+/// assert_eq!(fract(f64::NAN), 0.0);
+/// ```
 pub fn fract<R: Real>(x: R) -> R {
     if x.is_finite() { x.fract() } else { R::ZERO }
 }

@@ -114,6 +114,20 @@ fn zero(ty: Type) -> Option<Constant> {
 }
 
 /// Specializes `tree`; errors are constants that would be infinite or NaN.
+///
+/// ```
+/// use std::path::Path;
+/// use shade_opt::{Specialization, specialize};
+///
+/// let text = "surface s(float k = 0.0) { return mix(emission(color(1, 0, 0)), emission(color(noise(P))), k); }";
+/// let checked = shade_check::check_source("s.shade", Path::new("s.shade"), text.into(), &mut shade_check::FsLoader);
+/// let tree = &checked.program.surfaces[0];
+/// // Fix `k` to its default, 0: the noise side of the mix is pruned.
+/// let (special, stats) = specialize(tree, &Specialization::all_defaults(tree)).unwrap();
+/// assert_eq!((stats.params_before, stats.params_after), (1, 0));
+/// assert!(stats.nodes_after < stats.nodes_before);
+/// assert!(!shade_opt::uses_noise(&special));
+/// ```
 pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree, Stats), Vec<Diagnostic>> {
     let mut b = Builder::new();
     b.params = tree.params.clone();

@@ -54,6 +54,19 @@ pub const MAX_STATEMENT_DEPTH: usize = 1000;
 
 /// Parses one file. Always returns a tree, partial when there are errors,
 /// and the diagnostics of the lexer and the parser in source order.
+///
+/// ```
+/// use shade_diag::FileId;
+///
+/// let (ast, errors) = shade_syntax::parse(FileId(0), "surface red() { return emission(color(1, 0, 0)); }");
+/// assert!(errors.is_empty());
+/// assert_eq!(ast.items.len(), 1);
+///
+/// // A missing `;` is an error with a span; the tree is still there.
+/// let (_, errors) = shade_syntax::parse(FileId(0), "float f() { float x = 1.0 return x; }");
+/// assert_eq!(errors.len(), 1);
+/// assert!(errors[0].is_error());
+/// ```
 pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
     let (tokens, mut diagnostics) = lexer::tokenize(file, text);
     let mut ast = Ast::default();

@@ -101,6 +101,28 @@ impl Entry {
     }
 }
 
+/// Where the fragment entry points take the pixel footprint from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Footprint {
+    /// The quad's derivatives of the interpolated position and uv (`dpdx`,
+    /// `dpdy`): filtered patterns, octave clamping and mip-mapping.
+    #[default]
+    Derivatives,
+    /// None: `dPdx`, `dPdy`, `duvdx` and `duvdy` are zero, every built-in
+    /// point samples (what `shade_render::RenderOptions::filter = false`
+    /// gives on the CPU). For reference comparisons and for seeing aliasing.
+    Zero,
+}
+
+impl Footprint {
+    pub fn name(self) -> &'static str {
+        match self {
+            Footprint::Derivatives => "derivatives",
+            Footprint::Zero => "zero",
+        }
+    }
+}
+
 /// Options of [`compile`].
 #[derive(Clone, Debug, Default)]
 pub struct Options {
@@ -117,6 +139,9 @@ pub struct Options {
     ///
     /// [naga_oil]: https://crates.io/crates/naga_oil
     pub import_path: Option<String>,
+    /// The fragment entry points' footprint ([`Entry::Fragment`] only;
+    /// compute entries read it from `ShadeInput`, which the host fills).
+    pub footprint: Footprint,
 }
 
 /// The groups, first binding and name prefix of a module, so that it can sit
@@ -450,14 +475,14 @@ pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
         (_, e) => e,
     };
     let expanded = expand_all(&trees)?;
-    let built = lower::build(&expanded, entry, &options.layout)?;
+    let built = lower::build(&expanded, entry, options.footprint, &options.layout)?;
     let mut code = write(&built, options.target)?;
     let mut surfaces = built.stats.clone();
     if expanded.len() == 1 {
         surfaces[0].bytes = wgsl_bytes(&built, options.target, &code)?;
     } else {
         for (k, tree) in expanded.iter().enumerate() {
-            let alone = lower::build(std::slice::from_ref(tree), entry, &options.layout)?;
+            let alone = lower::build(std::slice::from_ref(tree), entry, options.footprint, &options.layout)?;
             let text = write(&alone, Target::Wgsl)?;
             surfaces[k].bytes = text.as_bytes().len();
         }

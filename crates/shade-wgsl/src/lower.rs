@@ -12,7 +12,7 @@ use naga::{
 use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp, Wrap};
 
 use crate::library::{self, Key};
-use crate::{Binding, Entry, Error, Layout, ParamLayout, Resource, SurfaceStats, internal, written_name};
+use crate::{Binding, Entry, Error, Footprint, Layout, ParamLayout, Resource, SurfaceStats, internal, written_name};
 
 /// Scene-wide resources: `sh_scene` (binding 0), `sh_lights` (1),
 /// `sh_projectors` (2).
@@ -764,12 +764,17 @@ fn find_global(module: &Module, name: &str) -> Result<Handle<GlobalVariable>, Er
 }
 
 /// Builds the module for the expanded, verified `trees`.
-pub fn build(trees: &[ShadeTree], entry: Entry, layout: &Layout) -> Result<Built, Error> {
+pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &Layout) -> Result<Built, Error> {
     let all_needs: Vec<Needs> = trees.iter().map(needs).collect::<Result<_, _>>()?;
+    // The fragment entries' shading-point helper and its library item.
+    let (fragment_key, fragment_helper) = match footprint {
+        Footprint::Derivatives => ("fragment", "sh_fragment_input"),
+        Footprint::Zero => ("fragment_unfiltered", "sh_fragment_input_unfiltered"),
+    };
     let mut keys: BTreeSet<Key> = BTreeSet::new();
     keys.insert(Key::plain("shade_input"));
     if entry == Entry::Fragment {
-        keys.insert(Key::plain("fragment"));
+        keys.insert(Key::plain(fragment_key));
     }
     for n in &all_needs {
         keys.extend(n.keys.iter().cloned());
@@ -980,9 +985,9 @@ pub fn build(trees: &[ShadeTree], entry: Entry, layout: &Layout) -> Result<Built
             (Entry::Fragment, _) => {
                 let helper = shared
                     .functions
-                    .get("sh_fragment_input")
+                    .get(fragment_helper)
                     .copied()
-                    .ok_or_else(|| internal(None, "the library has no `sh_fragment_input`"))?;
+                    .ok_or_else(|| internal(None, format!("the library has no `{fragment_helper}`")))?;
                 Some(fragment_entry(&mut module, &tree.name, fh, helper)?)
             }
             _ => None,
@@ -991,7 +996,7 @@ pub fn build(trees: &[ShadeTree], entry: Entry, layout: &Layout) -> Result<Built
             let mut k = n.keys.clone();
             k.insert(Key::plain("shade_input"));
             if entry == Entry::Fragment {
-                k.insert(Key::plain("fragment"));
+                k.insert(Key::plain(fragment_key));
             }
             library::closure(&k).map_err(|m| internal(Some(&tree.name), m))?.1
         };

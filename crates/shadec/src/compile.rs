@@ -40,6 +40,14 @@ pub enum EntryArg {
     Fragment,
 }
 
+#[derive(Clone, Copy, ValueEnum, PartialEq, Eq, Debug)]
+pub enum FootprintArg {
+    /// `dpdx`/`dpdy` of the interpolated position and uv.
+    Derivatives,
+    /// None: every built-in point samples.
+    Zero,
+}
+
 pub struct Args {
     pub file: PathBuf,
     pub output: Option<PathBuf>,
@@ -50,6 +58,7 @@ pub struct Args {
     pub sets: Vec<String>,
     pub target: TargetArg,
     pub entry: EntryArg,
+    pub footprint: FootprintArg,
     pub stats: bool,
     pub color: bool,
 }
@@ -150,6 +159,10 @@ pub fn run(args: Args) -> ExitCode {
             EntryArg::None => shade_wgsl::Entry::None,
             EntryArg::Compute => shade_wgsl::Entry::Compute,
             EntryArg::Fragment => shade_wgsl::Entry::Fragment,
+        },
+        footprint: match args.footprint {
+            FootprintArg::Derivatives => shade_wgsl::Footprint::Derivatives,
+            FootprintArg::Zero => shade_wgsl::Footprint::Zero,
         },
         ..Default::default()
     };

@@ -229,6 +229,11 @@ enum Command {
         /// Entry points to add (GLSL needs one: `none` gives `compute` there).
         #[arg(long, value_enum, default_value = "none")]
         entry: compile::EntryArg,
+        /// Where fragment entries take the pixel footprint from: the quad's
+        /// derivatives (filtering), or none (point sampling, as `render`
+        /// without filtering).
+        #[arg(long, value_enum, default_value = "derivatives")]
+        footprint: compile::FootprintArg,
         /// Print per surface: nodes, built-in functions, bindings, WGSL bytes
         /// (on stderr); with --scene or --set, before and after specializing.
         #[arg(long)]
@@ -373,7 +378,7 @@ fn main() -> ExitCode {
         Command::Check { files, format, deny_warnings, root, color } => {
             check(&files, format, deny_warnings, root.as_deref(), color)
         }
-        Command::Compile { file, output, surfaces, scene, root, spp, sets, target, entry, stats, color } => {
+        Command::Compile { file, output, surfaces, scene, root, spp, sets, target, entry, footprint, stats, color } => {
             compile::run(compile::Args {
                 file,
                 output,
@@ -384,6 +389,7 @@ fn main() -> ExitCode {
                 sets,
                 target,
                 entry,
+                footprint,
                 stats,
                 color: use_color(color),
             })

@@ -16,6 +16,17 @@ pub mod shaders {
     include!(concat!(env!("OUT_DIR"), "/shade.rs"));
 }
 
+/// The same surfaces compiled with `Footprint::Zero`: fragment entries
+/// that point sample, for comparing with the CPU renderer without
+/// filtering. Its interface is `shaders`' (a test pins it).
+pub mod unfiltered {
+    include!(concat!(env!("OUT_DIR"), "/shade_unfiltered.rs"));
+}
+
+pub mod scene;
+#[cfg(feature = "window")]
+pub mod window;
+
 /// One vertex: what `FragmentInput` interpolates.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -38,7 +49,7 @@ pub struct Mesh {
 fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
-fn f2(v: DVec2) -> [f32; 2] {
+pub(crate) fn f2(v: DVec2) -> [f32; 2] {
     [v.x as f32, v.y as f32]
 }
 
@@ -57,59 +68,6 @@ impl Mesh {
             .collect();
         Mesh { vertices, indices: m.indices.iter().flatten().copied().collect() }
     }
-
-    /// A sphere of `rows` x `2 rows` quads with the CPU sphere's uv mapping
-    /// (u around +y from -z, v from the south pole) and frame.
-    pub fn sphere(center: DVec3, radius: f64, rows: u32) -> Mesh {
-        use std::f64::consts::{PI, TAU};
-        let cols = 2 * rows;
-        let mut m = Mesh::default();
-        for r in 0..=rows {
-            let theta = PI * (1.0 - r as f64 / rows as f64);
-            for c in 0..=cols {
-                let phi = TAU * (c as f64 / cols as f64 - 0.5);
-                let n = DVec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos());
-                let t = DVec3::new(phi.cos(), 0.0, -phi.sin());
-                let b = DVec3::new(theta.cos() * phi.sin(), -theta.sin(), theta.cos() * phi.cos()) * -1.0;
-                m.vertices.push(Vertex {
-                    p: f3(center + n * radius),
-                    n: f3(n),
-                    uv: [(phi / TAU + 0.5) as f32, (1.0 - theta / PI) as f32],
-                    t: f3(t),
-                    b: f3(b),
-                    po: f3(n * radius),
-                });
-            }
-        }
-        for r in 0..rows {
-            for c in 0..cols {
-                let a = r * (cols + 1) + c;
-                let d = a + cols + 1;
-                m.indices.extend_from_slice(&[a, a + 1, d + 1, a, d + 1, d]);
-            }
-        }
-        m
-    }
-
-    /// A square of the plane through `point` (half side `extent`), with the
-    /// CPU plane's uv (`(rel . u, rel . v) / scale`) and frame.
-    pub fn plane(point: DVec3, normal: DVec3, u: DVec3, v: DVec3, scale: f64, extent: f64) -> Mesh {
-        let mut m = Mesh::default();
-        for (su, sv) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            let rel = u * (su * extent) + v * (sv * extent);
-            let p = point + rel;
-            m.vertices.push(Vertex {
-                p: f3(p),
-                n: f3(normal),
-                uv: [(rel.dot(u) / scale) as f32, (rel.dot(v) / scale) as f32],
-                t: f3(u * scale),
-                b: f3(v * scale),
-                po: f3(p),
-            });
-        }
-        m.indices = vec![0, 1, 2, 0, 2, 3];
-        m
-    }
 }
 
 /// The pinhole camera of the CPU renderer: the ray through pixel (px, py)
@@ -123,12 +81,29 @@ pub struct Camera {
     pub tan_half_fov: f64,
 }
 
-/// One object: a mesh, the name of its surface, and its parameters as the
-/// bytes of the surface's `Params` (empty for a surface without any).
+/// One mip level of a texture: linear RGBA, row after row, bottom row first.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Level {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<[f32; 4]>,
+}
+
+/// A texture as this app uploads it (`shaders::gpu::TEXTURE_FORMAT`): level
+/// 0 first, each level half the one before (`max(1, w >> k)`), down to 1 x 1.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Texture {
+    pub levels: Vec<Level>,
+}
+
+/// One object: a mesh, the name of its surface, its parameters as the
+/// bytes of the surface's `Params` (empty for a surface without any) and
+/// one texture per entry of the surface's `TEXTURES`, in that order.
 pub struct Object {
     pub mesh: Mesh,
     pub surface: String,
     pub params: Vec<u8>,
+    pub textures: Vec<Texture>,
 }
 
 pub struct Frame {
@@ -136,6 +111,9 @@ pub struct Frame {
     pub background: [f32; 3],
     pub scene: shaders::Scene,
     pub lights: Vec<shaders::Light>,
+    /// One row-major world-to-projector matrix per name of
+    /// `shaders::PROJECTORS`, in that order.
+    pub projectors: Vec<[[f32; 4]; 4]>,
     pub objects: Vec<Object>,
 }
 
@@ -270,12 +248,24 @@ fn depth_state() -> wgpu::DepthStencilState {
 
 impl Renderer {
     /// Opens the first adapter and builds one pipeline per compiled surface
-    /// (the module's textured and projecting surfaces are left out: this
-    /// app binds no textures or projectors).
+    /// of the module built with filtering (`shaders::SOURCE`).
     pub fn new() -> Result<Renderer, Error> {
+        Renderer::with_source(shaders::SOURCE)
+    }
+
+    /// The same with another WGSL text of the same interface (the same
+    /// surfaces, parameters and bindings as `shaders`), such as
+    /// `unfiltered::SOURCE`, whose fragment entries point sample.
+    pub fn with_source(source: &str) -> Result<Renderer, Error> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
             .map_err(|e| Error::NoAdapter(e.to_string()))?;
+        Renderer::from_adapter(&adapter, source)
+    }
+
+    /// Opens a device on `adapter` (one that can present to a window, say)
+    /// and builds the pipelines of `source`.
+    pub fn from_adapter(adapter: &wgpu::Adapter, source: &str) -> Result<Renderer, Error> {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
             .map_err(|e| Error::Gpu(format!("cannot open the device: {e}")))?;
@@ -312,14 +302,11 @@ impl Renderer {
         });
         let fragment = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("surfaces"),
-            source: wgpu::ShaderSource::Wgsl(shaders::SOURCE.into()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let mut surface_layouts = HashMap::new();
         let mut pipelines = HashMap::new();
         for (meta, entries) in shaders::SURFACES.iter().zip(shaders::gpu::SURFACE_LAYOUT_ENTRIES) {
-            if !meta.textures.is_empty() {
-                continue;
-            }
             let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
                 label: Some(meta.name),
                 entries: &entries(),
@@ -393,9 +380,56 @@ impl Renderer {
         })
     }
 
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
     /// The adapter, in words.
     pub fn describe(&self) -> String {
         format!("{} ({:?}, {})", self.info.name, self.info.backend, self.info.driver)
+    }
+
+    /// Uploads a texture in `shaders::gpu::TEXTURE_FORMAT` with its whole mip chain.
+    fn upload(&self, name: &str, tex: &Texture) -> Result<wgpu::TextureView, Error> {
+        let Some(first) = tex.levels.first() else {
+            return Err(Error::Unsupported(format!("texture `{name}` has no levels")));
+        };
+        let desc = shaders::gpu::texture_descriptor(Some(name), first.width, first.height);
+        if tex.levels.len() != desc.mip_level_count as usize {
+            return Err(Error::Unsupported(format!(
+                "texture `{name}` has {} mip levels where a {}x{} texture has {}",
+                tex.levels.len(),
+                first.width,
+                first.height,
+                desc.mip_level_count
+            )));
+        }
+        let t = self.device.create_texture(&desc);
+        for (k, level) in tex.levels.iter().enumerate() {
+            if level.texels.len() != (level.width * level.height) as usize {
+                return Err(Error::Unsupported(format!("texture `{name}`, level {k}: not width x height texels")));
+            }
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &t,
+                    mip_level: k as u32,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&level.texels),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(16 * level.width),
+                    rows_per_image: Some(level.height),
+                },
+                wgpu::Extent3d { width: level.width, height: level.height, depth_or_array_layers: 1 },
+            );
+        }
+        Ok(t.create_view(&Default::default()))
     }
 
     /// Renders `frame` at `width` x `height`, one sample per pixel centre.
@@ -426,9 +460,20 @@ impl Renderer {
         let lights: Vec<shaders::Light> =
             if frame.lights.is_empty() { vec![bytemuck::Zeroable::zeroed()] } else { frame.lights.clone() };
         let light_buffer = buffer("lights", bytemuck::cast_slice(&lights), wgpu::BufferUsages::STORAGE);
-        // One matrix per projector the module names (no object here projects).
-        let projectors = vec![0u8; 64 * shaders::PROJECTORS.len()];
-        let projector_buffer = buffer("projectors", &projectors, wgpu::BufferUsages::UNIFORM);
+        if frame.projectors.len() != shaders::PROJECTORS.len() {
+            return Err(Error::Unsupported(format!(
+                "{} projector matrices for the module's {} projectors ({})",
+                frame.projectors.len(),
+                shaders::PROJECTORS.len(),
+                shaders::PROJECTORS.join(", ")
+            )));
+        }
+        // A uniform buffer may not be empty: one zero matrix when no surface projects.
+        let mut projectors: Vec<[[f32; 4]; 4]> = frame.projectors.clone();
+        if projectors.is_empty() {
+            projectors.push([[0.0; 4]; 4]);
+        }
+        let projector_buffer = buffer("projectors", bytemuck::cast_slice(&projectors), wgpu::BufferUsages::UNIFORM);
         let scene_group = shaders::gpu::scene_bind_group(
             d,
             &self.scene_layout,
@@ -454,18 +499,29 @@ impl Renderer {
                     meta.params_size
                 )));
             }
-            let entries: Vec<(u32, wgpu::Buffer)> = match meta.params_binding {
-                Some(b) => vec![(b, buffer(&o.surface, &o.params, wgpu::BufferUsages::UNIFORM))],
-                None => Vec::new(),
-            };
-            let group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some(&o.surface),
-                layout,
-                entries: &entries
-                    .iter()
-                    .map(|(b, buf)| wgpu::BindGroupEntry { binding: *b, resource: buf.as_entire_binding() })
-                    .collect::<Vec<_>>(),
-            });
+            if o.textures.len() != meta.textures.len() {
+                return Err(Error::Unsupported(format!(
+                    "object {k}: {} textures for `{}`, which reads {}",
+                    o.textures.len(),
+                    o.surface,
+                    meta.textures.len()
+                )));
+            }
+            let params = meta.params_binding.map(|b| (b, buffer(&o.surface, &o.params, wgpu::BufferUsages::UNIFORM)));
+            let views: Vec<(u32, wgpu::TextureView)> = meta
+                .textures
+                .iter()
+                .zip(&o.textures)
+                .map(|(t, tex)| Ok((t.binding, self.upload(t.name, tex)?)))
+                .collect::<Result<_, Error>>()?;
+            let mut entries: Vec<wgpu::BindGroupEntry> = Vec::new();
+            if let Some((b, buf)) = &params {
+                entries.push(wgpu::BindGroupEntry { binding: *b, resource: buf.as_entire_binding() });
+            }
+            for (b, view) in &views {
+                entries.push(wgpu::BindGroupEntry { binding: *b, resource: wgpu::BindingResource::TextureView(view) });
+            }
+            let group = d.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&o.surface), layout, entries: &entries });
             let vertices = buffer("vertices", bytemuck::cast_slice(&o.mesh.vertices), wgpu::BufferUsages::VERTEX);
             let indices = buffer("indices", bytemuck::cast_slice(&o.mesh.indices), wgpu::BufferUsages::INDEX);
             let id = buffer("id", bytemuck::cast_slice(&[k as i32, 0, 0, 0]), wgpu::BufferUsages::UNIFORM);

@@ -45,8 +45,11 @@ struct FragmentInput {
 // The shading point of a fragment: the differentials are the quad's
 // derivatives (dpdx, dpdy) of P and uv; N, T, B are renormalized; Ng is the
 // normal of the pixel's footprint turned to N's side; I points from the eye
-// to P; dPdu, dPdv solve dP/dx = dPdu du/dx + dPdv dv/dx (and the same along
-// y), and are T and B where the uv mapping is degenerate.
+// to P; dPdu, dPdv are T and B as interpolated (not renormalized: smooth
+// across triangles, as the CPU renderer's mesh tangents are), and where T
+// and B are zero or parallel they solve dP/dx = dPdu du/dx + dPdv dv/dx
+// (and the same along y), falling back to the normalized T and B where the
+// uv mapping is degenerate too.
 fn sh_fragment_input(f: FragmentInput) -> ShadeInput {
     let dPdx = dpdx(f.P);
     let dPdy = dpdy(f.P);
@@ -58,12 +61,30 @@ fn sh_fragment_input(f: FragmentInput) -> ShadeInput {
     let g = sh_normalize_or_vec3f(sh_cross3(dPdx, dPdy), n);
     let ng = select(g, -g, sh_dot3(g, n) < 0.0);
     let i = sh_normalize_or_vec3f(f.P - sh_scene.eye, -n);
-    let det = duvdx.x * duvdy.y - duvdx.y * duvdy.x;
-    var dpdu = t;
-    var dpdv = b;
-    if abs(det) > 1e-30 {
-        dpdu = (dPdx * duvdy.y - dPdy * duvdx.y) / det;
-        dpdv = (dPdy * duvdx.x - dPdx * duvdy.x) / det;
+    var dpdu = f.T;
+    var dpdv = f.B;
+    let tb = sh_cross3(f.T, f.B);
+    if !(sh_dot3(tb, tb) > 0.0) {
+        dpdu = t;
+        dpdv = b;
+        let det = duvdx.x * duvdy.y - duvdx.y * duvdy.x;
+        if abs(det) > 1e-30 {
+            dpdu = (dPdx * duvdy.y - dPdy * duvdx.y) / det;
+            dpdv = (dPdy * duvdx.x - dPdx * duvdy.x) / det;
+        }
     }
     return ShadeInput(f.P, f.Po, n, ng, f.uv, t, b, i, sh_scene.time, dPdx, dPdy, duvdx, duvdy, dpdu, dpdv, 0xFFFFFFFFu);
+}
+
+//@ fragment_unfiltered uses fragment
+// The shading point of a fragment with a zero footprint (point sampling, as
+// the CPU renderer without filtering): sh_fragment_input's, with dPdx, dPdy,
+// duvdx and duvdy zero. Ng, dPdu and dPdv still come from the derivatives.
+fn sh_fragment_input_unfiltered(f: FragmentInput) -> ShadeInput {
+    var s = sh_fragment_input(f);
+    s.dPdx = vec3<f32>(0.0);
+    s.dPdy = vec3<f32>(0.0);
+    s.duvdx = vec2<f32>(0.0);
+    s.duvdy = vec2<f32>(0.0);
+    return s;
 }
