@@ -180,7 +180,7 @@ impl State {
         }
         queue.submit([encoder.finish()]);
         self.window.pre_present_notify();
-        target.present();
+        queue.present(target);
         Ok(())
     }
 }
