@@ -209,24 +209,7 @@ impl BrowserRunner {
         let version = self.browser.call(None, "Browser.getVersion", json!({}), t)?;
         self.version = version.get("product").and_then(Value::as_str).unwrap_or("Chromium").to_string();
         let url = self._server.url.clone();
-        let target = self.browser.call(None, "Target.createTarget", json!({ "url": url }), t)?;
-        let target_id = target.get("targetId").and_then(Value::as_str).ok_or("Target.createTarget: no targetId")?;
-        let attached =
-            self.browser.call(None, "Target.attachToTarget", json!({ "targetId": target_id, "flatten": true }), t)?;
-        self.session =
-            attached.get("sessionId").and_then(Value::as_str).ok_or("Target.attachToTarget: no sessionId")?.to_string();
-        // Wait until the page, not the initial about:blank, has loaded.
-        let deadline = std::time::Instant::now() + t;
-        loop {
-            let v = self.evaluate_value("location.href + ' ' + document.readyState", false)?;
-            if v.as_str().is_some_and(|s| s.starts_with(&url) && s.ends_with(" complete")) {
-                break;
-            }
-            if std::time::Instant::now() > deadline {
-                return Err(format!("the page {url} did not load within {:.0} s", t.as_secs_f64()));
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        self.session = open_target(&mut self.browser, &url, t)?;
         self.evaluate_value(include_str!("page.js"), false)?;
         let init: Value = self.evaluate_json("shadeInit()")?;
         if let Some(e) = init.get("error").and_then(Value::as_str) {
@@ -249,17 +232,7 @@ impl BrowserRunner {
     /// `Runtime.evaluate` in the page; the value it gives (a promise is
     /// awaited).
     fn evaluate_value(&mut self, expression: &str, await_promise: bool) -> Result<Value, String> {
-        let params = json!({ "expression": expression, "awaitPromise": await_promise, "returnByValue": true });
-        let r = self.browser.call(Some(&self.session.clone()), "Runtime.evaluate", params, self.timeout)?;
-        if let Some(ex) = r.get("exceptionDetails") {
-            let text = ex
-                .pointer("/exception/description")
-                .or_else(|| ex.get("text"))
-                .and_then(Value::as_str)
-                .unwrap_or("an exception");
-            return Err(format!("in the page: {text}"));
-        }
-        Ok(r.pointer("/result/value").cloned().unwrap_or(Value::Null))
+        evaluate_in(&mut self.browser, &self.session, expression, await_promise, self.timeout)
     }
 
     /// Evaluates a call that resolves to a JSON string, and parses it.
@@ -297,6 +270,111 @@ impl BrowserRunner {
             RunError::Run(format!("expected {} message lists from the page, got {v:.200}", modules.len()))
         })?;
         Ok(lists.iter().map(|l| l.as_array().map(|ms| ms.iter().map(message).collect()).unwrap_or_default()).collect())
+    }
+}
+
+/// Opens a tab at `url`, attaches to it and waits until it has loaded;
+/// the session id.
+fn open_target(browser: &mut Browser, url: &str, t: Duration) -> Result<String, String> {
+    let target = browser.call(None, "Target.createTarget", json!({ "url": url }), t)?;
+    let target_id = target.get("targetId").and_then(Value::as_str).ok_or("Target.createTarget: no targetId")?;
+    let attached = browser.call(None, "Target.attachToTarget", json!({ "targetId": target_id, "flatten": true }), t)?;
+    let session =
+        attached.get("sessionId").and_then(Value::as_str).ok_or("Target.attachToTarget: no sessionId")?.to_string();
+    // Wait until the page, not the initial about:blank, has loaded.
+    let deadline = std::time::Instant::now() + t;
+    loop {
+        let v = evaluate_in(browser, &session, "location.href + ' ' + document.readyState", false, t)?;
+        if v.as_str().is_some_and(|s| s.starts_with(url) && s.ends_with(" complete")) {
+            return Ok(session);
+        }
+        if std::time::Instant::now() > deadline {
+            return Err(format!("the page {url} did not load within {:.0} s", t.as_secs_f64()));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// `Runtime.evaluate` in a session; the value it gives (a promise is
+/// awaited when asked).
+fn evaluate_in(
+    browser: &mut Browser,
+    session: &str,
+    expression: &str,
+    await_promise: bool,
+    timeout: Duration,
+) -> Result<Value, String> {
+    let params = json!({ "expression": expression, "awaitPromise": await_promise, "returnByValue": true });
+    let r = browser.call(Some(session), "Runtime.evaluate", params, timeout)?;
+    if let Some(ex) = r.get("exceptionDetails") {
+        let text = ex
+            .pointer("/exception/description")
+            .or_else(|| ex.get("text"))
+            .and_then(Value::as_str)
+            .unwrap_or("an exception");
+        return Err(format!("in the page: {text}"));
+    }
+    Ok(r.pointer("/result/value").cloned().unwrap_or(Value::Null))
+}
+
+/// One tab of headless Chromium showing a web page of someone else's
+/// server (such as the preview page of `shadec serve`): evaluate script in
+/// it, take screenshots. Dropping it ends the browser, as for
+/// [`BrowserRunner`].
+pub struct Page {
+    browser: Browser,
+    session: String,
+    timeout: Duration,
+}
+
+impl Page {
+    /// Starts the browser and opens `url` (an `http://127.0.0.1` page is a
+    /// secure context, so it gets WebGPU).
+    pub fn open(url: &str, options: &LaunchOptions) -> Result<Page, LaunchError> {
+        let exe = match &options.executable {
+            Some(p) if is_executable(p) => p.clone(),
+            Some(p) => return Err(LaunchError::NotFound(format!("{} is not an executable file", p.display()))),
+            None => find_chromium()?,
+        };
+        let mut browser = Browser::spawn(&exe, &options.extra_args)
+            .map_err(|e| LaunchError::Failed(format!("starting {}: {e}", exe.display())))?;
+        let session = open_target(&mut browser, url, options.timeout).map_err(LaunchError::Failed)?;
+        Ok(Page { browser, session, timeout: options.timeout })
+    }
+
+    /// Evaluates `expression` in the page (a promise is awaited); its value
+    /// as JSON.
+    pub fn evaluate(&mut self, expression: &str) -> Result<Value, String> {
+        evaluate_in(&mut self.browser, &self.session, expression, true, self.timeout)
+    }
+
+    /// A PNG of the page as shown (`Page.captureScreenshot`).
+    pub fn screenshot_png(&mut self) -> Result<Vec<u8>, String> {
+        let r = self.browser.call(
+            Some(&self.session.clone()),
+            "Page.captureScreenshot",
+            json!({ "format": "png" }),
+            self.timeout,
+        )?;
+        r.get("data").and_then(Value::as_str).and_then(unbase64).ok_or_else(|| "no screenshot data".to_string())
+    }
+
+    /// Sets the size of the page's viewport in CSS pixels.
+    pub fn set_viewport(&mut self, width: u32, height: u32) -> Result<(), String> {
+        self.browser
+            .call(
+                Some(&self.session.clone()),
+                "Emulation.setDeviceMetricsOverride",
+                json!({ "width": width, "height": height, "deviceScaleFactor": 1, "mobile": false }),
+                self.timeout,
+            )
+            .map(|_| ())
+    }
+
+    /// The browser's process id; it leads a process group of its own that
+    /// dropping the page ends.
+    pub fn process_id(&self) -> u32 {
+        self.browser.pid()
     }
 }
 

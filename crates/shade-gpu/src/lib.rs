@@ -12,16 +12,17 @@
 //! elsewhere the two agree to the WGSL built-ins' accuracy (docs/accuracy.md).
 
 pub mod parity;
+pub mod plan;
 
 use std::collections::HashMap;
 use std::fmt;
 use std::sync::Mutex;
 
-use glam::DVec3;
 use shade_ir::Program;
-use shade_render::geometry::Shape;
 use shade_render::{Image, RenderOptions, Scene};
-use shade_wgsl::{Entry, Options, Resource};
+use shade_wgsl::{Entry, Options};
+
+pub use plan::{Plan, PlanBinding, PlanParams, PlanResource};
 
 /// The ray caster's WGSL (appended after the surfaces).
 pub const RAYCAST_WGSL: &str = include_str!("raycast.wgsl");
@@ -245,154 +246,72 @@ impl Gpu {
         self.render_module(scene, opts, &module)
     }
 
-    /// Renders with a module made by [`scene_module`].
+    /// Renders with a module made by [`scene_module`]: executes the
+    /// [`plan::plan`] of the render, in bands of rows.
     pub fn render_module(&self, scene: &Scene, opts: &RenderOptions, m: &SceneModule) -> Result<Rendered, Error> {
-        let (w, h) = opts.size.unwrap_or((scene.camera.width, scene.camera.height));
-        let (w, h) = (w.max(1), h.max(1));
+        let plan = plan::plan(scene, opts, m)?;
+        self.execute(scene, opts, m, &plan)
+    }
+
+    /// Runs `plan` (of `scene` with module `m`) and reads the image back.
+    pub fn execute(
+        &self,
+        scene: &Scene,
+        opts: &RenderOptions,
+        m: &SceneModule,
+        plan: &Plan,
+    ) -> Result<Rendered, Error> {
+        let (w, h) = (plan.width, plan.height);
         let pixels = w as u64 * h as u64;
         let out_size = 16 * pixels;
         if out_size > self.device.limits().max_storage_buffer_binding_size as u64 {
             return Err(Error::Unsupported(format!("{w}x{h} is too large for one storage buffer on this device")));
         }
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-
-        // Groups 0 and 1: the surfaces' resources (docs/wgsl-interface.md).
-        let by_name: HashMap<String, usize> =
-            m.output.surfaces.iter().enumerate().map(|(k, s)| (s.name.clone(), k)).collect();
-        let mut layouts: Vec<Vec<wgpu::BindGroupLayoutEntry>> = vec![Vec::new(); 4];
-        let mut resources: Vec<Vec<(u32, Res)>> = (0..4).map(|_| Vec::new()).collect();
-        let cs = wgpu::ShaderStages::COMPUTE;
-        for b in &m.output.bindings {
-            let (ty, res) = match &b.resource {
-                Resource::Scene => {
-                    let mut bytes = Vec::new();
-                    push_v3(&mut bytes, scene.ambient);
-                    bytes.extend((scene.lights.len() as u32).to_le_bytes());
-                    push_v3(&mut bytes, scene.camera.position);
-                    bytes.extend((opts.time as f32).to_le_bytes());
-                    (uniform(), Res::Buf(self.buffer("sh_scene", &bytes, 32, wgpu::BufferUsages::UNIFORM)))
-                }
-                Resource::Lights => (
-                    storage(true),
-                    Res::Buf(self.buffer("sh_lights", &light_bytes(scene), 32, wgpu::BufferUsages::STORAGE)),
-                ),
-                Resource::Projectors(names) => {
-                    let mut bytes = Vec::new();
-                    for name in names {
-                        let m = projector(scene, name)
-                            .ok_or_else(|| Error::Compile(format!("no matrix for projector `{name}`")))?;
-                        for row in m {
-                            for x in row {
-                                bytes.extend((x as f32).to_le_bytes());
-                            }
-                        }
-                    }
-                    (uniform(), Res::Buf(self.buffer("sh_projectors", &bytes, 64, wgpu::BufferUsages::UNIFORM)))
-                }
-                Resource::Params { surface, size } => {
-                    let k = *by_name.get(surface).ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
-                    let mut bytes = vec![0u8; *size as usize];
-                    for l in &m.output.surfaces[k].params {
-                        let off = l.offset as usize;
-                        match l.wgsl_type {
-                            "i32" => bytes[off..off + 4].copy_from_slice(&(l.default[0] as i32).to_le_bytes()),
-                            "u32" => bytes[off..off + 4].copy_from_slice(&(l.default[0] as u32).to_le_bytes()),
-                            _ => {
-                                for (i, x) in l.default.iter().enumerate() {
-                                    bytes[off + 4 * i..off + 4 * i + 4].copy_from_slice(&(*x as f32).to_le_bytes());
-                                }
-                            }
-                        }
-                    }
-                    (uniform(), Res::Buf(self.buffer("params", &bytes, 16, wgpu::BufferUsages::UNIFORM)))
-                }
-                Resource::Texture { surface, slot, param, linear } => {
-                    let k = *by_name.get(surface).ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
-                    let slots = &scene.objects[k].textures;
-                    let s = slots.get(*slot);
-                    let tex = s.and_then(|s| if *linear { s.linear.clone() } else { s.srgb.clone() });
-                    let tex =
-                        tex.ok_or_else(|| Error::Run(format!("texture `{param}` of `{surface}` is not loaded")))?;
-                    (
-                        wgpu::BindingType::Texture {
-                            sample_type: wgpu::TextureSampleType::Float { filterable: false },
-                            view_dimension: wgpu::TextureViewDimension::D2,
-                            multisampled: false,
-                        },
-                        Res::View(self.texture(&tex)),
-                    )
-                }
-                Resource::Inputs | Resource::Outputs => {
-                    return Err(Error::Compile("the scene module has compute entry buffers".into()));
-                }
-            };
-            layouts[b.group as usize].push(wgpu::BindGroupLayoutEntry {
-                binding: b.binding,
-                visibility: cs,
-                ty,
-                count: None,
-            });
-            resources[b.group as usize].push((b.binding, res));
-        }
-
-        // Group 3: the ray caster's scene.
-        let flat = flatten(scene);
-        let n = ((opts.spp.max(1) as f64).sqrt().ceil() as u32).min(256);
-        let cam = &scene.camera;
-        let aspect = w as f64 / h as f64;
-        let sx = 2.0 * cam.tan_half_fov * aspect / w as f64;
-        let sy = 2.0 * cam.tan_half_fov / h as f64;
-        let ddx = cam.right * (sx / n as f64);
-        let ddy = -cam.up * (sy / n as f64);
-        let camera_bytes = |row0: u32| {
-            let mut b = Vec::new();
-            push_v3(&mut b, cam.position);
-            b.extend(w.to_le_bytes());
-            push_v3(&mut b, cam.forward);
-            b.extend(h.to_le_bytes());
-            push_v3(&mut b, cam.right);
-            b.extend(n.to_le_bytes());
-            push_v3(&mut b, cam.up);
-            b.extend((cam.tan_half_fov as f32).to_le_bytes());
-            push_v3(&mut b, cam.background);
-            b.extend((scene.objects.len() as u32).to_le_bytes());
-            push_v3(&mut b, ddx);
-            b.extend((scene.lights.len() as u32).to_le_bytes());
-            push_v3(&mut b, ddy);
-            b.extend((opts.time as f32).to_le_bytes());
-            b.extend((opts.shadows as u32).to_le_bytes());
-            b.extend(row0.to_le_bytes());
-            b.extend((aspect as f32).to_le_bytes());
-            b.extend((opts.filter as u32).to_le_bytes());
-            b
-        };
-        let camera = self.buffer("rc_camera", &camera_bytes(0), 128, wgpu::BufferUsages::UNIFORM);
-        let st = wgpu::BufferUsages::STORAGE;
         let output = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("rc_output"),
             size: out_size,
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });
-        let g3 = [
-            (uniform(), Res::Buf(camera)),
-            (storage(true), Res::Buf(self.buffer("rc_objects", &flat.objects, 80, st))),
-            (storage(true), Res::Buf(self.buffer("rc_vertices", &flat.vertices, 80, st))),
-            (storage(true), Res::Buf(self.buffer("rc_triangles", &flat.triangles, 48, st))),
-            (storage(true), Res::Buf(self.buffer("rc_nodes", &flat.nodes, 32, st))),
-            (storage(true), Res::Buf(self.buffer("rc_order", &flat.order, 4, st))),
-            (storage(true), Res::Buf(self.buffer("rc_lights", &light_bytes(scene), 32, st))),
-            (storage(false), Res::Out),
-        ];
-        for (k, (ty, res)) in g3.into_iter().enumerate() {
-            layouts[GROUP_RAYCAST as usize].push(wgpu::BindGroupLayoutEntry {
-                binding: k as u32,
-                visibility: cs,
+        let mut layouts: Vec<Vec<wgpu::BindGroupLayoutEntry>> = vec![Vec::new(); 4];
+        let mut resources: Vec<Vec<(u32, Res)>> = (0..4).map(|_| Vec::new()).collect();
+        let mut camera_buf = None;
+        for b in &plan.bindings {
+            let g = b.group as usize;
+            if g >= 4 {
+                return Err(Error::Compile(format!("binding {} of group {} is out of range", b.binding, b.group)));
+            }
+            let (ty, res) = match &b.resource {
+                PlanResource::Uniform(bytes) => {
+                    let buf = self.buffer(&b.label, bytes, 16, wgpu::BufferUsages::UNIFORM);
+                    if b.group == GROUP_RAYCAST && b.binding == plan::CAMERA_BINDING {
+                        camera_buf = Some(buf.clone());
+                    }
+                    (uniform(), Res::Buf(buf))
+                }
+                PlanResource::Storage(bytes) => {
+                    (storage(true), Res::Buf(self.buffer(&b.label, bytes, 16, wgpu::BufferUsages::STORAGE)))
+                }
+                PlanResource::Texture(tex) => (
+                    wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    Res::View(self.texture(tex)),
+                ),
+                PlanResource::Output(_) => (storage(false), Res::Out),
+            };
+            layouts[g].push(wgpu::BindGroupLayoutEntry {
+                binding: b.binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
                 ty,
                 count: None,
             });
-            resources[GROUP_RAYCAST as usize].push((k as u32, res));
+            resources[g].push((b.binding, res));
         }
+        let camera_buf = camera_buf.ok_or_else(|| Error::Compile("the plan has no camera uniform".into()))?;
 
         // The shader module and pipeline depend only on the WGSL (the
         // layouts follow from its bindings), so they are made once per
@@ -420,10 +339,10 @@ impl Gpu {
                     immediate_size: 0,
                 });
                 let pipeline = self.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some("rc_main"),
+                    label: Some(plan::ENTRY_POINT),
                     layout: Some(&pl),
                     module: &shader,
-                    entry_point: Some("rc_main"),
+                    entry_point: Some(plan::ENTRY_POINT),
                     compilation_options: Default::default(),
                     cache: None,
                 });
@@ -456,10 +375,6 @@ impl Gpu {
         if fresh && let Ok(mut c) = self.pipelines.lock() {
             c.insert(m.wgsl.clone(), (bgls, pipeline.clone()));
         }
-        let camera_buf = match &resources[GROUP_RAYCAST as usize][0].1 {
-            Res::Buf(b) => b.clone(),
-            _ => unreachable!("binding 0 of group 3 is the camera"),
-        };
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: out_size,
@@ -467,10 +382,12 @@ impl Gpu {
             mapped_at_creation: false,
         });
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let n = plan.strata;
         let mut row0 = 0;
         while row0 < h {
             let rows = BAND_ROWS.min(h - row0);
-            self.queue.write_buffer(&camera_buf, 0, &camera_bytes(row0));
+            let cam = plan::camera_bytes(scene, &scene.camera, opts, (w, h), n, row0, (0, n * n));
+            self.queue.write_buffer(&camera_buf, 0, &cam);
             let mut enc = self.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -478,7 +395,8 @@ impl Gpu {
                 for (k, bg) in groups.iter().enumerate() {
                     pass.set_bind_group(k as u32, bg, &[]);
                 }
-                pass.dispatch_workgroups(w.div_ceil(8), rows.div_ceil(8), 1);
+                let (x, y, z) = plan.workgroups(rows);
+                pass.dispatch_workgroups(x, y, z);
             }
             if row0 + rows >= h {
                 enc.copy_buffer_to_buffer(&output, 0, &readback, 0, out_size);
@@ -538,115 +456,11 @@ fn pad4(bytes: &[u8]) -> Vec<u8> {
     v
 }
 
-fn push_f32s(out: &mut Vec<u8>, v: &[f32]) {
-    for x in v {
-        out.extend(x.to_le_bytes());
-    }
-}
-
-/// A vec3 without its padding (12 bytes).
-fn push_v3(out: &mut Vec<u8>, v: DVec3) {
-    push_f32s(out, &[v.x as f32, v.y as f32, v.z as f32]);
-}
-
-/// A vec4: xyz and w.
-fn push_v4(out: &mut Vec<u8>, v: DVec3, w: f32) {
-    push_f32s(out, &[v.x as f32, v.y as f32, v.z as f32, w]);
-}
-
-fn light_bytes(scene: &Scene) -> Vec<u8> {
-    let mut b = Vec::new();
-    for (p, c) in &scene.lights {
-        push_v4(&mut b, *p, 0.0);
-        push_v4(&mut b, *c, 0.0);
-    }
-    b
-}
-
-/// The scene's matrix for a projector name, from any object that uses it.
-fn projector(scene: &Scene, name: &str) -> Option<shade_eval::kernels::mapping::Mat4<f64>> {
-    scene.objects.iter().find_map(|o| {
-        let k = o.surface.tree().projectors.iter().position(|p| p == name)?;
-        o.projectors.get(k).copied()
-    })
-}
-
-/// The scene's geometry as the ray caster's buffers (raycast.wgsl layouts).
-struct Flat {
-    objects: Vec<u8>,
-    vertices: Vec<u8>,
-    triangles: Vec<u8>,
-    nodes: Vec<u8>,
-    order: Vec<u8>,
-}
-
-fn flatten(scene: &Scene) -> Flat {
-    let mut f =
-        Flat { objects: Vec::new(), vertices: Vec::new(), triangles: Vec::new(), nodes: Vec::new(), order: Vec::new() };
-    let (mut vbase, mut tbase, mut nbase, mut obase) = (0u32, 0u32, 0u32, 0u32);
-    for (k, o) in scene.objects.iter().enumerate() {
-        let (kind, root, vecs): (u32, u32, [(DVec3, f32); 4]) = match &o.shape {
-            Shape::Sphere { center, radius } => {
-                (0, 0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
-            }
-            Shape::Plane { point, normal, u, v, scale } => {
-                (1, 0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
-            }
-            Shape::Mesh(m) => {
-                let nodes = m.bvh_nodes();
-                let zero = [(DVec3::ZERO, 0.0); 4];
-                if nodes.is_empty() {
-                    (3, 0, zero)
-                } else {
-                    for i in 0..m.positions.len() {
-                        push_v4(&mut f.vertices, m.positions[i], m.uvs[i].x as f32);
-                        push_v4(&mut f.vertices, m.object_positions[i], m.uvs[i].y as f32);
-                        push_v4(&mut f.vertices, m.normals[i], 0.0);
-                        push_v4(&mut f.vertices, m.tangents[i], 0.0);
-                        push_v4(&mut f.vertices, m.bitangents[i], 0.0);
-                    }
-                    for (t, idx) in m.indices.iter().enumerate() {
-                        let (fu, fv, ok) = m.frame(t);
-                        for i in idx {
-                            f.triangles.extend((vbase + i).to_le_bytes());
-                        }
-                        f.triangles.extend((ok as u32).to_le_bytes());
-                        push_v4(&mut f.triangles, fu, 0.0);
-                        push_v4(&mut f.triangles, fv, 0.0);
-                    }
-                    for (lo, hi, start, count) in &nodes {
-                        push_v3(&mut f.nodes, *lo);
-                        let s = if *count > 0 { obase + start } else { nbase + start };
-                        f.nodes.extend(s.to_le_bytes());
-                        push_v3(&mut f.nodes, *hi);
-                        f.nodes.extend(count.to_le_bytes());
-                    }
-                    for t in m.bvh_order() {
-                        f.order.extend((tbase + t).to_le_bytes());
-                    }
-                    let root = nbase;
-                    vbase += m.positions.len() as u32;
-                    tbase += m.indices.len() as u32;
-                    nbase += nodes.len() as u32;
-                    obase += m.bvh_order().len() as u32;
-                    (2, root, zero)
-                }
-            }
-        };
-        f.objects.extend(kind.to_le_bytes());
-        f.objects.extend((k as u32).to_le_bytes());
-        f.objects.extend(root.to_le_bytes());
-        f.objects.extend(0u32.to_le_bytes());
-        for (v, w) in vecs {
-            push_v4(&mut f.objects, v, w);
-        }
-    }
-    f
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DVec3;
+    use plan::flatten;
 
     /// A scene with every shape kind, a texture, a projector and phong.
     fn scene() -> Scene {
@@ -685,6 +499,45 @@ mod tests {
         s.lights = vec![(DVec3::ONE, DVec3::ONE); 33];
         let e = scene_module(&s).err().expect("refused");
         assert!(e.to_string().contains("at most 32"), "{e}");
+    }
+
+    /// The camera uniform's size and the offset of `sample_first` that
+    /// executors write, against naga's layout of `RcCamera`.
+    #[test]
+    fn camera_layout_matches_the_wgsl() {
+        use wgpu::naga;
+        let s = scene();
+        let m = scene_module(&s).expect("module");
+        let module = naga::front::wgsl::parse_str(&m.wgsl).expect("parses");
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let (handle, ty) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("RcCamera")).expect("RcCamera");
+        assert_eq!(layouter[handle].size as usize, plan::CAMERA_SIZE);
+        let naga::TypeInner::Struct { members, .. } = &ty.inner else { panic!("not a struct") };
+        let off = |n: &str| members.iter().find(|x| x.name.as_deref() == Some(n)).expect(n).offset as usize;
+        assert_eq!(off("sample_first"), plan::CAMERA_SAMPLE_OFFSET);
+        assert_eq!(off("sample_count"), plan::CAMERA_SAMPLE_OFFSET + 4);
+        let cam = plan::camera_bytes(&s, &s.camera, &RenderOptions::default(), (8, 4), 2, 0, (1, 3));
+        assert_eq!(cam.len(), plan::CAMERA_SIZE);
+        assert_eq!(&cam[plan::CAMERA_SAMPLE_OFFSET..plan::CAMERA_SAMPLE_OFFSET + 8], &[1, 0, 0, 0, 3, 0, 0, 0]);
+    }
+
+    /// The plan binds every resource of the module and the ray caster's eight.
+    #[test]
+    fn plan_binds_the_module_and_the_ray_caster() {
+        let s = scene();
+        let m = scene_module(&s).expect("module");
+        let opts = RenderOptions { spp: 4, size: Some((16, 8)), ..Default::default() };
+        let p = plan::plan(&s, &opts, &m).expect("plan");
+        assert_eq!((p.width, p.height, p.strata), (16, 8, 2));
+        assert_eq!(p.bindings.len(), m.output.bindings.len() + 8);
+        assert_eq!(
+            p.params.len(),
+            m.output.bindings.iter().filter(|b| matches!(b.resource, shade_wgsl::Resource::Params { .. })).count()
+        );
+        let out =
+            p.bindings.iter().find(|b| b.group == GROUP_RAYCAST && b.binding == plan::OUTPUT_BINDING).expect("output");
+        assert!(matches!(out.resource, PlanResource::Output(n) if n == 16 * 16 * 8));
     }
 
     #[test]

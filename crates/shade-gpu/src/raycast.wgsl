@@ -26,6 +26,11 @@ struct RcCamera {
     aspect: f32,
     // 0: footprints off (RenderOptions::filter), point samples.
     filtering: u32,
+    // The strata this dispatch casts: sample_first .. sample_first +
+    // sample_count of the n x n (a full render: 0 and n * n; a progressive
+    // one casts a few per frame and adds the results up).
+    sample_first: u32,
+    sample_count: u32,
 }
 
 // kind 0: sphere (a = center, radius); 1: plane (a = point, scale;
@@ -517,7 +522,8 @@ fn rc_main(@builtin(global_invocation_id) id: vec3<u32>) {
     let weight = 1.0 / f32(n * n);
     var accum = vec3<f32>(0.0);
     var first = RC_NONE;
-    for (var s = 0u; s < n * n; s++) {
+    let s_end = min(cam.sample_first + min(cam.sample_count, n * n), n * n);
+    for (var s = cam.sample_first; s < s_end; s++) {
         let a = f32(s % n);
         let b = f32(s / n);
         var jx = 0.5;
@@ -534,7 +540,7 @@ fn rc_main(@builtin(global_invocation_id) id: vec3<u32>) {
             + cam.up * ((1.0 - 2.0 * fy) * cam.tan_half_fov);
         var hit: RcHit;
         let k = rc_nearest(cam.position, dir, &hit);
-        if s == 0u {
+        if s == cam.sample_first {
             first = k;
         }
         if k == RC_NONE {

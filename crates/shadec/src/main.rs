@@ -14,6 +14,7 @@ mod info;
 mod output;
 mod render;
 mod report;
+mod serve;
 mod stress;
 use shade_check::{Checked, Sandbox, SandboxLoader};
 use shade_diag::Severity;
@@ -136,6 +137,32 @@ enum Command {
         quiet: bool,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
+    },
+    /// Preview a scene (or a .shade file on a default scene) live in the
+    /// browser with WebGPU; recompiles on every change.
+    #[command(after_help = serve::AFTER_HELP)]
+    Serve {
+        /// A scene (TOML) or a .shade file (default: the built-in scene).
+        input: Option<PathBuf>,
+        /// The port (0 picks a free one).
+        #[arg(long, default_value_t = 8000)]
+        port: u16,
+        /// The address to listen on (default 127.0.0.1, this machine only).
+        #[arg(long)]
+        host: Option<String>,
+        /// Open the page in the default browser.
+        #[arg(long)]
+        open: bool,
+        /// Samples per pixel the page accumulates (rounded up to a square).
+        #[arg(long, default_value_t = 64, value_parser = render::parse_spp)]
+        spp: u32,
+        /// Image size WIDTHxHEIGHT (default: the scene's).
+        #[arg(long, value_parser = render::parse_size)]
+        size: Option<(u32, u32)>,
+        /// Directory assets may be read from (default: the scene's
+        /// directory or its `root` key; a .shade file's directory).
+        #[arg(long)]
+        root: Option<PathBuf>,
     },
     /// Evaluate an expression at points read from standard input, one line
     /// per point, and print one result per line (shortest round-trip form).
@@ -387,6 +414,9 @@ fn main() -> ExitCode {
                 stats,
                 color: use_color(color),
             })
+        }
+        Command::Serve { input, port, host, open, spp, size, root } => {
+            serve::run(&serve::ServeArgs { input, host, port, open, spp, size, root })
         }
         Command::BakeNormals(args) => bake::run(&args),
         Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),

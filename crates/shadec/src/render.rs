@@ -150,7 +150,7 @@ pub fn parse_positive(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-fn write_default_scene() -> Result<PathBuf, String> {
+pub(crate) fn write_default_scene() -> Result<PathBuf, String> {
     let dir = std::env::temp_dir().join(format!("shadec-default-{}", std::process::id()));
     for (rel, text) in DEFAULT_FILES {
         let path = dir.join(rel);

@@ -1,0 +1,299 @@
+//! The live preview server behind `shadec serve`.
+//!
+//! [`Server::start`] compiles a scene (or a default preview scene around one
+//! `.shade` file), binds an HTTP server (127.0.0.1 by default) and serves a
+//! page that runs the GPU ray caster of shade-gpu with the browser's
+//! WebGPU. The page is a generic executor of a [`shade_gpu::Plan`]: the
+//! server sends the module's WGSL and every binding's bytes
+//! (`/api/plan`), the camera uniform for a view (`/api/view`), and the page
+//! uploads them, casts a few strata a frame and adds them up (progressive
+//! refinement; after all the strata its image is `render --gpu`'s).
+//!
+//! A watcher thread polls every file the scene was made from; on a change
+//! the scene is loaded and compiled again and the page is told over
+//! Server-Sent Events (`/api/events`): a new generation to fetch, or the
+//! diagnostics as the command line renders them (the page keeps its last
+//! good image). Parameter controls write the uniform blocks in the page,
+//! so moving one never recompiles. `/api/reference` renders the same view
+//! with the reference ray caster and compares it with the page's image.
+//!
+//! Nothing here prints: what the command line shows comes through the
+//! [`Log`] callback.
+
+mod build;
+mod http;
+mod view;
+
+use std::net::{IpAddr, SocketAddr, TcpListener};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant, SystemTime};
+
+pub use build::{Failure, Source, preview_scene_text};
+
+/// Where messages for the person running the server go (one line or a
+/// block of rendered diagnostics each).
+pub type Log = Arc<dyn Fn(&str) + Send + Sync>;
+
+/// How to serve.
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub source: Source,
+    /// The address to bind (127.0.0.1 unless asked otherwise).
+    pub host: IpAddr,
+    /// The port; 0 picks a free one.
+    pub port: u16,
+    /// Samples per pixel the page accumulates (rounded up to a square).
+    pub spp: u32,
+    /// Image size (default: the scene's).
+    pub size: Option<(u32, u32)>,
+    /// The asset root (default: the scene's directory or its `root` key;
+    /// for a `.shade` file, its directory).
+    pub root: Option<PathBuf>,
+    /// How often the watched files are looked at.
+    pub poll: Duration,
+}
+
+impl Options {
+    pub fn new(source: Source) -> Options {
+        Options {
+            source,
+            host: IpAddr::from([127, 0, 0, 1]),
+            port: 0,
+            spp: 64,
+            size: None,
+            root: None,
+            poll: Duration::from_millis(100),
+        }
+    }
+}
+
+/// What the server has now.
+pub(crate) struct State {
+    /// Incremented on every rebuild, good or bad.
+    pub generation: u64,
+    /// The generation of `good`.
+    pub good_generation: u64,
+    pub good: Option<Arc<build::Built>>,
+    pub error: Option<Arc<Failure>>,
+    /// The files to watch and what they looked like when last built.
+    pub watched: Vec<(PathBuf, Option<Stamp>)>,
+}
+
+/// Size and modification time of a file.
+pub(crate) type Stamp = (u64, SystemTime);
+
+pub(crate) struct Shared {
+    pub options: Options,
+    pub state: Mutex<State>,
+    pub changed: Condvar,
+    pub stop: AtomicBool,
+    pub compiles: AtomicU64,
+    pub connections: AtomicUsize,
+    /// Host header values accepted (lower case, with the port).
+    pub hosts: Vec<String>,
+    pub log: Log,
+}
+
+impl Shared {
+    pub fn lock(&self) -> std::sync::MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// A running preview server; [`Server::shutdown`] (or dropping it) stops it.
+pub struct Server {
+    shared: Arc<Shared>,
+    url: String,
+    addr: SocketAddr,
+    threads: Vec<JoinHandle<()>>,
+}
+
+impl Server {
+    /// Builds the scene once and starts serving. A scene or file that
+    /// cannot be read, or an address that cannot be bound, is an error; a
+    /// scene with errors is served (the page shows the diagnostics) and
+    /// watched until it is fixed.
+    pub fn start(options: Options, log: Log) -> Result<Server, String> {
+        let main = match &options.source {
+            Source::Scene(p) | Source::Shader(p) => p.clone(),
+        };
+        let meta = std::fs::metadata(&main).map_err(|e| format!("cannot read `{}`: {e}", main.display()))?;
+        if !meta.is_file() {
+            return Err(format!("`{}` is not a regular file", main.display()));
+        }
+        if let Some(r) = &options.root
+            && !r.is_dir()
+        {
+            return Err(format!("the root `{}` is not a directory", r.display()));
+        }
+        let listener = TcpListener::bind((options.host, options.port))
+            .map_err(|e| format!("cannot listen on {}:{}: {e}", options.host, options.port))?;
+        let addr = listener.local_addr().map_err(|e| e.to_string())?;
+        listener.set_nonblocking(true).map_err(|e| e.to_string())?;
+        let host = match addr.ip() {
+            IpAddr::V6(ip) => format!("[{ip}]"),
+            IpAddr::V4(ip) => ip.to_string(),
+        };
+        let url = format!("http://{host}:{}/", addr.port());
+        let mut hosts = vec![format!("{host}:{}", addr.port())];
+        if addr.ip().is_loopback() {
+            for h in ["127.0.0.1", "localhost", "[::1]"] {
+                hosts.push(format!("{h}:{}", addr.port()));
+            }
+        }
+        let shared = Arc::new(Shared {
+            options,
+            state: Mutex::new(State {
+                generation: 0,
+                good_generation: 0,
+                good: None,
+                error: None,
+                watched: Vec::new(),
+            }),
+            changed: Condvar::new(),
+            stop: AtomicBool::new(false),
+            compiles: AtomicU64::new(0),
+            connections: AtomicUsize::new(0),
+            hosts,
+            log,
+        });
+        rebuild(&shared);
+        let mut threads = Vec::new();
+        let s = shared.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name("shade-serve-http".into())
+                .spawn(move || http::accept_loop(listener, s))
+                .map_err(|e| e.to_string())?,
+        );
+        let s = shared.clone();
+        threads.push(
+            std::thread::Builder::new()
+                .name("shade-serve-watch".into())
+                .spawn(move || watch_loop(s))
+                .map_err(|e| e.to_string())?,
+        );
+        Ok(Server { shared, url, addr, threads })
+    }
+
+    /// The page's address, e.g. `http://127.0.0.1:8000/`.
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// How many times the scene has been loaded and compiled.
+    pub fn compiles(&self) -> u64 {
+        self.shared.compiles.load(Ordering::SeqCst)
+    }
+
+    /// The current generation (one per rebuild) and whether it built.
+    pub fn generation(&self) -> (u64, bool) {
+        let st = self.shared.lock();
+        (st.generation, st.error.is_none())
+    }
+
+    /// Stops serving: the watcher and the accept loop end, open event
+    /// streams are closed, and this waits (a few seconds at most) for the
+    /// connections being answered.
+    pub fn shutdown(mut self) {
+        self.stop_all();
+    }
+
+    fn stop_all(&mut self) {
+        self.shared.stop.store(true, Ordering::SeqCst);
+        self.shared.changed.notify_all();
+        for t in self.threads.drain(..) {
+            let _ = t.join();
+        }
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while self.shared.connections.load(Ordering::SeqCst) > 0 && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.stop_all();
+    }
+}
+
+fn stamp(p: &std::path::Path) -> Option<Stamp> {
+    let m = std::fs::metadata(p).ok()?;
+    Some((m.len(), m.modified().ok()?))
+}
+
+/// Loads and compiles the scene again and publishes the result.
+fn rebuild(shared: &Shared) {
+    let start = Instant::now();
+    // What the watched files look like before they are read: a change
+    // made while building is seen by the next look.
+    let before: Vec<(PathBuf, Option<Stamp>)> =
+        shared.lock().watched.iter().map(|(p, _)| (p.clone(), stamp(p))).collect();
+    let result = build::build(&shared.options);
+    shared.compiles.fetch_add(1, Ordering::SeqCst);
+    let mut st = shared.lock();
+    st.generation += 1;
+    let files = match result {
+        Ok(b) => {
+            let b = Arc::new(b);
+            let files = b.files.clone();
+            (shared.log)(&format!(
+                "built generation {} ({} objects, {} files) in {:.2} s",
+                st.generation,
+                b.objects(),
+                files.len(),
+                start.elapsed().as_secs_f64()
+            ));
+            if !b.warnings.is_empty() {
+                (shared.log)(&b.warnings);
+            }
+            st.good = Some(b);
+            st.good_generation = st.generation;
+            st.error = None;
+            files
+        }
+        Err(f) => {
+            (shared.log)(&f.text);
+            let mut files = f.files.clone();
+            // Keep watching what the last good build read (an import that
+            // fails to parse still changes when it is fixed).
+            for (p, _) in &st.watched {
+                if !files.contains(p) {
+                    files.push(p.clone());
+                }
+            }
+            st.error = Some(Arc::new(f));
+            files
+        }
+    };
+    st.watched = files
+        .into_iter()
+        .map(|p| {
+            let s = before.iter().find(|(q, _)| *q == p).map_or_else(|| stamp(&p), |(_, s)| *s);
+            (p, s)
+        })
+        .collect();
+    drop(st);
+    shared.changed.notify_all();
+}
+
+fn watch_loop(shared: Arc<Shared>) {
+    while !shared.stop.load(Ordering::SeqCst) {
+        std::thread::sleep(shared.options.poll);
+        let changed = {
+            let st = shared.lock();
+            st.watched.iter().any(|(p, s)| stamp(p) != *s)
+        };
+        if changed && !shared.stop.load(Ordering::SeqCst) {
+            rebuild(&shared);
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! The preview page in headless Chromium (WebGPU on SwiftShader where there
+//! is no GPU): it renders the preview scene and agrees with the GPU
+//! renderer (wgpu, `render --gpu`) within the GPU parity metric; an edit
+//! changes the image; a syntax error shows the diagnostic at its line and
+//! keeps the image; the fix restores rendering; a parameter control
+//! changes the image without a rebuild; the server's CPU reference and
+//! its parity numbers; no browser is left behind.
+//!
+//! Skips with a message where Chromium or its WebGPU is missing, unless
+//! SHADEC_REQUIRE_GPU is set. SHADEC_SERVE_SCREENSHOTS=DIR writes the
+//! page's screenshots (a good state and an error state) there.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+use serde_json::Value;
+use shade_browser::{LaunchOptions, Page};
+use shade_serve::Source;
+
+const SIZE: (u32, u32) = (64, 48);
+const SPP: u32 = 4;
+
+fn open(url: &str) -> Option<Page> {
+    let options = LaunchOptions { timeout: Duration::from_secs(90), ..Default::default() };
+    match Page::open(url, &options) {
+        Ok(p) => Some(p),
+        Err(e) if e.is_missing() && !shade_job::gpu_required() => {
+            eprintln!("SKIPPED (headless Chromium is not available): {e}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// The page's state (`window.shadePreview`), as JSON.
+fn state(page: &mut Page) -> Value {
+    let v = page
+        .evaluate(
+            "JSON.stringify({webgpu: shadePreview.webgpu, generation: shadePreview.generation, \
+             samples: shadePreview.samples, total: shadePreview.total, pipelines: shadePreview.pipelines, \
+             error: shadePreview.error, gpuError: shadePreview.gpuError, adapter: shadePreview.adapter, \
+             status: shadePreview.status, log: shadePreview.log})",
+        )
+        .expect("state");
+    serde_json::from_str(v.as_str().expect("a string")).expect("JSON")
+}
+
+/// Waits until the page renders generation `g` or later with every sample.
+fn converged(page: &mut Page, at_least: u64) -> Value {
+    let mut last = Value::Null;
+    wait_until("the page has every sample", || {
+        last = state(page);
+        if let Some(e) = last["gpuError"].as_str() {
+            panic!("the page reports a WebGPU error: {e}");
+        }
+        last["generation"].as_u64() >= Some(at_least)
+            && last["total"].as_u64().is_some_and(|t| t > 0)
+            && last["samples"] == last["total"]
+    });
+    last
+}
+
+/// The page's image: linear radiance and object ids.
+fn image(page: &mut Page) -> (shade_render::Image, Vec<i32>) {
+    let v = page.evaluate("shadePreview.readImage().then(JSON.stringify)").expect("readImage");
+    let v: Value = serde_json::from_str(v.as_str().expect("string")).expect("JSON");
+    let bytes = shade_browser::unbase64(v["data"].as_str().expect("data")).expect("base64");
+    let f: Vec<f32> = bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+    let (w, h) = (v["width"].as_u64().unwrap() as u32, v["height"].as_u64().unwrap() as u32);
+    assert_eq!(f.len(), 4 * (w * h) as usize);
+    let pixels = f.chunks_exact(4).map(|p| [p[0], p[1], p[2]]).collect();
+    let ids = f.chunks_exact(4).map(|p| p[3] as i32).collect();
+    (shade_render::Image { width: w, height: h, pixels }, ids)
+}
+
+fn mean_abs_diff(a: &shade_render::Image, b: &shade_render::Image) -> f64 {
+    let s: f64 =
+        a.pixels.iter().zip(&b.pixels).map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs() as f64).sum::<f64>()).sum();
+    s / (3 * a.pixels.len()) as f64
+}
+
+fn screenshot(page: &mut Page, name: &str) {
+    if let Some(dir) = std::env::var_os("SHADEC_SERVE_SCREENSHOTS") {
+        let png = page.screenshot_png().expect("screenshot");
+        std::fs::write(std::path::Path::new(&dir).join(name), png).expect("write screenshot");
+    }
+}
+
+/// The GPU renderer's (wgpu) image of the same scene and view, or `None`
+/// without an adapter.
+fn wgpu_render(dir: &Scratch) -> Option<shade_gpu::Rendered> {
+    let gpu = match shade_gpu::Gpu::open() {
+        Ok(g) => g,
+        Err(shade_gpu::Error::NoAdapter(m)) if !shade_job::gpu_required() => {
+            eprintln!("SKIPPED (the comparison with wgpu needs an adapter): {m}");
+            return None;
+        }
+        Err(e) => panic!("{e}"),
+    };
+    let text = shade_serve::preview_scene_text("plastic.shade", &["plastic".to_string()]);
+    let scene = shade_render::load::load_scene_with(&dir.path("plastic.preview.toml"), &text, Some(&dir.0), false)
+        .unwrap_or_else(|e| panic!("{}", e.render(false)));
+    let opts =
+        shade_render::RenderOptions { spp: SPP, size: Some(SIZE), f64: false, time: 0.0, shadows: true, filter: true };
+    Some(gpu.render(&scene, &opts).expect("wgpu render"))
+}
+
+#[test]
+fn live_preview_in_headless_chromium() {
+    let dir = Scratch::new("browser");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _log) = start(Source::Shader(f.clone()), SIZE, SPP);
+    let Some(mut page) = open(server.url()) else { return };
+    let pid = page.process_id();
+    page.set_viewport(1000, 620).expect("viewport");
+
+    // It renders, and agrees with the GPU renderer.
+    let s = converged(&mut page, 1);
+    if s["webgpu"] != true {
+        if shade_job::gpu_required() {
+            panic!("the page has no WebGPU: {s}");
+        }
+        eprintln!("SKIPPED (the page has no WebGPU here): {s}");
+        return;
+    }
+    eprintln!("page adapter: {}", s["adapter"]);
+    assert_eq!(s["total"], SPP);
+    let (first, first_ids) = image(&mut page);
+    assert_eq!((first.width, first.height), SIZE);
+    assert!(first_ids.iter().any(|&i| i == 0) && first_ids.iter().any(|&i| i == 1), "sphere and plane are seen");
+    if let Some(r) = wgpu_render(&dir) {
+        let d = shade_gpu::parity::compare(&first, &first_ids, &r.image, &r.ids);
+        eprintln!("page against wgpu: {d:?}");
+        assert!(d.over_share() <= 0.001, "{:.3}% of pixels off by more than 1/255: {d:?}", 100.0 * d.over_share());
+        assert!(d.silhouette as f64 <= 0.01 * first.pixels.len() as f64, "{d:?}");
+    }
+    screenshot(&mut page, "serve-good.png");
+
+    // An edit changes the image.
+    let g1 = s["generation"].as_u64().unwrap();
+    write(&f, &shader("0.2, 0.8, 0.3"));
+    let s = converged(&mut page, g1 + 1);
+    let (green, _) = image(&mut page);
+    assert!(mean_abs_diff(&first, &green) > 0.01, "the edit changes the image");
+    let pipelines = s["pipelines"].as_u64().unwrap();
+
+    // A syntax error: the diagnostic with its line; the image is kept.
+    write(&f, BROKEN);
+    let mut last = Value::Null;
+    wait_until("the page shows the error", || {
+        last = state(&mut page);
+        last["error"].is_string()
+    });
+    let text = last["error"].as_str().unwrap();
+    assert!(text.contains("plastic.shade:6:"), "{text}");
+    let shown = page.evaluate("document.getElementById('diagnostics').textContent").expect("panel");
+    assert!(shown.as_str().is_some_and(|t| t.contains("plastic.shade:6:")), "the panel shows it: {shown}");
+    let visible = page.evaluate("!document.getElementById('errors').hidden").expect("visible");
+    assert_eq!(visible, Value::Bool(true));
+    std::thread::sleep(Duration::from_millis(300));
+    let (kept, _) = image(&mut page);
+    assert_eq!(mean_abs_diff(&kept, &green), 0.0, "the last good image is kept");
+    assert_eq!(state(&mut page)["pipelines"].as_u64(), Some(pipelines));
+    screenshot(&mut page, "serve-error.png");
+
+    // The fix restores rendering (the same image as before the error).
+    write(&f, &shader("0.2, 0.8, 0.3"));
+    let g = last["status"]["generation"].as_u64().unwrap();
+    let s = converged(&mut page, g + 1);
+    assert!(s["error"].is_null());
+    assert_eq!(page.evaluate("document.getElementById('errors').hidden").expect("hidden"), Value::Bool(true));
+    let (fixed, _) = image(&mut page);
+    assert!(mean_abs_diff(&fixed, &green) < 1e-6, "the fix renders as before");
+
+    // A parameter control: no rebuild, a new image.
+    let compiles = server.compiles();
+    let pipelines = s["pipelines"].as_u64().unwrap();
+    page.evaluate(
+        "(() => { const i = document.querySelector('input[data-param=\"base\"][data-component=\"0\"]'); \
+         i.value = 1.0; i.dispatchEvent(new Event('input')); return true; })()",
+    )
+    .expect("slider");
+    std::thread::sleep(Duration::from_millis(100));
+    let s = converged(&mut page, 0);
+    let (moved, _) = image(&mut page);
+    assert!(mean_abs_diff(&moved, &fixed) > 0.01, "the slider changes the image");
+    assert_eq!(server.compiles(), compiles, "moving a slider does not rebuild");
+    assert_eq!(s["pipelines"].as_u64(), Some(pipelines), "nor make a pipeline");
+    let sets = page.evaluate("shadePreview.setArguments()").expect("set arguments");
+    assert!(sets.as_str().is_some_and(|t| t.starts_with("--set base=1,")), "{sets}");
+
+    // Orbiting moves the camera: a new image, and back.
+    page.evaluate("shadePreview.setView({yaw: 0.6, pitch: 0.2, zoom: 0.8})").expect("view");
+    converged(&mut page, 0);
+    let (turned, _) = image(&mut page);
+    assert!(mean_abs_diff(&turned, &moved) > 0.01, "orbiting changes the image");
+    page.evaluate("shadePreview.setView({yaw: 0, pitch: 0, zoom: 1})").expect("view");
+    converged(&mut page, 0);
+    let (back, _) = image(&mut page);
+    assert!(mean_abs_diff(&back, &moved) < 1e-6, "the scene's view again");
+    assert_eq!(server.compiles(), compiles, "orbiting does not rebuild");
+
+    // The CPU reference of the page's view, with parity numbers.
+    let v = page.evaluate("shadePreview.reference().then(JSON.stringify)").expect("reference");
+    let v: Value = serde_json::from_str(v.as_str().unwrap()).expect("JSON");
+    let p = &v["parity"];
+    eprintln!("page against the CPU reference: {p}");
+    assert!(p["pixels"].as_u64().is_some_and(|n| n > 0), "{v:.300}");
+    // The GPU parity metric (the CPU renderer's f64 geometry may move a
+    // silhouette pixel; shading is within 1/255 nearly everywhere).
+    assert!(p["over_share"].as_f64().is_some_and(|x| x <= 0.001), "{p}");
+    assert!(p["silhouette"].as_u64().is_some_and(|n| n as f64 <= 0.01 * (SIZE.0 * SIZE.1) as f64), "{p}");
+    assert!(v["png"].as_str().is_some_and(|s| s.len() > 100));
+
+    // No browser is left behind.
+    drop(page);
+    #[cfg(target_os = "linux")]
+    assert!(!std::path::Path::new(&format!("/proc/{pid}")).exists(), "the browser ({pid}) is gone");
+    let _ = pid;
+    server.shutdown();
+}

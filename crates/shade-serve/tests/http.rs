@@ -1,0 +1,161 @@
+//! The preview server without a browser: what it serves, what it refuses
+//! (traversal, symbolic links out, foreign Host headers), rebuilds on
+//! change, diagnostics of a bad edit, and a clean shutdown.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use shade_serve::Source;
+
+fn status(addr: std::net::SocketAddr) -> Value {
+    let (code, body) = get(addr, "/api/status");
+    assert_eq!(code, 200);
+    serde_json::from_slice(&body).expect("status JSON")
+}
+
+#[test]
+fn serves_the_page_the_plan_and_the_scene_files_only() {
+    let dir = Scratch::new("files");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    std::fs::write(dir.path("other.shade"), "not read by the scene").expect("write");
+    let outside = Scratch::new("outside");
+    std::fs::write(outside.path("secret.txt"), "secret").expect("write");
+    std::os::unix::fs::symlink(outside.path("secret.txt"), dir.path("link.shade")).expect("symlink");
+    let (server, _) = start(Source::Shader(f.clone()), (16, 16), 1);
+    let addr = server.addr();
+
+    let (code, body) = get(addr, "/");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&body).contains("/app.js"));
+    assert_eq!(get(addr, "/app.js").0, 200);
+    let (code, body) = get(addr, "/api/plan");
+    assert_eq!(code, 200);
+    let plan: Value = serde_json::from_slice(&body).expect("plan JSON");
+    assert!(plan["plan"]["wgsl"].as_str().is_some_and(|w| w.contains("fn rc_main")));
+    assert_eq!(plan["plan"]["width"], 16);
+    let params = &plan["plan"]["objects"][0]["parameters"];
+    assert_eq!(params[0]["name"], "base");
+    assert_eq!(params[0]["meta"]["label"], "Base");
+    assert_eq!(params[1]["meta"]["max"], 200.0);
+
+    // A file the scene reads, by its path under the root.
+    let (code, body) = get(addr, "/files/plastic.shade");
+    assert_eq!(code, 200);
+    assert!(String::from_utf8_lossy(&body).contains("surface plastic"));
+    // Everything else is 404: files the scene does not read, traversal,
+    // encoded traversal, absolute paths, symbolic links out.
+    for path in [
+        "/files/other.shade",
+        "/files/../plastic.shade",
+        "/files/%2e%2e/plastic.shade",
+        "/files/%2E%2E%2Fplastic.shade",
+        "/files/./plastic.shade",
+        "/files//etc/passwd",
+        "/files/%2Fetc%2Fpasswd",
+        "/files/link.shade",
+        "/files/plastic.shade%00",
+        "/files/%zz",
+        "/../../etc/passwd",
+        "/nothing",
+    ] {
+        assert_eq!(get(addr, path).0, 404, "{path}");
+    }
+    server.shutdown();
+}
+
+#[test]
+fn refuses_foreign_host_headers() {
+    let dir = Scratch::new("host");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _) = start(Source::Shader(f), (8, 8), 1);
+    let addr = server.addr();
+    let port = addr.port();
+    for host in [format!("127.0.0.1:{port}"), format!("localhost:{port}"), format!("LOCALHOST:{port}")] {
+        let (code, _) = request(addr, &format!("GET /api/status HTTP/1.1\r\nHost: {host}\r\n\r\n"));
+        assert_eq!(code, 200, "{host}");
+    }
+    for head in [
+        format!("GET /api/status HTTP/1.1\r\nHost: evil.example:{port}\r\n\r\n"),
+        format!("GET /api/status HTTP/1.1\r\nHost: evil.example\r\n\r\n"),
+        format!("GET /api/plan HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", port.wrapping_add(1)),
+        "GET /api/status HTTP/1.1\r\n\r\n".to_string(),
+        format!("GET /api/status HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nHost: evil.example\r\n\r\n"),
+    ] {
+        let (code, _) = request(addr, &head);
+        assert!(code == 403 || code == 400, "{head:?} gave {code}");
+    }
+    assert_eq!(request(addr, "garbage\r\n\r\n").0, 400);
+    server.shutdown();
+}
+
+#[test]
+fn rebuilds_on_change_and_reports_a_bad_edit() {
+    let dir = Scratch::new("watch");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _) = start(Source::Shader(f.clone()), (8, 8), 1);
+    let addr = server.addr();
+    let s = status(addr);
+    assert_eq!(s["ok"], true);
+    let g0 = s["generation"].as_u64().expect("generation");
+    assert_eq!(server.compiles(), 1);
+
+    write(&f, BROKEN);
+    wait_until("the bad edit is seen", || status(addr)["generation"].as_u64() > Some(g0));
+    let s = status(addr);
+    assert_eq!(s["ok"], false);
+    let text = s["error"]["text"].as_str().expect("text");
+    assert!(text.contains("plastic.shade:6:"), "the diagnostic names line 6:\n{text}");
+    assert!(text.contains("error"), "{text}");
+    let d = &s["error"]["diagnostics"][0];
+    assert_eq!(d["line"], 6, "{d}");
+    // The last good plan is still served.
+    let (code, body) = get(addr, "/api/plan");
+    assert_eq!(code, 200);
+    let plan: Value = serde_json::from_slice(&body).expect("plan");
+    assert_eq!(plan["generation"].as_u64(), Some(g0));
+
+    write(&f, &shader("0.2, 0.8, 0.3"));
+    wait_until("the fix is seen", || status(addr)["ok"] == true);
+    let s = status(addr);
+    assert_eq!(s["good_generation"].as_u64(), Some(g0 + 2));
+    let (_, body) = get(addr, "/api/plan");
+    let plan: Value = serde_json::from_slice(&body).expect("plan");
+    let green = plan["plan"]["objects"][0]["parameters"][0]["value"][1].as_f64().expect("base.y");
+    assert!((green - 0.8).abs() < 1e-6, "the fixed file's colour is served: {green}");
+    assert_eq!(server.compiles(), 3);
+    server.shutdown();
+}
+
+#[test]
+fn a_missing_file_is_an_error_and_shutdown_closes_the_port() {
+    let dir = Scratch::new("missing");
+    let err = shade_serve::Server::start(
+        shade_serve::Options::new(Source::Shader(dir.path("nope.shade"))),
+        std::sync::Arc::new(|_: &str| {}),
+    )
+    .err()
+    .expect("refused");
+    assert!(err.contains("nope.shade"), "{err}");
+
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _) = start(Source::Shader(f), (8, 8), 1);
+    let addr = server.addr();
+    // An open event stream does not hold the shutdown up.
+    let mut events = std::net::TcpStream::connect(addr).expect("connect");
+    use std::io::{Read, Write};
+    events
+        .write_all(format!("GET /api/events HTTP/1.1\r\nHost: 127.0.0.1:{}\r\n\r\n", addr.port()).as_bytes())
+        .expect("send");
+    let mut first = [0u8; 64];
+    let n = events.read(&mut first).expect("first bytes");
+    assert!(String::from_utf8_lossy(&first[..n]).contains("200 OK"));
+    let t = std::time::Instant::now();
+    server.shutdown();
+    assert!(t.elapsed() < std::time::Duration::from_secs(3), "shutdown took {:?}", t.elapsed());
+    assert!(std::net::TcpStream::connect(addr).is_err(), "the port is closed after shutdown");
+}
