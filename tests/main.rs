@@ -40,6 +40,8 @@
 //!   lost a file (docs/reliability.md).
 //! - `gpu_parity`: the GPU renderer (shade-gpu) against the CPU renderer on
 //!   every gallery scene, silhouettes apart; `shadec render --gpu`.
+//! - `serve`: `shadec serve` as a process: its address, a clean stop on
+//!   SIGINT and SIGTERM, bad input refused.
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -65,6 +67,7 @@ mod info;
 mod reliability;
 mod render;
 mod report;
+mod serve;
 mod stress;
 mod wgsl;
 mod wgsl_corpus;

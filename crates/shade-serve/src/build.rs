@@ -126,7 +126,21 @@ pub(crate) fn build(options: &Options) -> Result<Built, Failure> {
                 files.extend(map.paths());
             }
             files.retain(|p| p.is_file());
-            return Err(Failure { text: e.render(false), diagnostics, files });
+            // Paths as the page shows them: relative to the asset root.
+            let base = root.clone().unwrap_or_else(|| parent_dir(&scene_path));
+            let prefix = format!("{}/", std::fs::canonicalize(&base).unwrap_or(base).display());
+            let strip = |f: &mut Value| {
+                if let Some(rel) = f.as_str().and_then(|s| s.strip_prefix(&prefix)).map(str::to_string) {
+                    *f = Value::String(rel);
+                }
+            };
+            for d in &mut diagnostics {
+                strip(&mut d["file"]);
+                for l in d["labels"].as_array_mut().into_iter().flatten() {
+                    strip(&mut l["file"]);
+                }
+            }
+            return Err(Failure { text: e.render(false).replace(&prefix, ""), diagnostics, files });
         }
     };
     files.extend(scene.files.iter().cloned());
@@ -144,9 +158,7 @@ pub(crate) fn build(options: &Options) -> Result<Built, Failure> {
         .find(|b| matches!(b.resource, shade_wgsl::Resource::Scene))
         .map(|b| (b.group, b.binding));
     let plan_json = plan_json(&scene, &module, &plan).to_string();
-    let root = root.unwrap_or_else(|| {
-        scene_path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf()
-    });
+    let root = root.unwrap_or_else(|| parent_dir(&scene_path));
     let root = std::fs::canonicalize(&root).unwrap_or(root);
     let camera = scene.camera;
     let pivot = crate::view::pivot(&camera);
@@ -163,6 +175,11 @@ pub(crate) fn build(options: &Options) -> Result<Built, Failure> {
         files,
         root,
     })
+}
+
+/// The directory of a file (`.` for a bare name).
+fn parent_dir(p: &Path) -> PathBuf {
+    p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new(".")).to_path_buf()
 }
 
 /// The plan as the page reads it.

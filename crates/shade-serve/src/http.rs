@@ -357,7 +357,9 @@ fn reference(b: &Built, view: &View, body: &[u8], shared: &Shared) -> Value {
             let (a, b) = (qa.get_pixel(x, y).0, qb.get_pixel(x, y).0);
             image::Rgb([0, 1, 2].map(|c| ((a[c] as i32 - b[c] as i32).unsigned_abs() * 8).min(255) as u8))
         });
+        let flip = shade_report::flip(qa.as_raw(), qb.as_raw(), w, h);
         v["parity"] = json!({
+            "flip": flip,
             "pixels": d.pixels,
             "over": d.over,
             "over_share": d.over_share(),

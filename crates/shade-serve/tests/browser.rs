@@ -156,6 +156,7 @@ fn live_preview_in_headless_chromium() {
     });
     let text = last["error"].as_str().unwrap();
     assert!(text.contains("plastic.shade:6:"), "{text}");
+    assert!(!text.contains(&*dir.0.to_string_lossy()), "paths are relative to the asset root: {text}");
     let shown = page.evaluate("document.getElementById('diagnostics').textContent").expect("panel");
     assert!(shown.as_str().is_some_and(|t| t.contains("plastic.shade:6:")), "the panel shows it: {shown}");
     let visible = page.evaluate("!document.getElementById('errors').hidden").expect("visible");
@@ -212,6 +213,7 @@ fn live_preview_in_headless_chromium() {
     // The GPU parity metric (the CPU renderer's f64 geometry may move a
     // silhouette pixel; shading is within 1/255 nearly everywhere).
     assert!(p["over_share"].as_f64().is_some_and(|x| x <= 0.001), "{p}");
+    assert!(p["flip"].as_f64().is_some_and(|x| (0.0..0.01).contains(&x)), "{p}");
     assert!(p["silhouette"].as_u64().is_some_and(|n| n as f64 <= 0.01 * (SIZE.0 * SIZE.1) as f64), "{p}");
     assert!(v["png"].as_str().is_some_and(|s| s.len() > 100));
 

@@ -661,7 +661,8 @@ $('refbtn').onclick = async () => {
     const p = v.parity;
     $('parity').textContent = p
       ? `CPU reference, ${v.seconds.toFixed(2)} s. Off by more than 1/255: ${(100 * p.over_share).toFixed(2)}% ` +
-        `of ${p.pixels} pixels; max ${p.max.toFixed(4)}, rms ${p.rms.toFixed(4)}; ${p.silhouette} silhouette pixels ` +
+        `of ${p.pixels} pixels; max ${p.max.toFixed(4)}, rms ${p.rms.toFixed(4)}, FLIP ${p.flip.toFixed(4)}; ` +
+        `${p.silhouette} silhouette pixels ` +
         `(compared at ${preview.samples}/${preview.total} samples)`
       : `CPU reference, ${v.seconds.toFixed(2)} s`;
   } finally {
