@@ -47,15 +47,15 @@ fn state(page: &mut Page) -> Value {
     serde_json::from_str(v.as_str().expect("string")).expect("JSON")
 }
 
-fn wait(page: &mut Page, what: &str, mut f: impl FnMut(&Value) -> bool) -> Value {
+fn wait(page: &mut Page, what: &str, mut f: impl FnMut(&Value) -> bool) -> Result<Value, String> {
     let deadline = Instant::now() + Duration::from_secs(300);
     loop {
         let s = state(page);
         if let Some(e) = s["e"].as_str() {
-            panic!("the page reports: {e}");
+            return Err(e.lines().next().unwrap_or(e).to_string());
         }
         if f(&s) {
-            return s;
+            return Ok(s);
         }
         assert!(Instant::now() < deadline, "timed out waiting for {what}: {s}");
         std::thread::sleep(Duration::from_millis(2));
@@ -111,7 +111,13 @@ fn main() {
     for scene in &scenes {
         let name = scene.file_stem().unwrap().to_string_lossy().into_owned();
         let (server, mut page) = start(Source::Scene(scene.clone()), size, 1);
-        let s = wait(&mut page, "the first image", |s| s["g"].as_u64() > Some(0) && s["s"] == s["t"]);
+        let s = match wait(&mut page, "the first image", |s| s["g"].as_u64() > Some(0) && s["s"] == s["t"]) {
+            Ok(s) => s,
+            Err(e) => {
+                println!("| {name} | not shown: {e} | | |");
+                continue;
+            }
+        };
         let shader = s["status"]["files"]
             .as_array()
             .and_then(|f| f.iter().filter_map(Value::as_str).find(|p| p.ends_with(".shade")).map(PathBuf::from))
@@ -123,7 +129,8 @@ fn main() {
             text.push_str(&format!("// edit {k}\n"));
             let t0 = Instant::now();
             std::fs::write(&shader, text).expect("write");
-            wait(&mut page, "the edit's first frame", |s| s["g"].as_u64() > Some(g) && s["s"].as_u64() >= Some(1));
+            wait(&mut page, "the edit's first frame", |s| s["g"].as_u64() > Some(g) && s["s"].as_u64() >= Some(1))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
             times.push(t0.elapsed().as_secs_f64() * 1e3);
         }
         times.sort_by(f64::total_cmp);
@@ -139,7 +146,8 @@ fn main() {
     // Frames per second at 256x256 on the default scene.
     if only.as_ref().is_none_or(|o| o.iter().any(|n| n == "default")) {
         let (server, mut page) = start(Source::Scene(dir.join("scenes/default.toml")), (256, 256), 65536);
-        let s0 = wait(&mut page, "the first frames", |s| s["g"].as_u64() > Some(0) && s["s"].as_u64() >= Some(2));
+        let s0 = wait(&mut page, "the first frames", |s| s["g"].as_u64() > Some(0) && s["s"].as_u64() >= Some(2))
+            .unwrap_or_else(|e| panic!("default: {e}"));
         let t0 = Instant::now();
         std::thread::sleep(Duration::from_secs(5));
         let s1 = state(&mut page);

@@ -131,16 +131,15 @@ async function init() {
   preview.adapter = [info.vendor, info.architecture, info.device, info.description].filter((x) => x).join(' ') ||
     'WebGPU adapter';
   const l = adapter.limits;
-  // The ray caster binds eight storage buffers (the default limit);
-  // larger images want larger storage buffers.
-  const want = (name, x) => Math.min(l[name], Math.max(x, 0));
-  device = await adapter.requestDevice({
-    requiredLimits: {
-      maxStorageBuffersPerShaderStage: want('maxStorageBuffersPerShaderStage', 8),
-      maxStorageBufferBindingSize: want('maxStorageBufferBindingSize', 1 << 30),
-      maxBufferSize: want('maxBufferSize', 1 << 30),
-    },
-  });
+  // A scene binds a uniform block per object and eight storage buffers,
+  // textures per slot: ask for what the adapter has (as wgpu's side does).
+  const requiredLimits = {};
+  for (const name of ['maxUniformBuffersPerShaderStage', 'maxStorageBuffersPerShaderStage',
+    'maxSampledTexturesPerShaderStage', 'maxBindingsPerBindGroup', 'maxStorageBufferBindingSize',
+    'maxUniformBufferBindingSize', 'maxBufferSize']) {
+    if (l[name] !== undefined) requiredLimits[name] = l[name];
+  }
+  device = await adapter.requestDevice({ requiredLimits });
   device.addEventListener('uncapturederror', (e) => note('WebGPU: ' + e.error.message));
   device.lost.then((e) => {
     preview.gpuError = `the WebGPU device was lost (${e.reason}): ${e.message}\n` + preview.log.join('\n');
@@ -240,6 +239,18 @@ async function loadPlanOnce() {
   if (!r.ok) return;
   const { generation, plan } = await r.json();
   if (generation <= preview.generation) return;
+  const count = (kind) => plan.bindings.filter((b) => b.kind === kind).length;
+  const lim = device.limits;
+  const over = [['uniform', count('uniform'), lim.maxUniformBuffersPerShaderStage],
+    ['storage', count('storage') + count('output'), lim.maxStorageBuffersPerShaderStage],
+    ['texture', count('texture'), lim.maxSampledTexturesPerShaderStage]].filter(([, n, m]) => n > m);
+  if (over.length) {
+    preview.gpuError = 'this adapter cannot bind the scene: ' +
+      over.map(([k, n, m]) => `${n} ${k} bindings, at most ${m}`).join('; ') +
+      ' (`shadec render --gpu` or the CPU reference can render it)';
+    showGpuError(preview.gpuError);
+    return;
+  }
   device.pushErrorScope('validation');
   const module = device.createShaderModule({ code: plan.wgsl });
   const info = await module.getCompilationInfo();
