@@ -348,6 +348,11 @@ impl Page {
         evaluate_in(&mut self.browser, &self.session, expression, true, self.timeout)
     }
 
+    /// Sends any DevTools command to the page's session; its result.
+    pub fn command(&mut self, method: &str, params: Value) -> Result<Value, String> {
+        self.browser.call(Some(&self.session.clone()), method, params, self.timeout)
+    }
+
     /// A PNG of the page as shown (`Page.captureScreenshot`).
     pub fn screenshot_png(&mut self) -> Result<Vec<u8>, String> {
         let r = self.browser.call(

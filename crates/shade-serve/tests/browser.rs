@@ -3,8 +3,10 @@
 //! renderer (wgpu, `render --gpu`) within the GPU parity metric; an edit
 //! changes the image; a syntax error shows the diagnostic at its line and
 //! keeps the image; the fix restores rendering; a parameter control
-//! changes the image without a rebuild; the server's CPU reference and
-//! its parity numbers; no browser is left behind.
+//! changes the image without a rebuild; orbiting changes it and the
+//! scene's view comes back; the server's CPU reference and its parity
+//! numbers (GPU parity metric, FLIP); without WebGPU the page says so and
+//! shows the server's render; no browser is left behind.
 //!
 //! Skips with a message where Chromium or its WebGPU is missing, unless
 //! SHADEC_REQUIRE_GPU is set. SHADEC_SERVE_SCREENSHOTS=DIR writes the
@@ -222,5 +224,48 @@ fn live_preview_in_headless_chromium() {
     #[cfg(target_os = "linux")]
     assert!(!std::path::Path::new(&format!("/proc/{pid}")).exists(), "the browser ({pid}) is gone");
     let _ = pid;
+    server.shutdown();
+}
+
+/// Without WebGPU the page says so and shows the server's CPU render.
+#[test]
+fn without_webgpu_the_page_shows_the_cpu_render() {
+    let dir = Scratch::new("nogpu");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _log) = start(Source::Shader(f), (32, 24), 1);
+    let options = LaunchOptions { timeout: Duration::from_secs(90), ..Default::default() };
+    let mut page = match Page::open(server.url(), &options) {
+        Ok(p) => p,
+        Err(e) if e.is_missing() && !shade_job::gpu_required() => {
+            eprintln!("SKIPPED (headless Chromium is not available): {e}");
+            return;
+        }
+        Err(e) => panic!("{e}"),
+    };
+    // A browser without WebGPU: `navigator.gpu` hidden before the page's
+    // script runs, and the page loaded again.
+    page.command("Page.enable", serde_json::json!({})).expect("Page.enable");
+    page.command(
+        "Page.addScriptToEvaluateOnNewDocument",
+        serde_json::json!({ "source": "Object.defineProperty(Navigator.prototype, 'gpu', { get: () => undefined });" }),
+    )
+    .expect("script");
+    page.command("Page.reload", serde_json::json!({})).expect("reload");
+    let mut seen = Ok(Value::Null);
+    let deadline = std::time::Instant::now() + Duration::from_secs(30);
+    while seen != Ok(Value::Bool(true)) {
+        assert!(std::time::Instant::now() < deadline, "the page did not load again without WebGPU: {seen:?}");
+        std::thread::sleep(Duration::from_millis(50));
+        seen = page.evaluate("navigator.gpu === undefined && document.readyState === 'complete'");
+    }
+    wait_until("the CPU render is shown", || {
+        page.evaluate("document.getElementById('fallback').src.startsWith('data:image/png;base64,')").expect("fallback")
+            == Value::Bool(true)
+    });
+    let text = page.evaluate("document.getElementById('nogpu').textContent").expect("message");
+    assert!(text.as_str().is_some_and(|t| t.contains("No WebGPU here")), "{text}");
+    assert_eq!(page.evaluate("document.getElementById('nogpu').hidden").expect("shown"), Value::Bool(false));
+    drop(page);
     server.shutdown();
 }

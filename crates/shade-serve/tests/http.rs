@@ -159,3 +159,62 @@ fn a_missing_file_is_an_error_and_shutdown_closes_the_port() {
     assert!(t.elapsed() < std::time::Duration::from_secs(3), "shutdown took {:?}", t.elapsed());
     assert!(std::net::TcpStream::connect(addr).is_err(), "the port is closed after shutdown");
 }
+
+/// The plan's bytes of the binding labelled `label`, as served.
+fn binding(addr: std::net::SocketAddr, label: &str) -> (u64, Value) {
+    let (_, body) = get(addr, "/api/plan");
+    let plan: Value = serde_json::from_slice(&body).expect("plan");
+    let b = plan["plan"]["bindings"]
+        .as_array()
+        .expect("bindings")
+        .iter()
+        .find(|b| b["label"].as_str().is_some_and(|l| l.starts_with(label)))
+        .cloned()
+        .unwrap_or(Value::Null);
+    (plan["generation"].as_u64().unwrap_or(0), b)
+}
+
+fn png(path: &std::path::Path, rgb: [u8; 3]) {
+    let img = image::RgbImage::from_pixel(4, 4, image::Rgb(rgb));
+    let tmp = path.with_extension("tmp.png");
+    img.save(&tmp).expect("png");
+    std::fs::rename(&tmp, path).expect("rename");
+}
+
+#[test]
+fn an_edited_import_or_texture_rebuilds() {
+    let dir = Scratch::new("imports");
+    write(&dir.path("lib.shade"), "float tint() {\n    return 0.5;\n}\n");
+    png(&dir.path("t.png"), [200, 30, 30]);
+    let f = dir.path("main.shade");
+    write(
+        &f,
+        "import \"lib.shade\";\nsurface textured(texture albedo = \"t.png\") {\n    return phong(kd: sample(albedo, uv) * tint(), ks: 0.1, q: 8.0);\n}\n",
+    );
+    let (server, _) = start(Source::Shader(f), (8, 8), 1);
+    let addr = server.addr();
+    let s = status(addr);
+    assert_eq!(s["ok"], true, "{s}");
+    let files: Vec<String> =
+        s["files"].as_array().unwrap().iter().filter_map(|p| p.as_str().map(str::to_string)).collect();
+    assert!(files.iter().any(|p| p.ends_with("lib.shade")) && files.iter().any(|p| p.ends_with("t.png")), "{files:?}");
+    let (g0, tex0) = binding(addr, "texture_");
+    assert_eq!(tex0["kind"], "texture");
+    let (_, body) = get(addr, "/api/plan");
+    let wgsl0 = serde_json::from_slice::<Value>(&body).unwrap()["plan"]["wgsl"].as_str().unwrap().to_string();
+
+    // The imported file: a new module.
+    write(&dir.path("lib.shade"), "float tint() {\n    return 0.25;\n}\n");
+    wait_until("the import's edit is built", || binding(addr, "texture_").0 > g0);
+    let (g1, _) = binding(addr, "texture_");
+    let (_, body) = get(addr, "/api/plan");
+    let wgsl1 = serde_json::from_slice::<Value>(&body).unwrap()["plan"]["wgsl"].as_str().unwrap().to_string();
+    assert_ne!(wgsl0, wgsl1, "the import's new constant reaches the WGSL");
+
+    // The texture: new texels.
+    png(&dir.path("t.png"), [30, 200, 30]);
+    wait_until("the texture's edit is built", || binding(addr, "texture_").0 > g1);
+    let (_, tex1) = binding(addr, "texture_");
+    assert_ne!(tex0["levels"][0]["data"], tex1["levels"][0]["data"], "the new texels are served");
+    server.shutdown();
+}
