@@ -117,7 +117,7 @@ fn handle(mut s: TcpStream, shared: &Shared) {
         let _ = respond(&mut s, 400, "text/plain", b"bad request");
         return;
     };
-    if !req.host.as_ref().is_some_and(|h| shared.hosts.contains(h)) {
+    if !req.host.as_ref().is_some_and(|h| host_allowed(shared, h)) {
         let _ = respond(&mut s, 403, "text/plain", b"this server answers only requests addressed to it (Host header)");
         return;
     }
@@ -133,6 +133,20 @@ fn handle(mut s: TcpStream, shared: &Shared) {
     }
     body.truncate(req.content_length);
     let _ = route(&mut s, shared, &req, &body);
+}
+
+/// Whether a request's Host header names this server.
+fn host_allowed(shared: &Shared, host: &str) -> bool {
+    if shared.hosts.iter().any(|h| h == host) {
+        return true;
+    }
+    let Some(port) = shared.any_address else { return false };
+    is_address_with_port(host, port)
+}
+
+/// `192.168.1.5:8000` or `[fe80::1]:8000`: an IP address literal and `port`.
+fn is_address_with_port(host: &str, port: u16) -> bool {
+    host.parse::<std::net::SocketAddr>().is_ok_and(|a| a.port() == port)
 }
 
 fn route(s: &mut TcpStream, shared: &Shared, req: &Request, body: &[u8]) -> std::io::Result<()> {
@@ -432,6 +446,15 @@ mod tests {
         assert_eq!(percent_decode("%zz"), None);
         assert_eq!(percent_decode("%00"), None);
         assert_eq!(percent_decode("%2"), None);
+    }
+
+    #[test]
+    fn address_literals() {
+        assert!(is_address_with_port("192.168.1.5:8000", 8000));
+        assert!(is_address_with_port("[fe80::1]:8000", 8000));
+        assert!(!is_address_with_port("192.168.1.5:8001", 8000));
+        assert!(!is_address_with_port("evil.example:8000", 8000));
+        assert!(!is_address_with_port("192.168.1.5", 8000));
     }
 
     #[test]

@@ -94,6 +94,10 @@ pub(crate) struct Shared {
     pub connections: AtomicUsize,
     /// Host header values accepted (lower case, with the port).
     pub hosts: Vec<String>,
+    /// Bound to every interface (0.0.0.0 or ::): any IP address literal
+    /// with the port is accepted too (a DNS rebinding attack sends its own
+    /// host name, never an address).
+    pub any_address: Option<u16>,
     pub log: Log,
 }
 
@@ -158,6 +162,7 @@ impl Server {
             compiles: AtomicU64::new(0),
             connections: AtomicUsize::new(0),
             hosts,
+            any_address: addr.ip().is_unspecified().then_some(addr.port()),
             log,
         });
         rebuild(&shared);

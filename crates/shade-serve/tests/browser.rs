@@ -163,6 +163,14 @@ fn live_preview_in_headless_chromium() {
     assert!(shown.as_str().is_some_and(|t| t.contains("plastic.shade:6:")), "the panel shows it: {shown}");
     let visible = page.evaluate("!document.getElementById('errors').hidden").expect("visible");
     assert_eq!(visible, Value::Bool(true));
+    // The location is a link to the source around the line.
+    page.evaluate("document.querySelector('#locations a').click(); true").expect("click");
+    wait_until("the source excerpt is shown", || {
+        page.evaluate("document.getElementById('diagnostics').textContent")
+            .ok()
+            .and_then(|v| v.as_str().map(|t| t.contains("   6 >     return phong(kd: base ks")))
+            == Some(true)
+    });
     std::thread::sleep(Duration::from_millis(300));
     let (kept, _) = image(&mut page);
     assert_eq!(mean_abs_diff(&kept, &green), 0.0, "the last good image is kept");
@@ -192,6 +200,10 @@ fn live_preview_in_headless_chromium() {
     assert!(mean_abs_diff(&moved, &fixed) > 0.01, "the slider changes the image");
     assert_eq!(server.compiles(), compiles, "moving a slider does not rebuild");
     assert_eq!(s["pipelines"].as_u64(), Some(pipelines), "nor make a pipeline");
+    let hud = page.evaluate("document.getElementById('hud').textContent").expect("hud");
+    let hud = hud.as_str().unwrap_or("");
+    assert!(hud.contains(&format!("samples {SPP}/{SPP}")) && hud.contains("ms/frame"), "{hud}");
+    assert!(hud.contains(s["adapter"].as_str().unwrap_or("?")), "the adapter is named: {hud}");
     let sets = page.evaluate("shadePreview.setArguments()").expect("set arguments");
     assert!(sets.as_str().is_some_and(|t| t.starts_with("--set base=1,")), "{sets}");
 

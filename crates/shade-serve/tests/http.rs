@@ -218,3 +218,27 @@ fn an_edited_import_or_texture_rebuilds() {
     assert_ne!(tex0["levels"][0]["data"], tex1["levels"][0]["data"], "the new texels are served");
     server.shutdown();
 }
+
+#[test]
+fn on_every_interface_address_literals_are_accepted_and_names_refused() {
+    let dir = Scratch::new("any");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let mut options = shade_serve::Options::new(Source::Shader(f));
+    options.host = std::net::IpAddr::from([0, 0, 0, 0]);
+    options.size = Some((8, 8));
+    options.spp = 1;
+    let server = shade_serve::Server::start(options, std::sync::Arc::new(|_: &str| {})).expect("server");
+    let port = server.addr().port();
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    for (host, ok) in [
+        (format!("127.0.0.1:{port}"), true),
+        (format!("10.1.2.3:{port}"), true),
+        (format!("evil.example:{port}"), false),
+        (format!("10.1.2.3:{}", port.wrapping_add(1)), false),
+    ] {
+        let (code, _) = request(addr, &format!("GET /api/status HTTP/1.1\r\nHost: {host}\r\n\r\n"));
+        assert_eq!(code == 200, ok, "{host}: {code}");
+    }
+    server.shutdown();
+}
