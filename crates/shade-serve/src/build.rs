@@ -157,7 +157,9 @@ pub(crate) fn build(options: &Options) -> Result<Built, Failure> {
         .iter()
         .find(|b| matches!(b.resource, shade_wgsl::Resource::Scene))
         .map(|b| (b.group, b.binding));
-    let plan_json = plan_json(&scene, &module, &plan).to_string();
+    let mut plan_json = plan_json(&scene, &module, &plan);
+    plan_json["scene_file"] = json!(matches!(options.source, Source::Scene(_)));
+    let plan_json = plan_json.to_string();
     let root = root.unwrap_or_else(|| parent_dir(&scene_path));
     let root = std::fs::canonicalize(&root).unwrap_or(root);
     let camera = scene.camera;

@@ -181,6 +181,7 @@ fn route(s: &mut TcpStream, shared: &Shared, req: &Request, body: &[u8]) -> std:
             }
             None => respond(s, 409, "application/json", br#"{"error":"the scene has not built yet"}"#),
         },
+        ("POST", "/api/write-params") => json_response(s, &write_params(shared, body)),
         (_, p) if get && p.starts_with("/files/") => match file(shared, &p["/files/".len()..]) {
             Some((bytes, ty)) => respond(s, 200, ty, &bytes),
             None => respond(s, 404, "text/plain", b"not found"),
@@ -386,6 +387,82 @@ fn reference(b: &Built, view: &View, body: &[u8], shared: &Shared) -> Value {
         v["error"] = json!(format!("the page's image has {} bytes, not {}", body.len(), 4 * floats));
     }
     v
+}
+
+/// Writes parameter values into the scene file (the one write the server
+/// makes, only to that file, only when the page asks): each object's
+/// `params` table gets the values, the rest of the file is kept as it is.
+/// The body is `{"params": [{"object": 0, "name": "gain", "value": [1.0]}]}`.
+fn write_params(shared: &Shared, body: &[u8]) -> Value {
+    match try_write_params(shared, body) {
+        Ok(v) => v,
+        Err(e) => json!({ "error": e }),
+    }
+}
+
+fn try_write_params(shared: &Shared, body: &[u8]) -> Result<Value, String> {
+    let crate::Source::Scene(path) = &shared.options.source else {
+        return Err("this preview has no scene file (a .shade file on the default scene);                     copy the values as --set arguments instead"
+            .into());
+    };
+    let req: Value = serde_json::from_slice(body).map_err(|e| format!("the request is not JSON: {e}"))?;
+    let b = shared.lock().good.clone().ok_or("the scene has not built yet")?;
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
+    let mut doc: toml_edit::DocumentMut =
+        text.parse().map_err(|e| format!("`{}` is not valid TOML now: {e}", path.display()))?;
+    let objects = doc
+        .get_mut("object")
+        .and_then(|o| o.as_array_of_tables_mut())
+        .ok_or("the scene file has no [[object]] tables")?;
+    if objects.len() != b.objects {
+        return Err(format!(
+            "the scene file has {} [[object]] tables and the scene {} objects: reload the page",
+            objects.len(),
+            b.objects
+        ));
+    }
+    let scene = b.scene.lock().map_err(|_| "the scene is unavailable")?;
+    let mut written = 0;
+    for p in req.get("params").and_then(Value::as_array).into_iter().flatten() {
+        let k = p.get("object").and_then(Value::as_u64).unwrap_or(u64::MAX) as usize;
+        let name = p.get("name").and_then(Value::as_str).unwrap_or("");
+        let value: Vec<f64> =
+            p.get("value").and_then(Value::as_array).into_iter().flatten().filter_map(Value::as_f64).collect();
+        let o = scene.objects.get(k).ok_or_else(|| format!("no object {k}"))?;
+        let info = o
+            .surface
+            .tree()
+            .params
+            .iter()
+            .find(|q| q.name == name)
+            .ok_or_else(|| format!("object {k} has no parameter `{name}`"))?;
+        let c = constant(info.ty, &value).ok_or_else(|| format!("`{name}` cannot be {value:?}"))?;
+        // Shortest text that reads back as the f32 the page used.
+        let num = |x: f64| (x as f32).to_string().parse::<f64>().unwrap_or(x);
+        let item: toml_edit::Value = match c {
+            shade_ir::Constant::Bool(v) => v.into(),
+            shade_ir::Constant::Int(v) => i64::from(v).into(),
+            shade_ir::Constant::Float(v) => num(v).into(),
+            _ => value.iter().map(|x| num(*x)).collect::<toml_edit::Array>().into(),
+        };
+        let table = objects.get_mut(k).ok_or_else(|| format!("no object {k}"))?;
+        let params = table
+            .entry("params")
+            .or_insert_with(toml_edit::table)
+            .as_table_like_mut()
+            .ok_or("an object's `params` is not a table")?;
+        params.insert(name, toml_edit::value(item));
+        written += 1;
+    }
+    drop(scene);
+    let tmp = path.with_extension("toml.shadec-tmp");
+    std::fs::write(&tmp, doc.to_string()).map_err(|e| format!("cannot write `{}`: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        format!("cannot replace `{}`: {e}", path.display())
+    })?;
+    (shared.log)(&format!("wrote {written} parameter values into {}", path.display()));
+    Ok(json!({ "written": written }))
 }
 
 /// Percent-decodes a URL path; `None` for a bad escape or a NUL.

@@ -242,3 +242,67 @@ fn on_every_interface_address_literals_are_accepted_and_names_refused() {
     }
     server.shutdown();
 }
+
+#[test]
+fn parameters_are_written_into_the_scene_file_only_when_asked() {
+    let dir = Scratch::new("write");
+    write(&dir.path("plastic.shade"), &shader("0.8, 0.3, 0.2"));
+    let scene = dir.path("scene.toml");
+    let text = "# a comment that stays\n[camera]\nposition = [0.0, 1.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40\nresolution = [8, 8]\n\n\
+                [[light]]\nposition = [2.0, 4.0, 3.0]\nintensity = 30.0\n\n\
+                [[object]]\nshape = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\nshader = \"plastic.shade\"\n\
+                [object.params]\nq = 10.0\n\n\
+                [[object]]\nshape = \"sphere\"\ncenter = [2.0, 0.0, 0.0]\nradius = 0.5\nshader = \"plastic.shade\"\n";
+    write(&scene, text);
+    let (server, _) = start(Source::Scene(scene.clone()), (8, 8), 1);
+    let addr = server.addr();
+    assert_eq!(status(addr)["ok"], true, "{}", status(addr));
+    let post = |body: &str| {
+        let (code, out) = request(
+            addr,
+            &format!(
+                "POST /api/write-params HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Length: {}\r\n\r\n{body}",
+                addr.port(),
+                body.len()
+            ),
+        );
+        assert_eq!(code, 200);
+        serde_json::from_slice::<Value>(&out).expect("JSON")
+    };
+    // A bad request changes nothing.
+    let v = post(r#"{"params": [{"object": 0, "name": "nope", "value": [1]}]}"#);
+    assert!(v["error"].as_str().is_some_and(|e| e.contains("nope")), "{v}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), text);
+    // Values go into each object's params table; the rest of the file stays.
+    let v = post(
+        r#"{"params": [{"object": 0, "name": "q", "value": [42.5]}, {"object": 1, "name": "base", "value": [0.25, 0.5, 1.0]}]}"#,
+    );
+    assert_eq!(v["written"], 2, "{v}");
+    let now = std::fs::read_to_string(&scene).unwrap();
+    assert!(now.starts_with("# a comment that stays\n"), "{now}");
+    assert!(now.contains("q = 42.5"), "{now}");
+    assert!(now.contains("base = [0.25, 0.5, 1.0]"), "{now}");
+    // And the server builds from the file it wrote.
+    wait_until("the written values are built", || {
+        let (_, body) = get(addr, "/api/plan");
+        let plan: Value = serde_json::from_slice(&body).unwrap_or(Value::Null);
+        plan["plan"]["objects"][0]["parameters"][1]["value"][0].as_f64() == Some(42.5)
+    });
+    server.shutdown();
+
+    // A .shade file on the default scene has no scene file to write.
+    let (server, _) = start(Source::Shader(dir.path("plastic.shade")), (8, 8), 1);
+    let addr = server.addr();
+    let body = r#"{"params": []}"#;
+    let (_, out) = request(
+        addr,
+        &format!(
+            "POST /api/write-params HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Length: {}\r\n\r\n{body}",
+            addr.port(),
+            body.len()
+        ),
+    );
+    let v: Value = serde_json::from_slice(&out).expect("JSON");
+    assert!(v["error"].as_str().is_some_and(|e| e.contains("--set")), "{v}");
+    server.shutdown();
+}

@@ -523,6 +523,8 @@ function range(p, i) {
 function buildParams(plan) {
   const root = $('params');
   root.textContent = '';
+  $('writebtn').hidden = !plan.scene_file;
+  for (const obj of plan.objects) for (const p of obj.parameters) p.scene = p.value.slice();
   for (const obj of plan.objects) {
     if (!obj.params || !obj.parameters.length) continue;
     const fs = document.createElement('fieldset');
@@ -578,6 +580,27 @@ function setArguments() {
   return args.join(' ');
 }
 preview.setArguments = setArguments;
+
+// Writes the values that differ from the scene's into the scene file
+// (only when asked; the server then rebuilds from the file).
+preview.writeParams = async () => {
+  if (!R) return { error: 'nothing rendered yet' };
+  const params = [];
+  for (const o of R.plan.objects) {
+    for (const p of o.parameters) {
+      if (p.value.some((x, i) => x !== p.scene[i])) params.push({ object: o.index, name: p.name, value: p.value });
+    }
+  }
+  const r = await fetch('/api/write-params', { method: 'POST', body: JSON.stringify({ params }) });
+  return r.json();
+};
+
+$('writebtn').onclick = async () => {
+  const t = $('sets');
+  t.hidden = false;
+  const v = await preview.writeParams();
+  t.value = v.error ? 'not written: ' + v.error : `wrote ${v.written} values into the scene file`;
+};
 
 $('setbtn').onclick = () => {
   const t = $('sets');
