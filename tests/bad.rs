@@ -12,6 +12,18 @@ fn bad_programs() {
     });
 }
 
+/// Programs that check with warnings only: each must warn, never fail.
+#[test]
+fn warned_programs() {
+    insta::glob!("data/warn", "*.shade", |path| {
+        let checked = check_path(path);
+        assert_sound(&checked);
+        assert!(!checked.has_errors(), "{} has errors:\n{}", path.display(), rendered(&checked));
+        assert!(!checked.diagnostics.is_empty(), "{} checked without warnings", path.display());
+        insta::assert_snapshot!(rendered(&checked));
+    });
+}
+
 /// The corpus must stay large enough to cover every phase.
 #[test]
 fn corpus_is_large() {

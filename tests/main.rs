@@ -38,6 +38,9 @@
 //!
 //! - `reliability`: inputs that once hung, aborted, escaped the sandbox or
 //!   lost a file (docs/reliability.md).
+//! - `language`: bounded `for` loops with `break`/`continue` and material
+//!   algebra, on the interpreter, WGSL (naga) and the specializer; the
+//!   hand-written fBm of examples/shaders/fbm_loop.shade against `fbm`.
 //! - `gpu_parity`: the GPU renderer (shade-gpu) against the CPU renderer on
 //!   every gallery scene, silhouettes apart; `shadec render --gpu`.
 //!
@@ -62,6 +65,7 @@ mod fuzz;
 mod gpu_builtins;
 mod gpu_parity;
 mod info;
+mod language;
 mod reliability;
 mod render;
 mod report;

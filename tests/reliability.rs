@@ -466,6 +466,8 @@ fn documented_limits_match_the_code() {
     let limits: &[(&str, u64)] = &[
         ("shade_check::MAX_TREE_NODES", shade_check::MAX_TREE_NODES as u64),
         ("shade_check::MAX_INLINED_CALLS", shade_check::MAX_INLINED_CALLS as u64),
+        ("shade_check::MAX_LOOP_ITERATIONS", shade_check::MAX_LOOP_ITERATIONS as u64),
+        ("shade_check::MAX_UNROLLED_ITERATIONS", shade_check::MAX_UNROLLED_ITERATIONS as u64),
         ("shade_syntax::MAX_STATEMENT_DEPTH", shade_syntax::MAX_STATEMENT_DEPTH as u64),
         ("shade_check::sandbox::MAX_SOURCE_BYTES", shade_check::sandbox::MAX_SOURCE_BYTES),
         ("shade_render::obj::MAX_MESH_BYTES", shade_render::obj::MAX_MESH_BYTES),

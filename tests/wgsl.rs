@@ -244,6 +244,12 @@ pub(crate) fn corpus() -> String {
             as_material(&call, o.ret)
         ));
     }
+    // The operators that lower to internal overloads: material algebra
+    // (`add_material`, `scale_material`).
+    text.push_str(
+        "surface material_algebra(float w = 0.5) {\n    \
+         return phong(kd: color(0.5)) + w * emission(color(P)) * color(1.0, 0.5, 0.25);\n}\n\n",
+    );
     text
 }
 

@@ -123,6 +123,9 @@ module.exports = grammar({
       $.assignment_statement,
       $.return_statement,
       $.if_statement,
+      $.for_statement,
+      $.break_statement,
+      $.continue_statement,
       $.block,
       $.expression_statement,
     ),
@@ -154,6 +157,37 @@ module.exports = grammar({
       field('consequence', $._statement),
       optional(seq('else', field('alternative', $._statement))),
     )),
+
+    // `for (int i = 0; i < n; i += 1) body`: a bounded loop, unrolled by
+    // the checker. The step is an assignment, or `i++` / `i--`.
+    for_statement: $ => seq(
+      'for',
+      '(',
+      field('type', $.primitive_type),
+      field('counter', $.identifier),
+      '=',
+      field('start', $._expression),
+      ';',
+      field('condition', $._expression),
+      ';',
+      field('update', $.update),
+      ')',
+      field('body', $._statement),
+    ),
+
+    update: $ => choice(
+      seq(
+        field('left', $._postfix_expression),
+        field('operator', choice('=', '+=', '-=', '*=', '/=')),
+        field('right', $._expression),
+      ),
+      seq(field('left', $._postfix_expression), '+', '+'),
+      seq(field('left', $._postfix_expression), '-', '-'),
+    ),
+
+    break_statement: _ => seq('break', ';'),
+
+    continue_statement: _ => seq('continue', ';'),
 
     expression_statement: $ => seq($._expression, ';'),
 

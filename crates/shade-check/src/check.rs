@@ -65,6 +65,15 @@ struct Frame {
     ret_ty: Type,
     /// Diagnostics of this frame are reported (false when inlining).
     report: bool,
+    /// True (a bool node) where the statements being checked do not run:
+    /// after a `break` or `continue` of the innermost loop. Assignments
+    /// keep the old value there.
+    skip: NodeId,
+    /// True where the innermost loop has been left (`break`, or its
+    /// condition failed); meaningful while `loops > 0`.
+    broken: NodeId,
+    /// How many `for` loops enclose the statement being checked.
+    loops: usize,
 }
 
 /// The variables in scope: a stack of blocks, each the indices (into
@@ -126,6 +135,8 @@ impl Scopes {
 enum Flow {
     Continues,
     Returns,
+    /// A `break` or `continue`: the rest of the block does not run.
+    Jumps,
 }
 
 /// An evaluated call argument.
@@ -163,6 +174,8 @@ pub(crate) struct Checker<'m> {
     /// Functions and surfaces whose own check passed a size limit (already
     /// reported there): calls of them stop at once, in every later tree.
     oversized: std::collections::HashSet<ItemRef>,
+    /// Loop iterations unrolled in the current tree, all loops together.
+    unrolled: usize,
 }
 
 /// The most nodes one shade tree (a surface or function with everything
@@ -171,6 +184,11 @@ pub const MAX_TREE_NODES: usize = 1 << 20;
 /// The most distinct inlined calls (callee and argument values) while
 /// checking one surface or function.
 pub const MAX_INLINED_CALLS: usize = 1 << 16;
+/// The most iterations one `for` loop may run (it is unrolled when checked).
+pub const MAX_LOOP_ITERATIONS: usize = 256;
+/// The most loop iterations unrolled in one shade tree, nested loops and
+/// inlined calls included.
+pub const MAX_UNROLLED_ITERATIONS: usize = 1 << 16;
 
 impl<'m> Checker<'m> {
     pub fn new(modules: &'m [Module], scopes: Vec<HashMap<String, Vec<ItemRef>>>) -> Self {
@@ -186,6 +204,7 @@ impl<'m> Checker<'m> {
             inlined: HashMap::new(),
             too_large: false,
             oversized: std::collections::HashSet::new(),
+            unrolled: 0,
         }
     }
 
@@ -195,6 +214,7 @@ impl<'m> Checker<'m> {
         self.b = Builder::new();
         self.inlined.clear();
         self.too_large = false;
+        self.unrolled = 0;
     }
 
     /// Takes the finished builder out, leaving a fresh one.
@@ -365,8 +385,18 @@ impl<'m> Checker<'m> {
             f.ret.map(|t| type_of(t.name)).unwrap_or(Type::Material)
         };
         let done = self.bool_const(false, f.span);
-        let mut frame =
-            Frame { module: item.0, vars: Vec::new(), scopes: Scopes::new(), done, ret: None, ret_ty, report };
+        let mut frame = Frame {
+            module: item.0,
+            vars: Vec::new(),
+            scopes: Scopes::new(),
+            done,
+            ret: None,
+            ret_ty,
+            report,
+            skip: done,
+            broken: done,
+            loops: 0,
+        };
         for (k, p) in f.params.iter().enumerate() {
             if !report {
                 break;
@@ -442,15 +472,21 @@ impl<'m> Checker<'m> {
         let mut flow = Flow::Continues;
         let mut warned = false;
         for stmt in &block.stmts {
-            if flow == Flow::Returns && !warned && !matches!(stmt.kind, StmtKind::Error) {
+            if flow != Flow::Continues && !warned && !matches!(stmt.kind, StmtKind::Error) {
                 warned = true;
+                let note = if flow == Flow::Returns {
+                    "every path before it has already returned"
+                } else {
+                    "a `break` or `continue` before it leaves this iteration"
+                };
                 let d = Diagnostic::warning(codes::UNREACHABLE, "unreachable statement")
                     .with_primary(stmt.span, "this is never run")
-                    .with_note("every path before it has already returned");
+                    .with_note(note);
                 self.emit(d);
             }
-            if self.stmt(stmt) == Flow::Returns {
-                flow = Flow::Returns;
+            let f = self.stmt(stmt);
+            if flow == Flow::Continues {
+                flow = f;
             }
         }
         self.pop_scope();
@@ -513,6 +549,8 @@ impl<'m> Checker<'m> {
                 Flow::Returns
             }
             StmtKind::If { cond, then_branch, else_branch } => self.if_stmt(*cond, then_branch, else_branch.as_deref()),
+            StmtKind::For { init, cond, step, body } => self.for_stmt(init, *cond, step, body, stmt.span),
+            StmtKind::Break | StmtKind::Continue => self.jump(matches!(stmt.kind, StmtKind::Break), stmt.span),
         }
     }
 
@@ -634,12 +672,220 @@ impl<'m> Checker<'m> {
                 }
             }
         };
+        let new_value = match (new_value, current) {
+            (Some(new), Some(old)) => self.guarded(new, old, span),
+            (new, _) => new,
+        };
         let frame = self.frame();
         let var = &mut frame.vars[idx];
         if new_value.is_none() {
             var.poisoned = true;
         }
         var.value = new_value.or(if field.is_some() { current } else { None });
+    }
+
+    /// The value a variable has after an assignment of `new` over `old`:
+    /// `new`, or `old` where a `break` or `continue` skips the assignment.
+    fn guarded(&mut self, new: NodeId, old: NodeId, span: Span) -> V {
+        let skip = self.frames.last().map(|f| f.skip)?;
+        match self.b.constant(skip) {
+            Some(Constant::Bool(false)) => Some(new),
+            Some(Constant::Bool(true)) => Some(old),
+            _ if new == old => Some(new),
+            _ if self.b.ty(new).is_static() => {
+                let ty = self.b.ty(new);
+                let d = Diagnostic::error(codes::NOT_STATIC, format!("a `{ty}` cannot be chosen while shading"))
+                    .with_primary(span, "this assignment is skipped by a `break` or `continue` only known at run time")
+                    .with_help("assign the variable outside the loop, and choose between sampled values instead");
+                self.emit(d);
+                None
+            }
+            _ => Some(self.select(skip, old, new, span)),
+        }
+    }
+
+    fn bool_or(&mut self, a: NodeId, b: NodeId, span: Span) -> NodeId {
+        match (self.b.constant(a), self.b.constant(b)) {
+            (Some(Constant::Bool(true)), _) | (_, Some(Constant::Bool(false))) => a,
+            (Some(Constant::Bool(false)), _) | (_, Some(Constant::Bool(true))) => b,
+            _ if a == b => a,
+            _ => self.add(Node::Binary(BinaryOp::Or, a, b), Type::Bool, span),
+        }
+    }
+
+    fn bool_not(&mut self, a: NodeId, span: Span) -> NodeId {
+        match self.b.constant(a) {
+            Some(Constant::Bool(k)) => self.bool_const(!k, span),
+            _ => self.add(Node::Unary(UnaryOp::Not, a), Type::Bool, span),
+        }
+    }
+
+    fn is_false(&self, n: NodeId) -> bool {
+        matches!(self.b.constant(n), Some(Constant::Bool(false)))
+    }
+
+    fn is_true(&self, n: NodeId) -> bool {
+        matches!(self.b.constant(n), Some(Constant::Bool(true)))
+    }
+
+    /// `break;` or `continue;`: the rest of the iteration is skipped (and,
+    /// for `break`, the rest of the loop).
+    fn jump(&mut self, is_break: bool, span: Span) -> Flow {
+        let word = if is_break { "break" } else { "continue" };
+        if self.frames.last().is_none_or(|f| f.loops == 0) {
+            let d = Diagnostic::error(codes::JUMP_OUTSIDE_LOOP, format!("`{word}` outside a loop"))
+                .with_primary(span, format!("`{word}` only works inside a `for` loop"))
+                .with_help("to leave a function early, use `return`");
+            self.emit(d);
+            return Flow::Continues;
+        }
+        let t = self.bool_const(true, span);
+        let frame = self.frame();
+        let (skip, broken) = (frame.skip, frame.broken);
+        if is_break {
+            // Left where this statement runs: `broken || !skip`.
+            let runs = self.bool_not(skip, span);
+            let b = self.bool_or(broken, runs, span);
+            self.frame().broken = b;
+        }
+        self.frame().skip = t;
+        Flow::Jumps
+    }
+
+    /// `for (int i = a; cond; step) body`, unrolled: the condition must be
+    /// known when checking (or the loop is left by a `break` in time), and
+    /// each iteration's assignments are guarded by `break` and `continue`.
+    fn for_stmt(&mut self, init: &ast::Stmt, cond: ExprId, step: &ast::Stmt, body: &ast::Stmt, span: Span) -> Flow {
+        let StmtKind::Decl { ty, name, init: Some(first) } = &init.kind else {
+            return Flow::Continues;
+        };
+        let cond_span = self.ast().expr(cond).span;
+        let head = Span { end: cond_span.end.max(span.start), ..span };
+        if type_of(ty.name) != Type::Int {
+            let d = Diagnostic::error(
+                codes::LOOP_COUNTER_NOT_INT,
+                format!("the counter of a `for` loop must be an `int`, not a `{}`", ty.name.as_str()),
+            )
+            .with_primary(ty.span, "the counter's type")
+            .with_note("loops are unrolled when checking, counting in integers")
+            .with_help(format!(
+                "count with an `int` and compute the `{}` in the body: `for (int i = 0; i < n; i += 1) {{ {} {} = float(i) ...; }}`",
+                ty.name.as_str(),
+                ty.name.as_str(),
+                name.name
+            ));
+            self.emit(d);
+            return Flow::Continues;
+        }
+        self.frame().scopes.push_block();
+        self.decl(*ty, name, Some(*first));
+        let (skip0, broken0) = {
+            let f = self.frame();
+            f.loops += 1;
+            (f.skip, f.broken)
+        };
+        // A loop where statements do not run never runs.
+        self.frame().broken = skip0;
+        let mut flow = Flow::Continues;
+        let mut trips = 0usize;
+        let mut guarded = false;
+        loop {
+            let broken = self.frame().broken;
+            self.frame().skip = broken;
+            if self.is_true(broken) {
+                break;
+            }
+            let errors_before = self.diagnostics.len();
+            let c = self.expr(cond).and_then(|c| self.condition(c, cond_span));
+            let Some(c) = c else { break };
+            if self.is_false(c) {
+                break;
+            }
+            let deferred = !self.is_true(c) && self.loops_deferred();
+            if !self.is_true(c) {
+                // Only known while shading: iterate under the condition, as
+                // long as the limit allows (a `break` may end it in time).
+                guarded = true;
+                let not_c = self.bool_not(c, cond_span);
+                let b = self.bool_or(broken, not_c, cond_span);
+                let f = self.frame();
+                f.broken = b;
+                f.skip = b;
+            }
+            trips += 1;
+            self.unrolled += 1;
+            if trips > MAX_LOOP_ITERATIONS || self.unrolled > MAX_UNROLLED_ITERATIONS {
+                self.loop_limit(guarded, trips, head, cond_span);
+                break;
+            }
+            let first_unguarded = trips == 1 && !guarded && self.is_false(skip0);
+            self.frame().scopes.push_block();
+            let body_flow = self.stmt(body);
+            self.pop_scope();
+            if first_unguarded && body_flow == Flow::Returns {
+                flow = Flow::Returns;
+            }
+            if deferred
+                || (self.diagnostics.len() > errors_before
+                    && self.diagnostics[errors_before..].iter().any(|d| d.is_error()))
+            {
+                break;
+            }
+            // `continue` ends here; the step runs in every lane (the
+            // counter lives in the loop, its value past a `break` is unused).
+            let no = self.bool_const(false, cond_span);
+            self.frame().skip = no;
+            self.stmt(step);
+            if self.frames.last().is_some_and(|f| self.is_true(f.done)) {
+                break;
+            }
+            if self.b.nodes.len() > MAX_TREE_NODES {
+                self.loop_limit(guarded, trips, head, cond_span);
+                break;
+            }
+        }
+        let f = self.frame();
+        f.skip = skip0;
+        f.broken = broken0;
+        f.loops -= 1;
+        self.pop_scope();
+        flow
+    }
+
+    /// Whether a loop bound that is not constant is left to the calls: in
+    /// a plain function checked on its own, the parameters are not known
+    /// yet (each call checks the loop again with its arguments). The body
+    /// is then checked once, for its own diagnostics.
+    fn loops_deferred(&self) -> bool {
+        self.reporting()
+            && self.frames.len() == 1
+            && self.root_item.is_some_and(|r| !self.is_surface(r) && self.infer_return != Some(r))
+    }
+
+    fn loop_limit(&mut self, guarded: bool, trips: usize, head: Span, cond_span: Span) {
+        let d = if guarded {
+            Diagnostic::error(codes::LOOP_BOUND_UNKNOWN, "the bound of this loop is not known when checking")
+                .with_primary(cond_span, "this condition depends on values known only while shading")
+                .with_note(format!(
+                    "loops are unrolled when checking, at most {MAX_LOOP_ITERATIONS} iterations; the bound must be a constant, or a parameter of a function called with a constant"
+                ))
+                .with_help("give it a constant maximum and leave early: `for (int i = 0; i < 16; i += 1) { if (i >= n) break; ... }`")
+        } else if trips > MAX_LOOP_ITERATIONS {
+            Diagnostic::error(codes::TOO_MANY_ITERATIONS, format!("this loop runs more than {MAX_LOOP_ITERATIONS} times"))
+                .with_primary(head, format!("unrolled when checking: at most {MAX_LOOP_ITERATIONS} iterations"))
+                .with_help("lower the bound, or split the work into a built-in such as `fbm`")
+        } else {
+            Diagnostic::error(codes::TOO_MANY_ITERATIONS, "these loops unroll into too large a shade tree")
+                .with_primary(head, format!("more than {MAX_UNROLLED_ITERATIONS} iterations or {MAX_TREE_NODES} nodes in all"))
+                .with_help("lower the bounds of the loops")
+        };
+        if self.reporting() {
+            self.diagnostics.push(d);
+        } else if let Some((_, call)) = self.call_stack.first() {
+            // Found only once arguments were bound: point at the call too.
+            let call = *call;
+            self.diagnostics.push(d.with_secondary(call, "in this call"));
+        }
     }
 
     fn bad_target(&mut self, span: Span) {
@@ -719,18 +965,22 @@ impl<'m> Checker<'m> {
             }
         };
         let t = self.bool_const(true, span);
-        let (done, old) = {
+        let (done, old, skip) = {
             let f = self.frame();
-            (f.done, f.ret)
+            (f.done, f.ret, f.skip)
         };
+        // Where a `break` or `continue` skips this `return`, the earlier
+        // value (if any) stands and the body has not returned yet.
+        let kept = self.bool_or(done, skip, span);
         let new_ret = match (old, v) {
-            (Some(old), Some(v)) => Some(self.select(done, old, v, span)),
+            (Some(old), Some(v)) => Some(self.select(kept, old, v, span)),
             (None, v) => v,
             (old, None) => old,
         };
+        let new_done = if self.is_false(skip) { t } else { self.select(skip, done, t, span) };
         let frame = self.frame();
         frame.ret = new_ret;
-        frame.done = t;
+        frame.done = new_done;
         if v.is_none() {
             // Keep checking, but never report "missing return" for a body
             // whose return value already failed.
@@ -755,14 +1005,21 @@ impl<'m> Checker<'m> {
         let c = self.expr(cond).and_then(|c| self.condition(c, cond_span));
         let before: Vec<V> = self.frames.last().map(|f| f.vars.iter().map(|v| v.value).collect()).unwrap_or_default();
         let (done0, ret0) = self.frames.last().map(|f| (f.done, f.ret)).unwrap_or((NodeId(0), None));
+        let (skip0, broken0) = self.frames.last().map(|f| (f.skip, f.broken)).unwrap_or((NodeId(0), NodeId(0)));
         let then_flow = self.stmt(then_branch);
         let (then_vals, then_done, then_ret) = self.snapshot(before.len());
+        let (then_skip, then_broken) = self.frames.last().map(|f| (f.skip, f.broken)).unwrap_or((skip0, broken0));
         self.restore(&before, done0, ret0);
+        if let Some(f) = self.frames.last_mut() {
+            f.skip = skip0;
+            f.broken = broken0;
+        }
         let else_flow = match else_branch {
             Some(s) => self.stmt(s),
             None => Flow::Continues,
         };
         let (else_vals, else_done, else_ret) = self.snapshot(before.len());
+        let (else_skip, else_broken) = self.frames.last().map(|f| (f.skip, f.broken)).unwrap_or((skip0, broken0));
         let span = cond_span;
         // Merge the two branches. After a failed condition, a variable the
         // branches disagree on is poisoned (no follow-up errors).
@@ -804,6 +1061,10 @@ impl<'m> Checker<'m> {
             Some(c) => self.select(c, then_done, else_done, span),
             None => then_done,
         };
+        let (skip, broken) = match c {
+            Some(c) => (self.select(c, then_skip, else_skip, span), self.select(c, then_broken, else_broken, span)),
+            None => (skip0, broken0),
+        };
         let ret = match (c, then_ret, else_ret) {
             (Some(c), Some(a), Some(b)) => Some(self.select(c, a, b, span)),
             (_, a, b) => a.or(b),
@@ -814,7 +1075,13 @@ impl<'m> Checker<'m> {
         }
         frame.done = done;
         frame.ret = ret;
-        if then_flow == Flow::Returns && else_flow == Flow::Returns { Flow::Returns } else { Flow::Continues }
+        frame.skip = skip;
+        frame.broken = broken;
+        match (then_flow, else_flow) {
+            (Flow::Returns, Flow::Returns) => Flow::Returns,
+            (Flow::Continues, _) | (_, Flow::Continues) => Flow::Continues,
+            _ => Flow::Jumps,
+        }
     }
 
     fn snapshot(&self, n: usize) -> (Vec<V>, NodeId, V) {
@@ -1059,9 +1326,29 @@ impl<'m> Checker<'m> {
         }
         // Arithmetic.
         let numeric = |t: Type| t.is_float_like() || t == Type::Int;
+        let weight = |t: Type| t.is_scalar() || t == Type::Color;
+        match (op, ta, tb) {
+            // Material algebra: the sum and the scaling of radiance.
+            (BinaryOp::Add, Type::Material, Type::Material) => {
+                return Some(self.add(Node::Call(Op::AddMaterial, vec![a, b]), Type::Material, span));
+            }
+            (BinaryOp::Mul, Type::Material, k) if weight(k) => {
+                let k = self.convert(b, Type::Color, sb);
+                return Some(self.add(Node::Call(Op::ScaleMaterial, vec![a, k]), Type::Material, span));
+            }
+            (BinaryOp::Mul, k, Type::Material) if weight(k) => {
+                let k = self.convert(a, Type::Color, sa);
+                return Some(self.add(Node::Call(Op::ScaleMaterial, vec![b, k]), Type::Material, span));
+            }
+            _ => {}
+        }
         if !numeric(ta) || !numeric(tb) {
             let help = if ta == Type::Material || tb == Type::Material {
-                Some("combine materials with `mix(a, b, t)` or `layer(base, top, mask)`".into())
+                Some(match op {
+                    BinaryOp::Add | BinaryOp::Mul => "materials add to materials (`a + b`) and scale by a `float` or a `color` (`0.5 * m`); otherwise combine them with `mix(a, b, t)` or `layer(base, top, mask)`".to_string(),
+                    BinaryOp::Div => "scale by the reciprocal instead: `m * (1.0 / k)`".to_string(),
+                    _ => "materials can be added (`a + b`) and scaled (`k * m`); combine them with `mix(a, b, t)` or `layer(base, top, mask)`".to_string(),
+                })
             } else if ta == Type::Bool || tb == Type::Bool {
                 Some("convert with `float(b)`".into())
             } else {
@@ -1081,6 +1368,19 @@ impl<'m> Checker<'m> {
             let help = conversion_help(tb, ta).map(|h| format!("{h} on the right-hand side"));
             return bad(self, help);
         };
+        if op == BinaryOp::Div && ta == Type::Int && tb == Type::Int {
+            if let (Some(Constant::Int(x)), Some(Constant::Int(y))) = (self.b.constant(a), self.b.constant(b)) {
+                if y != 0 && x % y != 0 {
+                    let d = Diagnostic::warning(
+                        codes::INTEGER_DIVISION,
+                        format!("`{x} / {y}` divides integers: it is {}", x.wrapping_div(y)),
+                    )
+                    .with_primary(span, "an `int` division truncates toward zero")
+                    .with_help(format!("for a fraction, write floats: `{x}.0 / {y}.0`"));
+                    self.emit(d);
+                }
+            }
+        }
         let a = self.convert(a, ty, sa);
         let b = self.convert(b, ty, sb);
         Some(self.add(Node::Binary(op, a, b), ty, span))
@@ -1176,6 +1476,15 @@ impl<'m> Checker<'m> {
                 let a = self.renormal(ops[0], n, span, memo);
                 let b = self.renormal(ops[1], n, span, memo);
                 self.add(Node::Call(Op::MixMaterial, vec![a, b, ops[2]]), Type::Material, span)
+            }
+            Node::Call(Op::AddMaterial, ops) if ops.len() == 2 => {
+                let a = self.renormal(ops[0], n, span, memo);
+                let b = self.renormal(ops[1], n, span, memo);
+                self.add(Node::Call(Op::AddMaterial, vec![a, b]), Type::Material, span)
+            }
+            Node::Call(Op::ScaleMaterial, ops) if ops.len() == 2 => {
+                let a = self.renormal(ops[0], n, span, memo);
+                self.add(Node::Call(Op::ScaleMaterial, vec![a, ops[1]]), Type::Material, span)
             }
             Node::Select { cond, accept, reject } => {
                 let a = self.renormal(accept, n, span, memo);
@@ -1385,16 +1694,40 @@ impl<'m> Checker<'m> {
             )
             .with_primary(vals[at].span, "extra argument"),
             BindError::UnknownName(i) => {
-                let n = vals[i].name.clone().map(|n| (n.name, n.span)).unwrap_or((String::new(), call_span));
-                let mut d =
-                    Diagnostic::error(codes::UNKNOWN_ARGUMENT, format!("`{fname}` has no parameter named `{}`", n.0))
-                        .with_primary(n.1, "unknown parameter");
-                if let Some(best) = did_you_mean(&n.0, params.iter().copied()) {
-                    d = d.with_help(format!("did you mean `{best}`?"));
-                } else {
-                    d = d.with_note(format!("its parameters are: {}", params.join(", ")));
+                // Every misnamed argument of the call at once, in order.
+                let unknown: Vec<(String, Span)> = vals[i..]
+                    .iter()
+                    .filter_map(|v| v.name.as_ref())
+                    .filter(|n| !params.contains(&n.name.as_str()))
+                    .map(|n| (n.name.clone(), n.span))
+                    .collect();
+                let (last, rest) = match unknown.split_last() {
+                    Some((last, rest)) => (last.clone(), rest.to_vec()),
+                    None => ((String::new(), call_span), Vec::new()),
+                };
+                let one = |n: &(String, Span)| {
+                    let mut d = Diagnostic::error(
+                        codes::UNKNOWN_ARGUMENT,
+                        format!("`{fname}` has no parameter named `{}`", n.0),
+                    )
+                    .with_primary(n.1, "unknown parameter");
+                    if let Some(best) = did_you_mean(&n.0, params.iter().copied()) {
+                        d = d.with_help(format!("did you mean `{best}`?"));
+                    } else {
+                        d = d.with_note(format!("its parameters are: {}", params.join(", ")));
+                    }
+                    match def {
+                        Some(def) => d.with_secondary(def, format!("`{fname}` is defined here")),
+                        None => d,
+                    }
+                };
+                for n in &rest {
+                    let d = one(n);
+                    self.emit(d);
                 }
-                d
+                let d = one(&last);
+                self.emit(d);
+                return;
             }
             BindError::Duplicate(i, k) => {
                 Diagnostic::error(codes::DUPLICATE_ARGUMENT, format!("parameter `{}` is given twice", params[k]))
@@ -1542,8 +1875,18 @@ impl<'m> Checker<'m> {
     ) -> V {
         let ty = type_of(p.ty.name);
         let done = self.bool_const(false, p.span);
-        let mut frame =
-            Frame { module: item.0, vars: Vec::new(), scopes: Scopes::new(), done, ret: None, ret_ty: ty, report };
+        let mut frame = Frame {
+            module: item.0,
+            vars: Vec::new(),
+            scopes: Scopes::new(),
+            done,
+            ret: None,
+            ret_ty: ty,
+            report,
+            skip: done,
+            broken: done,
+            loops: 0,
+        };
         for (q, (v, t)) in earlier.iter().zip(bound) {
             frame.scopes.declare(&q.name.name, frame.vars.len());
             frame.vars.push(Var {
@@ -1722,6 +2065,7 @@ impl<'m> Checker<'m> {
             self.report_no_overload(name, overloads, callee, vals, span, first_bind_err);
             return None;
         };
+        self.lint_positional(o, &slots, vals);
         let mut operands = Vec::new();
         let mut k = 0;
         for p in &o.params {
@@ -1752,6 +2096,48 @@ impl<'m> Checker<'m> {
             }
             Lowering::Layer => self.mix_like(o, operands[0], operands[1], operands[2], span),
         }
+    }
+
+    /// W0007: positional arguments to a built-in whose optional
+    /// parameters are easy to swap: more than two of one type with
+    /// defaults (`phong`'s `ka`, `kd`, `ks`), where a positional colour
+    /// silently lands on `ka`.
+    fn lint_positional(&mut self, o: &Overload, slots: &[Option<usize>], vals: &[ArgVal]) {
+        if !self.reporting() {
+            return;
+        }
+        let params: Vec<&shade_ir::builtins::ParamSig> = o.params.iter().filter(|p| !p.implicit).collect();
+        let swappable = |ty: Type| params.iter().filter(|p| p.ty == ty && p.default.is_some()).count() > 2;
+        let mut positional = Vec::new();
+        for (k, p) in params.iter().enumerate() {
+            if let Some(i) = slots.get(k).copied().flatten() {
+                if vals[i].name.is_none() {
+                    positional.push((p.name, i));
+                }
+            }
+        }
+        let Some(&(first_name, first)) =
+            positional.iter().find(|(n, _)| params.iter().any(|p| p.name == *n && swappable(p.ty)))
+        else {
+            return;
+        };
+        let named: Vec<String> = positional.iter().map(|(n, _)| format!("{n}: ...")).collect();
+        let same: Vec<&str> = {
+            let ty = params.iter().find(|p| p.name == first_name).map(|p| p.ty);
+            params.iter().filter(|p| Some(p.ty) == ty && p.default.is_some()).map(|p| p.name).collect()
+        };
+        let d = Diagnostic::warning(
+            codes::POSITIONAL_EASY_TO_SWAP,
+            format!("positional argument to `{}`, whose parameters are easy to swap", o.name),
+        )
+        .with_primary(vals[first].span, format!("this is `{first_name}`"))
+        .with_note(format!(
+            "`{}` has optional parameters {} of one type; a positional argument fills them in that order",
+            o.name,
+            same.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", ")
+        ))
+        .with_help(format!("name the arguments: `{}({})`", o.name, named.join(", ")));
+        self.emit(d);
     }
 
     fn mix_like(&mut self, o: &Overload, a: NodeId, b: NodeId, w: NodeId, span: Span) -> V {
@@ -1995,7 +2381,7 @@ impl Checker<'_> {
         let idx: Vec<u8> =
             if set.is_empty() { Vec::new() } else { text.chars().map(|c| set.find(c).unwrap_or(0) as u8).collect() };
         if set.is_empty() || !ok_len || idx.iter().any(|&i| i as usize >= width) {
-            let letters: String = set_or(set, xyzw).chars().take(width).collect();
+            let letters: String = xyzw.chars().take(width).collect();
             let alt: String = rgba.chars().take(width).collect();
             let d = Diagnostic::error(codes::INVALID_SWIZZLE, format!("`{base}` has no component `{text}`"))
                 .with_primary(field.span, "invalid swizzle")
@@ -2009,9 +2395,6 @@ impl Checker<'_> {
     }
 }
 
-fn set_or<'a>(set: &'a str, default: &'a str) -> &'a str {
-    if set.is_empty() { default } else { set }
-}
 
 /// The closest candidate by edit distance, if close enough to be a typo.
 pub(crate) use shade_diag::did_you_mean;

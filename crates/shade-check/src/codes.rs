@@ -38,6 +38,14 @@ pub const RETURN_WITHOUT_VALUE: Code = Code("E0417");
 pub const INVALID_CONSTRUCTOR: Code = Code("E0418");
 pub const POSITIONAL_AFTER_NAMED: Code = Code("E0419");
 pub const NOT_A_VALUE: Code = Code("E0420");
+/// `break` or `continue` outside a `for` loop.
+pub const JUMP_OUTSIDE_LOOP: Code = Code("E0421");
+/// A `for` loop whose counter is not an `int`.
+pub const LOOP_COUNTER_NOT_INT: Code = Code("E0422");
+/// A `for` loop whose condition is not known when checking.
+pub const LOOP_BOUND_UNKNOWN: Code = Code("E0423");
+/// A `for` loop that runs more than `MAX_LOOP_ITERATIONS` times.
+pub const TOO_MANY_ITERATIONS: Code = Code("E0424");
 
 pub const UNUSED_VARIABLE: Code = Code("W0001");
 pub const UNUSED_PARAMETER: Code = Code("W0002");
@@ -45,6 +53,11 @@ pub const UNREACHABLE: Code = Code("W0003");
 pub const NO_EFFECT: Code = Code("W0004");
 /// A scene or `--set` value outside a parameter's declared range.
 pub const VALUE_OUT_OF_RANGE: Code = Code("W0006");
+/// A division of two integer constants that truncates (`1 / 2` is 0).
+pub const INTEGER_DIVISION: Code = Code("W0008");
+/// Positional arguments to a built-in with more than two optional
+/// parameters of one type (`phong`'s `ka`, `kd`, `ks`).
+pub const POSITIONAL_EASY_TO_SWAP: Code = Code("W0007");
 
 pub const UNKNOWN_META_KEY: Code = Code("E0801");
 pub const META_WRONG_TYPE: Code = Code("E0802");

@@ -27,7 +27,7 @@ use shade_ir::{Constant, Node, Program, Type};
 use shade_syntax::ast::Item;
 
 use check::{Checker, ItemRef};
-pub use check::{MAX_INLINED_CALLS, MAX_TREE_NODES, type_of};
+pub use check::{MAX_INLINED_CALLS, MAX_LOOP_ITERATIONS, MAX_TREE_NODES, MAX_UNROLLED_ITERATIONS, type_of};
 pub use meta::range_warning;
 pub use modules::{FsLoader, Loader, normalize};
 pub use sandbox::{Sandbox, SandboxLoader};

@@ -1042,6 +1042,8 @@ fn call<R: Real>(
             }
         }
         Op::Emission => componentwise(out, 3, [a[0]], len, |[x]| x),
+        Op::AddMaterial => componentwise(out, 3, [a[0], a[1]], len, |[x, y]| sat(x + y)),
+        Op::ScaleMaterial => componentwise(out, 3, [a[0], a[1]], len, |[x, k]| sat(x * k)),
         Op::MixMaterial => {
             let uniform = a.iter().all(|c| c.uniform);
             let n = set_len(out, 3, uniform, len);

@@ -104,6 +104,10 @@ pub enum Op {
     Emission,
     /// `mix(a, b, w)` of materials: mixes reflected radiance.
     MixMaterial,
+    /// `a + b` of materials: the sum of their radiance.
+    AddMaterial,
+    /// `k * m` or `m * k` of a material and a colour: its radiance scaled.
+    ScaleMaterial,
 }
 
 impl Op {
@@ -483,6 +487,21 @@ fn build() -> Vec<Overload> {
     }
     // The filtered forms, after derivative expansion (see crate::deriv).
     let internal = |name, op, params, ret, doc| Overload { name, op, params, ret, lowering: Lowering::Internal, doc };
+    // Material algebra: what `a + b`, `k * m` and `m * k` lower to.
+    t.push(internal(
+        "add_material",
+        Op::AddMaterial,
+        vec![p("a", Type::Material), p("b", Type::Material)],
+        Type::Material,
+        "a + b: the sum of the radiance the two materials reflect and emit",
+    ));
+    t.push(internal(
+        "scale_material",
+        Op::ScaleMaterial,
+        vec![p("m", Type::Material), p("k", Type::Color)],
+        Type::Material,
+        "k * m: the material's radiance times k, per channel",
+    ));
     for ty in [Type::Vec3, Type::Vec4] {
         for (name, op) in [("fbm", Op::Fbm), ("turbulence", Op::Turbulence)] {
             let mut params = octave_params(ty);

@@ -480,7 +480,13 @@ impl Expander<'_> {
                 let da = ds[0]?;
                 Some(self.call(Op::Luminance, vec![da], Type::Float, i))
             }
-            Op::Phong | Op::Emission | Op::MixMaterial | Op::Filterwidth | Op::Bump => None,
+            Op::Phong
+            | Op::Emission
+            | Op::MixMaterial
+            | Op::AddMaterial
+            | Op::ScaleMaterial
+            | Op::Filterwidth
+            | Op::Bump => None,
             _ => self.difference(i, op, args, &ds, &na, d),
         }
     }

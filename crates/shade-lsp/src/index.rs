@@ -221,8 +221,16 @@ impl Walker<'_> {
                 }
                 self.scopes.pop();
             }
+            StmtKind::For { init, cond, step, body } => {
+                self.scopes.push((s.span.end, Vec::new()));
+                self.stmt(init);
+                self.expr(*cond);
+                self.stmt(step);
+                self.scoped(body);
+                self.scopes.pop();
+            }
             StmtKind::Expr(e) => self.expr(*e),
-            StmtKind::Error => {}
+            StmtKind::Break | StmtKind::Continue | StmtKind::Error => {}
         }
     }
 

@@ -133,6 +133,11 @@ pub fn place_at(text: &str, offset: usize) -> Place {
                 | Token::If
                 | Token::Else
                 | Token::Return
+                | Token::For
+                | Token::Break
+                | Token::Continue
+                | Token::While
+                | Token::Do
                 | Token::True
                 | Token::False => {
                     if matches!(prev, Some(Token::Dot)) {

@@ -68,6 +68,14 @@ fn is_const_weight(c: Option<Constant>, value: f64) -> bool {
     }
 }
 
+/// Whether material node `m` is `emission` of constant black.
+fn is_black(b: &Builder, m: NodeId) -> bool {
+    match b.node(m) {
+        Node::Call(Op::Emission, args) => is_const_weight(b.constant(args[0]), 0.0),
+        _ => false,
+    }
+}
+
 enum Simplified {
     Operand(NodeId),
     Constant(Constant),
@@ -143,6 +151,15 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
             },
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 0.0) => args[0],
             Node::Call(Op::Mix | Op::MixMaterial, ref args) if is_const_weight(b.constant(args[2]), 1.0) => args[1],
+            // Material algebra: a weight of 1 keeps the material, a weight
+            // of 0 (or a black emission added) drops it, as for `mix`.
+            Node::Call(Op::ScaleMaterial, ref args) if is_const_weight(b.constant(args[1]), 1.0) => args[0],
+            Node::Call(Op::ScaleMaterial, ref args) if is_const_weight(b.constant(args[1]), 0.0) => {
+                let black = b.constant_node(Constant::from_components(shade_ir::Type::Color, &[0.0; 4]), span);
+                b.add(Node::Call(Op::Emission, vec![black]), ty, span).0
+            }
+            Node::Call(Op::AddMaterial, ref args) if is_black(&b, args[1]) => args[0],
+            Node::Call(Op::AddMaterial, ref args) if is_black(&b, args[0]) => args[1],
             Node::Binary(op, x, y) if identity(&b, op, x, y, ty).is_some() => match identity(&b, op, x, y, ty) {
                 Some(Simplified::Operand(id)) => id,
                 Some(Simplified::Constant(c)) => b.constant_node(c, span),

@@ -135,10 +135,18 @@ pub fn load_scene(path: &Path, text: &str, root: Option<&Path>) -> Result<Scene,
 pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize: bool) -> Result<Scene, LoadError> {
     let mut map = SourceMap::new();
     let file = map.add(path.display().to_string(), path, text);
-    let parsed: Result<SceneFile, toml::de::Error> = toml::from_str(text);
-    let scene = match parsed {
-        Ok(s) => s,
-        Err(e) => {
+    // An unknown key stops serde at once: its line is blanked (offsets
+    // kept) and the scene read again, so that every misspelt key is
+    // reported in one run, with what the rest of the scene gives.
+    let mut early: Vec<Diagnostic> = Vec::new();
+    let mut current = std::borrow::Cow::Borrowed(text);
+    let scene = loop {
+        let parsed: Result<SceneFile, toml::de::Error> = toml::from_str(&current);
+        let e = match parsed {
+            Ok(s) => break Some(s),
+            Err(e) => e,
+        };
+        {
             let span = e.span().unwrap_or(0..0);
             // Points and colours are read as lists (their length is checked
             // later, with the others): say what serde's "sequence" means.
@@ -151,13 +159,27 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
             } else {
                 codes::SYNTAX
             };
-            let mut d =
-                Diagnostic::error(code, format!("invalid scene: {msg}")).with_primary(Span::new(file, span), "here");
+            let mut d = Diagnostic::error(code, format!("invalid scene: {msg}"))
+                .with_primary(Span::new(file, span.clone()), "here");
             if let Some(h) = unknown_field_help(&msg) {
                 d = d.with_help(h);
             }
-            return Err(LoadError { groups: vec![(vec![d], map)] });
+            if code == codes::SYNTAX && !msg.starts_with("unknown field") && !early.is_empty() {
+                // Made by a repair below (a key given twice): not the user's.
+                break None;
+            }
+            let again = msg.starts_with("unknown field") && early.len() < MAX_UNKNOWN_KEYS;
+            early.push(d);
+            let next = respell_key(&current, span.clone(), &msg).or_else(|| blank_line(&current, span.start));
+            match next.filter(|_| again) {
+                Some(next) => current = std::borrow::Cow::Owned(next),
+                None => break None,
+            }
         }
+    };
+    let Some(scene) = scene else {
+        early.sort_by_key(|d| d.primary_span().map(|s| (s.file, s.start, s.end)));
+        return Err(LoadError { groups: vec![(early, map)] });
     };
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let dir = if dir.as_os_str().is_empty() { PathBuf::from(".") } else { dir };
@@ -180,6 +202,7 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
         read: Vec::new(),
         warnings: Vec::new(),
     };
+    cx.diags.append(&mut early);
     cx.diags.extend(validate::check_numbers(&scene, file));
     let cam = &scene.camera;
     let position = v3(&cam.position);
@@ -236,6 +259,48 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
     let warnings = if cx.warnings.is_empty() { Vec::new() } else { vec![(cx.warnings, cx.map)] };
     let ambient = scene.ambient.as_ref().map(v3).unwrap_or(DVec3::ZERO);
     Ok(Scene { camera, ambient, lights, objects, files, warnings })
+}
+
+/// The most misspelt keys of one scene reported before the rest is read.
+const MAX_UNKNOWN_KEYS: usize = 64;
+
+/// `text` with the unknown key at `span` respelt as the key the message
+/// suggests, when it fits in the key and the spaces after it (byte offsets
+/// kept), so that the rest of the scene reads as meant.
+fn respell_key(text: &str, span: std::ops::Range<usize>, msg: &str) -> Option<String> {
+    let help = unknown_field_help(msg)?;
+    let best = help.strip_prefix("did you mean `")?.strip_suffix("`?")?;
+    let key = text.get(span.clone())?;
+    let room = key.len() + text[span.end..].bytes().take_while(|b| *b == b' ').count();
+    if !key.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_') || best.len() > room {
+        return None;
+    }
+    let mut out = String::with_capacity(text.len());
+    out.push_str(&text[..span.start]);
+    out.push_str(best);
+    let used = best.len().saturating_sub(key.len());
+    out.extend(std::iter::repeat_n(' ', key.len().saturating_sub(best.len())));
+    out.push_str(&text[span.end + used..]);
+    Some(out)
+}
+
+/// `text` with the line holding byte `at` turned into spaces (byte offsets
+/// kept), or `None` if there is nothing left to blank there.
+fn blank_line(text: &str, at: usize) -> Option<String> {
+    let at = at.min(text.len());
+    let start = text[..at].rfind('\n').map_or(0, |i| i + 1);
+    let end = text[at..].find('\n').map_or(text.len(), |i| at + i);
+    if text[start..end].trim().is_empty() {
+        return None;
+    }
+    let mut out = String::with_capacity(text.len());
+    out.push_str(&text[..start]);
+    // Every byte offset is kept: a multi-byte character becomes as many spaces.
+    out.extend(text[start..end].chars().flat_map(|c| {
+        std::iter::repeat_n(if c == '\r' { '\r' } else { ' ' }, c.len_utf8())
+    }));
+    out.push_str(&text[end..]);
+    Some(out)
 }
 
 fn unknown_field_help(msg: &str) -> Option<String> {

@@ -8,7 +8,7 @@
 #![allow(clippy::too_many_arguments)]
 
 use lalrpop_util::ErrorRecovery;
-use shade_diag::{FileId, Span};
+use shade_diag::{Diagnostic, FileId, Span};
 
 use crate::ast::{
     Arg, AssignOp, Ast, BinOp, Block, ExprId, ExprKind, Function, Ident, Import, Item, Meta, MetaEntry, MetaValue,
@@ -277,4 +277,131 @@ pub fn ident(file: FileId, s: &str, l: usize, r: usize) -> Ident {
 
 pub fn type_ref(file: FileId, t: TypeName, l: usize, r: usize) -> TypeRef {
     TypeRef { name: t, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- loops
+
+/// `name(...) { ... }`: a function without its return type.
+pub fn function_without_type(ast: &mut Ast, name: Ident) {
+    ast.pending.push(
+        Diagnostic::error(crate::UNEXPECTED_TOKEN, format!("expected an item, found identifier `{}`", name.name))
+            .with_primary(name.span, "expected an item")
+            .with_help(format!("a function starts with its return type: `float {}(...)`", name.name)),
+    );
+}
+
+/// `for (init; cond; step) body`.
+pub fn for_stmt(file: FileId, head: (Stmt, ExprId, Stmt), body: Stmt, l: usize, r: usize) -> Stmt {
+    let (init, cond, step) = head;
+    let kind = StmtKind::For { init: Box::new(init), cond, step: Box::new(step), body: Box::new(body) };
+    Stmt { kind, span: sp(file, l, r) }
+}
+
+/// `i++` or `i--` in a `for` step: `i += 1` or `i -= 1`.
+pub fn increment(ast: &mut Ast, file: FileId, target: ExprId, op: AssignOp, l: usize, r: usize) -> Stmt {
+    let one = ast.push(ExprKind::Int("1".to_string()), sp(file, r.saturating_sub(1).max(l), r));
+    assign(file, target, op, one, l, r)
+}
+
+pub fn break_stmt(file: FileId, l: usize, r: usize) -> Stmt {
+    Stmt { kind: StmtKind::Break, span: sp(file, l, r) }
+}
+
+pub fn continue_stmt(file: FileId, l: usize, r: usize) -> Stmt {
+    Stmt { kind: StmtKind::Continue, span: sp(file, l, r) }
+}
+
+fn loop_not_supported(ast: &mut Ast, span: Span, what: &str) {
+    ast.pending.push(
+        Diagnostic::error(crate::UNSUPPORTED_LOOP, format!("`{what}` loops are not supported"))
+            .with_primary(span, "not supported: use a bounded `for`")
+            .with_note("a shade tree has no control flow: loops are unrolled when the shader is checked")
+            .with_help("write `for (int i = 0; i < 8; i += 1) { ... }` with a bound known when checking"),
+    );
+}
+
+/// `while (cond)`: one error; the statement after it (the body) is read
+/// and checked as a statement of its own.
+pub fn while_header(ast: &mut Ast, file: FileId, l: usize, kw_r: usize) -> Stmt {
+    loop_not_supported(ast, sp(file, l, kw_r), "while");
+    Stmt { kind: StmtKind::Error, span: sp(file, l, kw_r) }
+}
+
+/// `do`: one error; the body follows, then `while (cond);`.
+pub fn do_keyword(ast: &mut Ast, file: FileId, l: usize, r: usize) -> Stmt {
+    loop_not_supported(ast, sp(file, l, r), "do ... while");
+    ast.open_do += 1;
+    Stmt { kind: StmtKind::Error, span: sp(file, l, r) }
+}
+
+/// `while (cond);`: the tail of a `do` loop (already reported), or a
+/// `while` loop with an empty body.
+pub fn while_tail(ast: &mut Ast, file: FileId, l: usize, kw_r: usize, r: usize) -> Stmt {
+    if ast.open_do > 0 {
+        ast.open_do -= 1;
+    } else {
+        loop_not_supported(ast, sp(file, l, kw_r), "while");
+    }
+    Stmt { kind: StmtKind::Error, span: sp(file, l, r) }
+}
+
+// ---------------------------------------------------------------- type names of other languages
+
+/// The shade type a type name of another shading language means, with what
+/// to say about it.
+pub fn foreign_type(name: &str) -> (Option<TypeName>, &'static str) {
+    let t = match name {
+        "point" | "normal" | "vector" | "float3" | "vec3f" | "vec3d" | "dvec3" | "double3" | "half3" | "Vec3"
+        | "Vector3" => (Some(TypeName::Vec3), "points, normals and directions are all `vec3` in shade"),
+        "float2" | "vec2f" | "half2" | "double2" | "point2" | "Vec2" => (Some(TypeName::Vec2), "2-vectors are `vec2`"),
+        "float4" | "vec4f" | "half4" | "double4" | "Vec4" => (Some(TypeName::Vec4), "4-vectors are `vec4`"),
+        "half" | "double" | "real" | "f32" | "f64" | "scalar" | "Float" => {
+            (Some(TypeName::Float), "shade has one float type: `float` (f32 on the GPU)")
+        }
+        "color3" | "color3f" | "rgb" | "Color" | "colour" | "RGB" => (Some(TypeName::Color), "colours are `color` (linear RGB)"),
+        "uint" | "i32" | "u32" | "long" | "short" | "integer" => (Some(TypeName::Int), "integers are `int` (32-bit, signed)"),
+        "boolean" | "Bool" => (Some(TypeName::Bool), "truth values are `bool`"),
+        "closure" | "bsdf" | "shader" => (Some(TypeName::Material), "a BSDF is a `material` in shade"),
+        "string" => (None, "there is no string type: a texture file is a `texture`, written as a string literal"),
+        "matrix" | "mat3" | "mat4" | "float3x3" | "float4x4" => {
+            (None, "there is no matrix type: use `vec3` columns, or `project` for a projector's matrix")
+        }
+        "void" => (None, "every function returns a value: give it the type of what it returns"),
+        _ => return (did_you_mean_type(name), ""),
+    };
+    t
+}
+
+fn did_you_mean_type(name: &str) -> Option<TypeName> {
+    const ALL: [TypeName; 9] = [
+        TypeName::Bool,
+        TypeName::Int,
+        TypeName::Float,
+        TypeName::Vec2,
+        TypeName::Vec3,
+        TypeName::Vec4,
+        TypeName::Color,
+        TypeName::Texture,
+        TypeName::Material,
+    ];
+    let best = shade_diag::did_you_mean(name, ALL.iter().map(|t| t.as_str()))?;
+    ALL.into_iter().find(|t| t.as_str() == best)
+}
+
+/// A type written as a name that is not a shade type (`point`, `half`,
+/// `flaot`): one error saying what to write, and the type it most likely
+/// means (`float` when nothing fits) so that checking goes on.
+pub fn foreign_type_ref(ast: &mut Ast, name: Ident) -> TypeRef {
+    let (ty, why) = foreign_type(&name.name);
+    let mut d = Diagnostic::error(crate::UNKNOWN_TYPE, format!("unknown type `{}`", name.name))
+        .with_primary(name.span, "not a type of shade");
+    d = match ty {
+        Some(t) => d.with_help(format!("use `{}`", t.as_str())),
+        None => d.with_help("the types are bool, int, float, vec2, vec3, vec4, color, texture and material"),
+    };
+    if !why.is_empty() {
+        d = d.with_note(why);
+    }
+    ast.pending.push(d);
+    TypeRef { name: ty.unwrap_or(TypeName::Float), span: name.span }
 }

@@ -17,6 +17,12 @@ pub struct Ast {
     pub inner_docs: Vec<String>,
     pub items: Vec<Item>,
     pub exprs: Vec<Expr>,
+    /// Diagnostics the grammar's actions found (a type name of another
+    /// language, a `while` loop); `parse` moves them into its list.
+    pub pending: Vec<shade_diag::Diagnostic>,
+    /// `do` keywords whose `while (...);` tail is still to come (that tail
+    /// is part of the one error `do` gave).
+    pub open_do: usize,
 }
 
 impl Ast {
@@ -192,6 +198,19 @@ pub enum StmtKind {
         else_branch: Option<Box<Stmt>>,
     },
     Return(Option<ExprId>),
+    /// `for (int i = a; cond; i += s) body`: `init` is a declaration and
+    /// `step` an assignment (`i++` is read as `i += 1`). The checker unrolls
+    /// it.
+    For {
+        init: Box<Stmt>,
+        cond: ExprId,
+        step: Box<Stmt>,
+        body: Box<Stmt>,
+    },
+    /// `break;`
+    Break,
+    /// `continue;`
+    Continue,
     Block(Block),
     /// An expression evaluated for nothing (the checker warns).
     Expr(ExprId),

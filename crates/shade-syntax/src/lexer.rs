@@ -65,6 +65,18 @@ pub enum Token<'s> {
     Else,
     #[token("return")]
     Return,
+    #[token("for")]
+    For,
+    #[token("break")]
+    Break,
+    #[token("continue")]
+    Continue,
+    /// `while` and `do`: reserved so that a loop of another language gets
+    /// one clear error (E0107), not a cascade.
+    #[token("while")]
+    While,
+    #[token("do")]
+    Do,
     #[token("true")]
     True,
     #[token("false")]
@@ -94,6 +106,10 @@ pub enum Token<'s> {
     /// reported, the parser reads it as an erroneous expression.
     #[regex(r"[0-9]+(\.[0-9]*)?[eE][+-]?", malformed_number)]
     #[regex(r"\.[0-9]+[eE][+-]?", malformed_number)]
+    // A C or HLSL suffix: `0.5f`, `1.0h`, `2.5d`, `1e3f`.
+    #[regex(r"[0-9]+\.[0-9]*([eE][+-]?[0-9]+)?[fFhHdD]", suffixed_number)]
+    #[regex(r"\.[0-9]+([eE][+-]?[0-9]+)?[fFhHdD]", suffixed_number)]
+    #[regex(r"[0-9]+[eE][+-]?[0-9]+[fFhHdD]", suffixed_number)]
     BadNumber(&'s str),
     /// A string literal, escapes decoded.
     #[token("\"", string)]
@@ -181,9 +197,18 @@ impl Token<'_> {
             Token::BadNumber(_) => "malformed number literal".to_string(),
             Token::Str(_) => "string literal".to_string(),
             Token::OuterDoc(_) | Token::InnerDoc(_) => "doc comment".to_string(),
-            Token::Surface | Token::Import | Token::If | Token::Else | Token::Return | Token::True | Token::False => {
-                format!("keyword `{}`", self.text())
-            }
+            Token::Surface
+            | Token::Import
+            | Token::If
+            | Token::Else
+            | Token::Return
+            | Token::For
+            | Token::Break
+            | Token::Continue
+            | Token::While
+            | Token::Do
+            | Token::True
+            | Token::False => format!("keyword `{}`", self.text()),
             _ => format!("`{}`", self.text()),
         }
     }
@@ -201,6 +226,11 @@ impl Token<'_> {
             Token::If => "if",
             Token::Else => "else",
             Token::Return => "return",
+            Token::For => "for",
+            Token::Break => "break",
+            Token::Continue => "continue",
+            Token::While => "while",
+            Token::Do => "do",
             Token::True => "true",
             Token::False => "false",
             Token::Plus => "+",
@@ -340,6 +370,18 @@ fn malformed_number<'s>(lex: &mut Lexer<'s, Token<'s>>) -> &'s str {
 }
 
 /// The message for a character that starts no token.
+/// A number with a type suffix: one error saying to drop it.
+fn suffixed_number<'s>(lex: &mut Lexer<'s, Token<'s>>) -> &'s str {
+    let text = lex.slice();
+    let (digits, suffix) = text.split_at(text.len() - 1);
+    let d = Diagnostic::error(MALFORMED_NUMBER, format!("number literal `{text}` has a suffix"))
+        .with_primary(span(lex, lex.span()), format!("`{suffix}` is not part of a number"))
+        .with_note("shade's literals have no suffixes: every literal with a `.` or an exponent is a `float`")
+        .with_help(format!("write `{digits}`"));
+    lex.extras.diagnostics.push(d);
+    text
+}
+
 fn unknown_character(file: FileId, text: &str, range: std::ops::Range<usize>) -> Diagnostic {
     let c = text[range.start..].chars().next().unwrap_or('\u{fffd}');
     if c == '\u{fffd}' {

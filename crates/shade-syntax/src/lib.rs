@@ -17,6 +17,8 @@
 //! | `E0103` | extra token                               |
 //! | `E0104` | invalid token                             |
 //! | `E0105` | statements nested too deeply              |
+//! | `E0106` | unknown type name (`point`, `half`, ...)  |
+//! | `E0107` | `while` or `do` loop (not supported)      |
 //!
 //! The grammar is `grammar/shade.lalrpop` at the workspace root.
 
@@ -46,6 +48,13 @@ pub use crate::parse_errors::{EXTRA_TOKEN, INVALID_TOKEN, UNEXPECTED_EOF, UNEXPE
 /// `E0105`: statements (blocks and `if`s) nested more than
 /// [`MAX_STATEMENT_DEPTH`] levels deep.
 pub const NESTED_TOO_DEEPLY: Code = Code("E0105");
+
+/// `E0106`: a type name that is not a shade type, such as `point`,
+/// `normal`, `half` or `float3` (the help says which type to write).
+pub const UNKNOWN_TYPE: Code = Code("E0106");
+
+/// `E0107`: a `while` or `do ... while` loop; only bounded `for` loops exist.
+pub const UNSUPPORTED_LOOP: Code = Code("E0107");
 
 /// How deeply statements may nest. Statements are owned trees that later
 /// passes walk (and drop) recursively, so a function nested deeper loses its
@@ -104,6 +113,8 @@ pub fn parse(file: FileId, text: &str) -> (Ast, Vec<Diagnostic>) {
     diagnostics.extend(repaired.diagnostics);
     diagnostics.extend(strays);
     diagnostics.extend(parse_diagnostics);
+    diagnostics.append(&mut ast.pending);
+    ast.open_do = 0;
     limit_nesting(&mut ast, &mut diagnostics);
     diagnostics.sort_by_key(|d| d.primary_span().map_or(0, |s| s.start));
 
@@ -153,6 +164,7 @@ fn limit_nesting(ast: &mut Ast, diagnostics: &mut Vec<Diagnostic>) {
                     work.push((then_branch, depth + 1));
                     work.extend(else_branch.iter().map(|s| (&**s, depth + 1)));
                 }
+                StmtKind::For { body, .. } => work.push((body, depth + 1)),
                 _ => {}
             }
         }
@@ -178,6 +190,7 @@ fn dismantle(block: Block) {
                 work.push(*then_branch);
                 work.extend(else_branch.map(|s| *s));
             }
+            StmtKind::For { body, .. } => work.push(*body),
             _ => {}
         }
     }

@@ -131,7 +131,19 @@ impl Expected {
             group = Some(if statement { "a statement" } else { "an expression" });
             remove(EXPRESSION_START, &mut rest);
             if statement {
-                remove(&["\"if\"", "\"return\"", "\"{\""], &mut rest);
+                remove(
+                    &[
+                        "\"if\"",
+                        "\"return\"",
+                        "\"{\"",
+                        "\"for\"",
+                        "\"break\"",
+                        "\"continue\"",
+                        "\"while\"",
+                        "\"do\"",
+                    ],
+                    &mut rest,
+                );
             }
         }
         let tokens = rest.into_iter().filter_map(terminal_name).collect();

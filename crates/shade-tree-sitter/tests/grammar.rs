@@ -71,7 +71,8 @@ fn errors(tree: &Tree) -> Vec<String> {
 /// The codes shade-syntax uses for lexing and parsing errors; the others it
 /// can report (E0105, statements nested too deeply) and every later check
 /// are not the grammar's concern.
-const SYNTAX_CODES: [&str; 9] = ["E0001", "E0002", "E0003", "E0004", "E0005", "E0101", "E0102", "E0103", "E0104"];
+const SYNTAX_CODES: [&str; 11] =
+    ["E0001", "E0002", "E0003", "E0004", "E0005", "E0101", "E0102", "E0103", "E0104", "E0106", "E0107"];
 
 fn has_syntax_error(text: &str) -> bool {
     let (_, diagnostics) = shade_syntax::parse(FileId(0), text);

@@ -180,6 +180,8 @@ fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
         Op::Phong => Plan::Phong { key: Key::plain("phong"), name: "sh_phong".into() },
         Op::Emission => Plan::Identity,
         Op::MixMaterial => plain("mix_material"),
+        Op::AddMaterial => plain("add_material"),
+        Op::ScaleMaterial => plain("scale_material"),
     })
 }
 

@@ -518,6 +518,15 @@ fn check(files: &[PathBuf], format: Format, deny_warnings: bool, root: Option<&P
                 continue;
             }
         };
+        if path.extension().is_some_and(|x| x == "toml") {
+            // A scene: loaded as `render` would (its shaders, textures and
+            // meshes), every problem reported, nothing rendered.
+            let (e, w) = check_scene(path, &text, root, format, color);
+            errors += e;
+            warnings += w;
+            failed |= e > 0 || (deny_warnings && w > 0);
+            continue;
+        }
         let sandbox = sandbox_for(path, root);
         let root_file = (path.display().to_string(), path.clone(), text);
         match groups.iter_mut().find(|(s, _)| s.root() == sandbox.root()) {
@@ -547,6 +556,32 @@ fn check(files: &[PathBuf], format: Format, deny_warnings: bool, root: Option<&P
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// `shadec check scene.toml`: the scene's errors and warnings; returns
+/// their counts.
+fn check_scene(path: &Path, text: &str, root: Option<&Path>, format: Format, color: bool) -> (usize, usize) {
+    let groups = match shade_render::load_scene(path, text, root) {
+        Ok(scene) => scene.warnings,
+        Err(e) => e.groups,
+    };
+    let (mut errors, mut warnings) = (0, 0);
+    for (diagnostics, sources) in &groups {
+        match format {
+            Format::Human => eprint!("{}", shade_diag::render(diagnostics, sources, color)),
+            Format::Json => {
+                let stdout = std::io::stdout();
+                let mut out = stdout.lock();
+                for d in diagnostics {
+                    let _ = writeln!(out, "{}", shade_diag::to_json(d, sources));
+                }
+            }
+        }
+        let e = diagnostics.iter().filter(|d| d.severity == Severity::Error).count();
+        errors += e;
+        warnings += diagnostics.len() - e;
+    }
+    (errors, warnings)
 }
 
 fn tree(path: &Path, surface: Option<&str>, expanded: bool, root: Option<&Path>, color: ColorChoice) -> ExitCode {

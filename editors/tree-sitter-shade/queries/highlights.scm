@@ -75,6 +75,13 @@
 
 "return" @keyword.return
 
+"for" @keyword.repeat
+
+[
+  "break"
+  "continue"
+] @keyword.repeat
+
 ; ------------------------------------------------------------ literals
 
 (integer) @number

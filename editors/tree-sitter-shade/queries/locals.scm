@@ -5,6 +5,7 @@
   (function_definition)
   (surface_definition)
   (block)
+  (for_statement)
 ] @local.scope
 
 (parameter
@@ -12,6 +13,9 @@
 
 (declaration
   name: (identifier) @local.definition.var)
+
+(for_statement
+  counter: (identifier) @local.definition.var)
 
 (function_definition
   name: (identifier) @local.definition.function)

@@ -164,3 +164,15 @@ fn sh_phong(
 fn sh_mix_material(a: vec3<f32>, b: vec3<f32>, t: f32) -> vec3<f32> {
     return sh_sat_vec3f(sh_sat_vec3f(a * (1.0 - t)) + sh_sat_vec3f(b * t));
 }
+
+//@ add_material uses sat<vec3f>
+// a + b of materials: the sum of their radiance, saturated as the CPU's.
+fn sh_add_material(a: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    return sh_sat_vec3f(a + b);
+}
+
+//@ scale_material uses sat<vec3f>
+// k * m of a material: its radiance times k per channel, saturated.
+fn sh_scale_material(m: vec3<f32>, k: vec3<f32>) -> vec3<f32> {
+    return sh_sat_vec3f(m * k);
+}

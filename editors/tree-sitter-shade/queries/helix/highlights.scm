@@ -32,6 +32,12 @@
 
 "return" @keyword.control.return
 
+[
+  "for"
+  "break"
+  "continue"
+] @keyword.control.repeat
+
 ; ------------------------------------------------------------ types
 
 (constructor_expression

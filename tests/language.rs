@@ -1,0 +1,184 @@
+//! Language forms that lower to plain nodes: bounded `for` loops with
+//! `break` and `continue` (unrolled when checking), and material algebra
+//! (`a + b`, `k * m`), on the interpreter, the WGSL back end and the
+//! specializer.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use shade_eval::kernels::Real;
+use shade_eval::kernels::vec::V3;
+use shade_eval::{Batch, Env, ShadingPoint, Surface, Workspace};
+use shade_ir::{Constant, Node, Op};
+use shade_wgsl::{Code, Options};
+
+use crate::common::{check_text, rendered, root};
+
+/// The first channel of surface `k` of `text` at points with `P.x = x`.
+fn eval_x<R: Real>(text: &str, k: usize, xs: &[f64]) -> Vec<f64> {
+    let checked = check_text(text);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let surface = Surface::new(&checked.program.surfaces[k]).expect("verifies");
+    let env: Env<R> = Env::defaults(surface.tree());
+    let mut batch = Batch::new();
+    for &x in xs {
+        let p = V3::new(R::from_f64(x), R::from_f64(0.25), R::from_f64(-0.5));
+        batch.push(&ShadingPoint { p, po: p, ..ShadingPoint::default() });
+    }
+    let mut ws = Workspace::new();
+    let col = surface.eval(&env, &batch, &mut ws);
+    (0..xs.len()).map(|i| col.get(0, i, xs.len()).to_f64()).collect()
+}
+
+const LOOPS: &str = r#"
+/// Sums the even i below 10 up to the first i above x (break and continue
+/// under conditions known only while shading).
+float evens(float x) {
+    float s = 0.0;
+    for (int i = 0; i < 10; i += 1) {
+        if (float(i) > x) break;
+        if (i % 2 == 1) continue;
+        s += float(i);
+    }
+    return s;
+}
+
+/// The first half-integer step above x, or -1: a `return` inside a loop.
+float first_above(float x) {
+    for (int i = 0; i < 8; i++) {
+        if (float(i) * 0.5 > x) {
+            return float(i) * 0.5;
+        }
+    }
+    return -1.0;
+}
+
+/// Nested loops with a constant bound taken from the outer counter.
+float triangle() {
+    int n = 0;
+    for (int i = 0; i < 5; i += 1) {
+        for (int j = 0; j < i; j += 1) {
+            n += 1;
+        }
+    }
+    return float(n);
+}
+
+surface a() { return emission(color(evens(P.x))); }
+surface b() { return emission(color(first_above(P.x))); }
+surface c() { return emission(color(triangle() + P.x * 0.0)); }
+"#;
+
+#[test]
+fn loops_unroll_with_break_continue_and_return() {
+    let xs = [-1.0, 0.0, 0.5, 1.0, 2.5, 3.0, 4.0, 5.5, 8.0, 12.0];
+    let evens = |x: f64| (0..10).take_while(|&i| i as f64 <= x).filter(|i| i % 2 == 0).map(|i| i as f64).sum::<f64>();
+    let first = |x: f64| (0..8).map(|i| i as f64 * 0.5).find(|&v| v > x).unwrap_or(-1.0);
+    for (got, x) in eval_x::<f64>(LOOPS, 0, &xs).into_iter().zip(xs) {
+        assert_eq!(got, evens(x), "evens({x})");
+    }
+    for (got, x) in eval_x::<f32>(LOOPS, 1, &xs).into_iter().zip(xs) {
+        assert_eq!(got, first(x), "first_above({x})");
+    }
+    assert_eq!(eval_x::<f64>(LOOPS, 2, &[0.0]), vec![10.0]);
+    // Every tree is plain nodes: it verifies and compiles to valid WGSL.
+    let checked = check_text(LOOPS);
+    for tree in &checked.program.surfaces {
+        shade_ir::verify(&shade_ir::deriv::expand(tree)).expect("expanded trees verify");
+    }
+    shade_wgsl::compile(&checked.program, &Options::default()).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn a_constant_bound_unrolls_to_no_select() {
+    // With constant bounds and no jumps, the unrolled loop is straight-line
+    // arithmetic: 1 + 2 + 4 + 8 folds to 15.
+    let text = "surface s() { float k = 0.0; float w = 1.0; \
+                for (int i = 0; i < 4; i += 1) { k += w; w *= 2.0; } return emission(color(k)); }";
+    let checked = check_text(text);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let tree = &checked.program.surfaces[0];
+    assert!(!tree.nodes.iter().any(|n| matches!(n, Node::Select { .. })));
+    assert!(tree.nodes.iter().any(|n| matches!(n, Node::Const(c) if c.components().map(|v| v.to_vec()) == Some(vec![15.0; 3]))));
+}
+
+/// `shadec eval` of the hand-written fBm of examples/shaders/fbm_loop.shade
+/// minus the built-in `fbm`: 0 at every point, in f32 and f64.
+#[test]
+fn fbm_by_hand_equals_the_builtin() {
+    let input: String = (0..64)
+        .map(|k| {
+            let t = k as f64 * 0.37;
+            format!("{} {} {}\n", 3.0 * t.sin() + 0.1, 2.0 * t.cos() - 0.3, t * 0.5 - 4.0)
+        })
+        .collect();
+    let run = |expr: &str, precision: &str| -> Vec<f64> {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_shadec"))
+            .current_dir(root())
+            .args(["eval", expr, "--import", "examples/shaders/fbm_loop.shade", "--precision", precision])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("run shadec eval");
+        child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("write");
+        let out = child.wait_with_output().expect("wait");
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| l.trim().parse().expect("one number a line")).collect()
+    };
+    for precision in ["f32", "f64"] {
+        let diff = run("fbm_by_hand(P, 6, 2.0, 0.5) - fbm(P)", precision);
+        assert_eq!(diff.len(), 64);
+        assert!(diff.iter().all(|d| *d == 0.0), "{precision}: {diff:?}");
+        let values = run("fbm_by_hand(P, 6, 2.0, 0.5)", precision);
+        assert!(values.iter().filter(|v| v.abs() > 0.05).count() > 32, "the sums are not trivial: {values:?}");
+    }
+}
+
+const ALGEBRA: &str = r#"
+surface sum() { return emission(color(0.25)) + 0.5 * emission(color(P.x)); }
+surface tint() { return emission(color(P.x)) * color(1.0, 0.5, 0.0) + phong(kd: color(0.0)) * 2; }
+surface glow(float w = 0.5) {
+    return phong(kd: color(0.5)) + w * emission(color(noise(P)));
+}
+"#;
+
+#[test]
+fn materials_add_and_scale() {
+    let xs = [0.0, 0.5, 1.0, 3.0];
+    for (got, x) in eval_x::<f64>(ALGEBRA, 0, &xs).into_iter().zip(xs) {
+        assert_eq!(got, 0.25 + 0.5 * x);
+    }
+    for (got, x) in eval_x::<f32>(ALGEBRA, 1, &xs).into_iter().zip(xs) {
+        assert_eq!(got, x);
+    }
+    let checked = check_text(ALGEBRA);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let ops: Vec<Op> = checked.program.surfaces[0]
+        .nodes
+        .iter()
+        .filter_map(|n| match n {
+            Node::Call(op, _) => Some(*op),
+            _ => None,
+        })
+        .collect();
+    assert!(ops.contains(&Op::AddMaterial) && ops.contains(&Op::ScaleMaterial), "{ops:?}");
+    // Both back ends: the WGSL module validates (naga) and calls the helpers.
+    let out = shade_wgsl::compile(&checked.program, &Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let Code::Text(wgsl) = out.code else { panic!("WGSL is text") };
+    assert!(wgsl.contains("sh_add_material") && wgsl.contains("sh_scale_material"));
+}
+
+#[test]
+fn specialization_prunes_a_zero_weight_material() {
+    let checked = check_text(ALGEBRA);
+    let tree = &checked.program.surfaces[2];
+    let uses_noise = |t: &shade_ir::ShadeTree| t.nodes.iter().any(|n| matches!(n, Node::Call(Op::Noise, _)));
+    assert!(uses_noise(tree));
+    let spec = |w: f64| shade_opt::Specialization { fixed: vec![Some(Constant::Float(w))], max_octaves: None };
+    let (zero, _) = shade_opt::specialize(tree, &spec(0.0)).expect("specializes");
+    assert!(!uses_noise(&zero), "weight 0 prunes the glow");
+    assert!(!zero.nodes.iter().any(|n| matches!(n, Node::Call(Op::AddMaterial | Op::ScaleMaterial, _))));
+    let (one, _) = shade_opt::specialize(tree, &spec(1.0)).expect("specializes");
+    assert!(uses_noise(&one));
+    assert!(!one.nodes.iter().any(|n| matches!(n, Node::Call(Op::ScaleMaterial, _))), "weight 1 drops the scaling");
+}
