@@ -182,3 +182,53 @@ fn specialization_prunes_a_zero_weight_material() {
     assert!(uses_noise(&one));
     assert!(!one.nodes.iter().any(|n| matches!(n, Node::Call(Op::ScaleMaterial, _))), "weight 1 drops the scaling");
 }
+
+fn shadec_io(args: &[&str], input: &str) -> (Option<i32>, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .current_dir(root())
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run shadec");
+    child.stdin.take().expect("stdin").write_all(input.as_bytes()).expect("write");
+    let out = child.wait_with_output().expect("wait");
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).into(), String::from_utf8_lossy(&out.stderr).into())
+}
+
+/// The Phong model of the lecture, L = [ka + kd (n.l) + ks (v.r)^q] I / r^2
+/// per light, plus ka times the scene's ambient once (docs/scenes.md,
+/// language.md section 10): `ka` counts once per light, whatever the
+/// light's direction.
+#[test]
+fn phong_ka_counts_per_light_and_once_for_the_ambient() {
+    let expr = "phong(ka: color(1.0), kd: color(0.0))";
+    for light in ["0,0,2,4,4,4", "0,0,-2,4,4,4"] {
+        let (code, out, err) =
+            shadec_io(&["eval", expr, "--light", light, "--ambient", "0.5,0.5,0.5", "--precision", "f64"], "0 0 0\n");
+        assert_eq!(code, Some(0), "{err}");
+        let first: f64 = out.split_whitespace().next().expect("a value").parse().expect("a number");
+        assert_eq!(first, 1.0 * 4.0 / 4.0 + 0.5, "light {light}: {out}");
+    }
+    let (_, out, err) = shadec_io(
+        &["eval", expr, "--light", "0,0,2,4,4,4", "--light", "0,2,0,8,8,8", "--precision", "f64"],
+        "0 0 0\n",
+    );
+    let first: f64 = out.split_whitespace().next().expect("a value").parse().expect(&err);
+    assert_eq!(first, 4.0 / 4.0 + 8.0 / 4.0, "two lights: {out}");
+}
+
+/// `shadec check scene.toml` checks a scene as `render` loads it: every
+/// misspelt key in one run, in source order, and a clean scene is silent.
+#[test]
+fn check_reports_every_problem_of_a_scene() {
+    let (code, _, err) =
+        shadec_io(&["check", "--color", "never", "tests/data/bad_scenes/several_unknown_keys.toml"], "");
+    assert_eq!(code, Some(1), "{err}");
+    let keys: Vec<usize> = ["`positon`", "`intensty`", "`radus`"].iter().map(|k| err.find(k).expect(k)).collect();
+    assert!(keys.windows(2).all(|w| w[0] < w[1]), "in source order: {err}");
+    assert!(err.contains("`fov` must be"), "the bad value after the first typo is reported too: {err}");
+    let (code, out, err) = shadec_io(&["check", "examples/scenes/bricks.toml"], "");
+    assert_eq!((code, out.as_str(), err.as_str()), (Some(0), "", ""));
+}

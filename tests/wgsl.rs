@@ -403,13 +403,16 @@ fn cli_compile() {
     assert!(err.contains("6 -> 3 uniform parameters"), "{err}");
     let (code, _, err) = shadec(&["compile", marble, "--set", "octaves=2.5"]);
     assert_eq!(code, 2);
-    assert!(err.contains("`octaves` is a int: `2.5` is not an int"), "{err}");
+    assert!(err.contains("`octaves` is an `int`: `2.5` is not an int"), "{err}");
     let (code, _, err) = shadec(&["compile", marble, "--set", "stone=1,2"]);
     assert_eq!(code, 2);
     assert!(err.contains("expected 3 components, found 2"), "{err}");
     let (code, _, err) = shadec(&["compile", marble, "--set", "nope=1"]);
     assert_eq!(code, 2);
     assert!(err.contains("no parameter `nope` (there are: cloud, gain, octaves, scale, stone, vein)"), "{err}");
+    let (code, _, err) = shadec(&["compile", marble, "--set", "scal=1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no parameter `scal`: did you mean `scale`?"), "{err}");
     let (code, _, err) = shadec(&["compile", marble, "--surface", "nope"]);
     assert_eq!(code, 2);
     assert!(err.contains("no surface `nope`"), "{err}");

@@ -140,6 +140,15 @@ fn binary(op: BinOp, ta: Type, tb: Type) -> Option<Type> {
             (eq_bools || (ta.is_scalar() && tb.is_scalar())).then_some(Type::Bool)
         }
         _ => {
+            // Material algebra: `a + b`, `k * m`, `m * k`.
+            let weight = |t: Type| t.is_scalar() || t == Type::Color;
+            match (op, ta, tb) {
+                (BinOp::Add, Type::Material, Type::Material) => return Some(Type::Material),
+                (BinOp::Mul, Type::Material, k) | (BinOp::Mul, k, Type::Material) if weight(k) => {
+                    return Some(Type::Material);
+                }
+                _ => {}
+            }
             let numeric = |t: Type| t.is_float_like() || t == Type::Int;
             if !numeric(ta) || !numeric(tb) {
                 None

@@ -398,6 +398,11 @@ fn load_object(
         Ok(p) => p,
         Err(why) => {
             cx.error(why.code, format!("cannot use shader `{}`", o.shader.get_ref()), o.shader.span(), why);
+            if let Some(best) = similar_file(cx.sandbox.root(), &cx.dir, o.shader.get_ref()) {
+                if let Some(d) = cx.diags.last_mut() {
+                    *d = d.clone().with_help(format!("did you mean `{best}`?"));
+                }
+            }
             return None;
         }
     };
@@ -626,6 +631,33 @@ fn load_object(
         }
     };
     Some(Object { shape, shader: shader_path, surface, params, textures, projectors: proj })
+}
+
+/// For a path that names no file: the path with the closest file name of
+/// the same extension in its directory, if one is a likely typo. Only a
+/// directory inside the asset root is listed.
+fn similar_file(root: &Path, dir: &Path, written: &str) -> Option<String> {
+    let written_path = Path::new(written);
+    let name = written_path.file_name()?.to_str()?;
+    let parent = written_path.parent().unwrap_or(Path::new(""));
+    let ext = written_path.extension();
+    let listed = std::fs::canonicalize(dir.join(parent)).ok()?;
+    if !listed.starts_with(std::fs::canonicalize(root).ok()?) {
+        return None;
+    }
+    let mut names: Vec<String> = std::fs::read_dir(listed)
+        .ok()?
+        .flatten()
+        .filter(|e| e.path().extension() == ext && e.path().is_file())
+        .filter_map(|e| e.file_name().to_str().map(str::to_string))
+        .collect();
+    names.sort();
+    let best = shade_diag::did_you_mean(name, names.iter().map(String::as_str))?;
+    Some(if parent.as_os_str().is_empty() {
+        best.to_string()
+    } else {
+        format!("{}/{best}", parent.display())
+    })
 }
 
 fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {

@@ -117,7 +117,9 @@ impl Expected {
         let mut group = None;
         if has("\"import\"") && has("\"surface\"") {
             group = Some("an item");
-            remove(&["\"import\"", "\"surface\"", "TypeKw"], &mut rest);
+            // An identifier starts only the error forms of an item (a type of
+        // another language, a function without a type): not listed.
+        remove(&["\"import\"", "\"surface\"", "TypeKw", "Ident"], &mut rest);
         }
         // The operators first, as `+` and `-` also start expressions.
         let operator_count = OPERATORS.iter().filter(|o| has(o) && !matches!(**o, "\"+\"" | "\"-\"")).count();

@@ -128,6 +128,19 @@ impl<'a> Sexp<'a> {
                 }
                 self.out.push(')');
             }
+            StmtKind::For { init, cond, step, body } => {
+                self.out.push_str("(for ");
+                self.stmt(init);
+                self.out.push(' ');
+                self.expr(*cond);
+                self.out.push(' ');
+                self.stmt(step);
+                self.out.push(' ');
+                self.stmt(body);
+                self.out.push(')');
+            }
+            StmtKind::Break => self.out.push_str("(break)"),
+            StmtKind::Continue => self.out.push_str("(continue)"),
             StmtKind::Return(v) => {
                 self.out.push_str("(return");
                 if let Some(v) = v {
@@ -1241,4 +1254,35 @@ fn pathological_inputs_parse_in_linear_time() {
         assert!(took.as_secs_f64() < 10.0, "{:?} took {took:?}", &text[..20]);
         eprintln!("{:?}: {} diagnostics in {took:?}", &text[..12], diags.len());
     }
+}
+
+#[test]
+fn parses_for_loops_break_and_continue() {
+    check_stmts(
+        "for (int i = 0; i < 4; i += 1) { break; }",
+        "(for (decl int i 0) (< i 4) (+= i 1) {(break)})",
+    );
+    check_stmts("for (int i = 8; i > 0; i--) continue;", "(for (decl int i 8) (> i 0) (-= i 1) (continue))");
+    check_stmts("for (int i = 0; i < 2; i++) if (P.x > 0.0) x = 1; else x = 2;", "(for (decl int i 0) (< i 2) (+= i 1) (if (> (. P x) 0.0) (= x 1) (= x 2)))");
+}
+
+#[test]
+fn while_and_do_are_one_error_each() {
+    let (_, diags) = diags_of("float f() { while (x < 1) { x += 1; } do { x = 2; } while (x > 0); return x; }");
+    assert_eq!(codes(&diags), vec!["E0107", "E0107"], "{}", show_diags(&diags));
+    let (_, diags) = diags_of("float f() { while (x < 1); return x; }");
+    assert_eq!(codes(&diags), vec!["E0107"], "{}", show_diags(&diags));
+}
+
+#[test]
+fn foreign_type_names_are_one_error_each_and_read_as_the_type_meant() {
+    let (ast, diags) = diags_of("point f(normal n) { half h = 0.5; vector v = n * h; return v; }");
+    assert_eq!(codes(&diags), vec!["E0106"; 4], "{}", show_diags(&diags));
+    assert_eq!(diags[0].help, vec!["use `vec3`".to_string()]);
+    assert_eq!(diags[2].help, vec!["use `float`".to_string()]);
+    let Some(Item::Function(f)) = ast.items.first() else { panic!("the function is kept") };
+    assert_eq!(f.ret.map(|t| t.name), Some(TypeName::Vec3));
+    assert_eq!(f.params[0].ty.name, TypeName::Vec3);
+    let (_, diags) = diags_of("float f() { float y = 0.5f; return y; }");
+    assert_eq!(codes(&diags), vec!["E0005"], "{}", show_diags(&diags));
 }

@@ -283,7 +283,8 @@ fn apply_set(
     let mut found = false;
     for (k, tree) in program.surfaces.iter().enumerate().filter(|(_, t)| selected.contains(&t.name)) {
         for (i, p) in tree.params.iter().enumerate().filter(|(_, p)| p.name == name) {
-            let c = parse_value(value, p.ty).map_err(|m| format!("`{name}` is a {}: {m}", p.ty))?;
+            let article = if p.ty.name().starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+            let c = parse_value(value, p.ty).map_err(|m| format!("`{name}` is {article} `{}`: {m}", p.ty))?;
             if let Some(w) = shade_check::range_warning(p, &c) {
                 let range = w.with_primary(p.span, format!("`--set {set}`: the range is declared here"));
                 if !warnings.contains(&range) {
@@ -308,7 +309,10 @@ fn apply_set(
         Err(if names.is_empty() {
             "the surface has no parameters".to_string()
         } else {
-            format!("no parameter `{name}` (there are: {})", names.join(", "))
+            match shade_diag::did_you_mean(name, names.iter().copied()) {
+                Some(best) => format!("no parameter `{name}`: did you mean `{best}`? (there are: {})", names.join(", ")),
+                None => format!("no parameter `{name}` (there are: {})", names.join(", ")),
+            }
         })
     }
 }
