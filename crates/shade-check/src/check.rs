@@ -74,6 +74,10 @@ struct Frame {
     broken: NodeId,
     /// How many `for` loops enclose the statement being checked.
     loops: usize,
+    /// Set once the parser swallowed a statement into an unreadable
+    /// assignment target (a missing `;`): declarations may be lost, so
+    /// names not found after it are not reported.
+    lost: bool,
 }
 
 /// The variables in scope: a stack of blocks, each the indices (into
@@ -396,6 +400,7 @@ impl<'m> Checker<'m> {
             skip: done,
             broken: done,
             loops: 0,
+            lost: false,
         };
         for (k, p) in f.params.iter().enumerate() {
             if !report {
@@ -608,6 +613,13 @@ impl<'m> Checker<'m> {
 
     fn assign(&mut self, target: ExprId, op: AssignOp, value: ExprId, span: Span) {
         let ast = self.ast();
+        if broken(ast, target, 32) {
+            // The parser could not read the target (a missing `;` before
+            // it, usually) and has said so: the statement is not what was
+            // written, so neither it nor its value is checked.
+            self.frame().lost = true;
+            return;
+        }
         let target_expr = ast.expr(target);
         let (name, field) = match &target_expr.kind {
             ExprKind::Name(n) => (n, None),
@@ -1241,7 +1253,7 @@ impl<'m> Checker<'m> {
     }
 
     fn unknown_name(&mut self, name: &ast::Ident) {
-        if !self.reporting() {
+        if !self.reporting() || self.frames.last().is_some_and(|f| f.lost) {
             return;
         }
         let mut candidates: Vec<String> = Vec::new();
@@ -1886,6 +1898,7 @@ impl<'m> Checker<'m> {
             skip: done,
             broken: done,
             loops: 0,
+            lost: false,
         };
         for (q, (v, t)) in earlier.iter().zip(bound) {
             frame.scopes.declare(&q.name.name, frame.vars.len());
@@ -2292,6 +2305,19 @@ enum BindError {
     TooMany { given: usize, max: usize, at: usize },
     UnknownName(usize),
     Duplicate(usize, usize),
+}
+
+/// Whether expression `e` is one the parser could not read (through at
+/// most `depth` parentheses).
+fn broken(ast: &Ast, e: ExprId, depth: usize) -> bool {
+    if depth == 0 {
+        return false;
+    }
+    match &ast.expr(e).kind {
+        ExprKind::Error => true,
+        ExprKind::Paren(i) => broken(ast, *i, depth - 1),
+        _ => false,
+    }
 }
 
 fn compound(op: AssignOp) -> BinaryOp {
