@@ -14,8 +14,25 @@ fn get(addr: &str, path: &str) -> (u16, String) {
     let mut s = TcpStream::connect(addr).expect("connect");
     s.set_read_timeout(Some(Duration::from_secs(30))).expect("timeout");
     s.write_all(format!("GET {path} HTTP/1.1\r\nHost: {addr}\r\n\r\n").as_bytes()).expect("send");
+    // The connection stays open after the response (HTTP/1.1): read the
+    // head and as much of the body as its Content-Length says.
     let mut out = String::new();
-    let _ = s.read_to_string(&mut out);
+    let mut buf = [0u8; 16384];
+    loop {
+        match s.read(&mut buf) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => out.push_str(&String::from_utf8_lossy(&buf[..n])),
+        }
+        if let Some(end) = out.find("\r\n\r\n") {
+            let length = out[..end].lines().find_map(|l| {
+                let (k, v) = l.split_once(':')?;
+                k.trim().eq_ignore_ascii_case("content-length").then(|| v.trim().parse::<usize>().ok())?
+            });
+            if length.is_some_and(|n| out.len() >= end + 4 + n) {
+                break;
+            }
+        }
+    }
     let code = out.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
     (code, out)
 }

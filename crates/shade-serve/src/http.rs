@@ -1,6 +1,8 @@
-//! A small HTTP/1.1 server: one thread per connection, one request per
-//! connection (`Connection: close`), bounded heads and bodies, and a
-//! Host header check on every request (DNS rebinding).
+//! The HTTP side of the server, over tiny_http: its threads read the
+//! requests (persistent connections, `Expect: 100-continue`, chunked
+//! bodies) and write the responses; this module checks each request's
+//! Host header (DNS rebinding), bounds bodies and the requests answered at
+//! once, and routes.
 //!
 //! Routes: `/` and the page's assets; `/api/events` (Server-Sent Events,
 //! one `data:` line of status JSON per generation); `/api/status`;
@@ -11,13 +13,13 @@
 //! else is 404.
 
 use std::io::{Read, Write};
-use std::net::{TcpListener, TcpStream};
 use std::path::Component;
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use serde_json::{Value, json};
+use tiny_http::{Header, Request, Response, StatusCode};
 
 use crate::Shared;
 use crate::build::{Built, base64};
@@ -27,112 +29,100 @@ const INDEX_HTML: &str = include_str!("page/index.html");
 const APP_JS: &str = include_str!("page/app.js");
 const STYLE_CSS: &str = include_str!("page/style.css");
 
-/// The longest request head read.
-const MAX_HEAD: usize = 16 * 1024;
 /// The largest request body read (the page's image for a comparison).
-const MAX_BODY: usize = 256 * 1024 * 1024;
-/// Connections answered at once; more wait in the listen queue.
-const MAX_CONNECTIONS: usize = 64;
+pub(crate) const MAX_BODY: usize = 256 * 1024 * 1024;
+/// Requests answered at once (an open event stream is one); more get 503.
+pub(crate) const MAX_REQUESTS: usize = 64;
 
-pub(crate) fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
+/// Takes the requests tiny_http has read, one thread each, until the
+/// server stops; then drops the tiny_http server, which closes the port.
+pub(crate) fn serve_loop(server: tiny_http::Server, shared: Arc<Shared>) {
     while !shared.stop.load(Ordering::SeqCst) {
-        match listener.accept() {
-            Ok((stream, _)) => {
-                if shared.connections.load(Ordering::SeqCst) >= MAX_CONNECTIONS {
-                    let mut s = stream;
-                    let _ = respond(&mut s, 503, "text/plain", b"too many connections");
-                    continue;
-                }
-                shared.connections.fetch_add(1, Ordering::SeqCst);
-                let s = shared.clone();
-                let spawned = std::thread::Builder::new().name("shade-serve-conn".into()).spawn(move || {
-                    handle(stream, &s);
-                    s.connections.fetch_sub(1, Ordering::SeqCst);
-                });
-                if spawned.is_err() {
-                    shared.connections.fetch_sub(1, Ordering::SeqCst);
-                }
+        let req = match server.recv_timeout(Duration::from_millis(50)) {
+            Ok(Some(req)) => req,
+            Ok(None) => continue,
+            Err(_) => {
+                std::thread::sleep(Duration::from_millis(15));
+                continue;
             }
-            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => std::thread::sleep(Duration::from_millis(15)),
-            Err(_) => std::thread::sleep(Duration::from_millis(15)),
+        };
+        if shared.connections.load(Ordering::SeqCst) >= MAX_REQUESTS {
+            let _ = req.respond(reply(503, "text/plain", "too many requests at once"));
+            continue;
+        }
+        shared.connections.fetch_add(1, Ordering::SeqCst);
+        let s = shared.clone();
+        // A thread that cannot start drops the request: tiny_http answers 500.
+        let spawned = std::thread::Builder::new().name("shade-serve-request".into()).spawn(move || {
+            handle(req, &s);
+            s.connections.fetch_sub(1, Ordering::SeqCst);
+        });
+        if spawned.is_err() {
+            shared.connections.fetch_sub(1, Ordering::SeqCst);
         }
     }
+    drop(server);
 }
 
-struct Request {
-    method: String,
-    path: String,
-    query: String,
-    host: Option<String>,
-    content_length: usize,
+fn header(field: &str, value: &str) -> Header {
+    Header::from_bytes(field.as_bytes(), value.as_bytes()).unwrap_or_else(|_| panic!("a valid header: {field}"))
 }
 
-fn parse_head(head: &str) -> Option<Request> {
-    let mut lines = head.split("\r\n");
-    let mut first = lines.next()?.split(' ');
-    let method = first.next()?.to_string();
-    let target = first.next()?;
-    if !first.next()?.starts_with("HTTP/1.") {
+type Reply = Response<std::io::Cursor<Vec<u8>>>;
+
+/// A response with a body of known length (sent with `Content-Length`,
+/// however long).
+fn reply(code: u16, ty: &str, body: impl Into<Vec<u8>>) -> Reply {
+    Response::from_data(body)
+        .with_status_code(StatusCode(code))
+        .with_header(header("Content-Type", ty))
+        .with_header(header("Cache-Control", "no-store"))
+        .with_header(header("X-Content-Type-Options", "nosniff"))
+        .with_chunked_threshold(usize::MAX)
+}
+
+fn json_reply(v: &Value) -> Reply {
+    reply(200, "application/json", v.to_string())
+}
+
+/// The Host header of a request, lower case; `None` when it has none or
+/// more than one.
+fn host_of(headers: &[Header]) -> Option<String> {
+    let mut hosts = headers.iter().filter(|h| h.field.equiv("Host"));
+    let host = hosts.next()?;
+    if hosts.next().is_some() {
         return None;
     }
-    let (path, query) = target.split_once('?').unwrap_or((target, ""));
-    let mut host = None;
-    let mut content_length = 0;
-    for l in lines {
-        let Some((k, v)) = l.split_once(':') else { continue };
-        let v = v.trim();
-        if k.eq_ignore_ascii_case("host") {
-            if host.is_some() {
-                return None; // two Host headers
-            }
-            host = Some(v.to_ascii_lowercase());
-        } else if k.eq_ignore_ascii_case("content-length") {
-            content_length = v.parse().ok()?;
-        }
-    }
-    Some(Request { method, path: path.to_string(), query: query.to_string(), host, content_length })
+    Some(host.value.as_str().to_ascii_lowercase())
 }
 
-fn handle(mut s: TcpStream, shared: &Shared) {
-    let _ = s.set_nonblocking(false);
-    let _ = s.set_read_timeout(Some(Duration::from_secs(10)));
-    let _ = s.set_write_timeout(Some(Duration::from_secs(30)));
-    let mut head = Vec::new();
-    let mut buf = [0u8; 4096];
-    let end = loop {
-        if let Some(k) = head.windows(4).position(|w| w == b"\r\n\r\n") {
-            break k;
-        }
-        if head.len() > MAX_HEAD {
-            let _ = respond(&mut s, 431, "text/plain", b"request head too large");
-            return;
-        }
-        match s.read(&mut buf) {
-            Ok(0) | Err(_) => return,
-            Ok(n) => head.extend_from_slice(&buf[..n]),
-        }
-    };
-    let mut body = head.split_off(end + 4);
-    let Some(req) = std::str::from_utf8(&head[..end]).ok().and_then(parse_head) else {
-        let _ = respond(&mut s, 400, "text/plain", b"bad request");
-        return;
-    };
-    if !req.host.as_ref().is_some_and(|h| host_allowed(shared, h)) {
-        let _ = respond(&mut s, 403, "text/plain", b"this server answers only requests addressed to it (Host header)");
+fn handle(mut req: Request, shared: &Shared) {
+    if !host_of(req.headers()).is_some_and(|h| host_allowed(shared, &h)) {
+        let _ =
+            req.respond(reply(403, "text/plain", "this server answers only requests addressed to it (Host header)"));
         return;
     }
-    if req.content_length > MAX_BODY {
-        let _ = respond(&mut s, 413, "text/plain", b"request body too large");
+    if req.body_length().is_some_and(|n| n > MAX_BODY) {
+        let _ = req.respond(reply(413, "text/plain", "request body too large"));
         return;
     }
-    while body.len() < req.content_length {
-        match s.read(&mut buf) {
-            Ok(0) | Err(_) => return,
-            Ok(n) => body.extend_from_slice(&buf[..n]),
-        }
+    let mut body = Vec::new();
+    // A chunked body has no length up front: read one byte past the bound.
+    if req.as_reader().take(MAX_BODY as u64 + 1).read_to_end(&mut body).is_err() {
+        return;
     }
-    body.truncate(req.content_length);
-    let _ = route(&mut s, shared, &req, &body);
+    if body.len() > MAX_BODY {
+        let _ = req.respond(reply(413, "text/plain", "request body too large"));
+        return;
+    }
+    let method = req.method().as_str().to_string();
+    let url = req.url().to_string();
+    let (path, query) = url.split_once('?').unwrap_or((&url, ""));
+    if method == "GET" && path == "/api/events" {
+        events(req, shared);
+        return;
+    }
+    let _ = req.respond(route(shared, &method, path, query, &body));
 }
 
 /// Whether a request's Host header names this server.
@@ -149,73 +139,43 @@ fn is_address_with_port(host: &str, port: u16) -> bool {
     host.parse::<std::net::SocketAddr>().is_ok_and(|a| a.port() == port)
 }
 
-fn route(s: &mut TcpStream, shared: &Shared, req: &Request, body: &[u8]) -> std::io::Result<()> {
-    let get = req.method == "GET";
-    match (req.method.as_str(), req.path.as_str()) {
-        (_, "/") | (_, "/index.html") if get => respond(s, 200, "text/html; charset=utf-8", INDEX_HTML.as_bytes()),
-        (_, "/app.js") if get => respond(s, 200, "text/javascript; charset=utf-8", APP_JS.as_bytes()),
-        (_, "/style.css") if get => respond(s, 200, "text/css; charset=utf-8", STYLE_CSS.as_bytes()),
-        (_, "/api/events") if get => events(s, shared),
-        (_, "/api/status") if get => json_response(s, &status(shared)),
+fn not_built() -> Reply {
+    reply(409, "application/json", r#"{"error":"the scene has not built yet"}"#)
+}
+
+fn route(shared: &Shared, method: &str, path: &str, query: &str, body: &[u8]) -> Reply {
+    let get = method == "GET";
+    match (method, path) {
+        (_, "/") | (_, "/index.html") if get => reply(200, "text/html; charset=utf-8", INDEX_HTML),
+        (_, "/app.js") if get => reply(200, "text/javascript; charset=utf-8", APP_JS),
+        (_, "/style.css") if get => reply(200, "text/css; charset=utf-8", STYLE_CSS),
+        (_, "/api/status") if get => json_reply(&status(shared)),
         (_, "/api/plan") if get => {
             let (g, good) = {
                 let st = shared.lock();
                 (st.good_generation, st.good.clone())
             };
             match good {
-                Some(b) => {
-                    let text = format!("{{\"generation\":{g},\"plan\":{}}}", b.plan_json);
-                    respond(s, 200, "application/json", text.as_bytes())
-                }
-                None => respond(s, 409, "application/json", br#"{"error":"the scene has not built yet"}"#),
+                Some(b) => reply(200, "application/json", format!("{{\"generation\":{g},\"plan\":{}}}", b.plan_json)),
+                None => not_built(),
             }
         }
         (_, "/api/view") if get => match shared.lock().good.clone() {
-            Some(b) => json_response(s, &view_writes(&b, &View::from_query(&req.query))),
-            None => respond(s, 409, "application/json", br#"{"error":"the scene has not built yet"}"#),
+            Some(b) => json_reply(&view_writes(&b, &View::from_query(query))),
+            None => not_built(),
         },
         ("POST", "/api/reference") => match shared.lock().good.clone() {
-            Some(b) => {
-                let v = reference(&b, &View::from_query(&req.query), body, shared);
-                json_response(s, &v)
-            }
-            None => respond(s, 409, "application/json", br#"{"error":"the scene has not built yet"}"#),
+            Some(b) => json_reply(&reference(&b, &View::from_query(query), body, shared)),
+            None => not_built(),
         },
-        ("POST", "/api/write-params") => json_response(s, &write_params(shared, body)),
+        ("POST", "/api/write-params") => json_reply(&write_params(shared, body)),
         (_, p) if get && p.starts_with("/files/") => match file(shared, &p["/files/".len()..]) {
-            Some((bytes, ty)) => respond(s, 200, ty, &bytes),
-            None => respond(s, 404, "text/plain", b"not found"),
+            Some((bytes, ty)) => reply(200, ty, bytes),
+            None => reply(404, "text/plain", "not found"),
         },
-        (m, _) if m != "GET" && m != "POST" => respond(s, 405, "text/plain", b"method not allowed"),
-        _ => respond(s, 404, "text/plain", b"not found"),
+        (m, _) if m != "GET" && m != "POST" => reply(405, "text/plain", "method not allowed"),
+        _ => reply(404, "text/plain", "not found"),
     }
-}
-
-fn respond(s: &mut TcpStream, code: u16, ty: &str, body: &[u8]) -> std::io::Result<()> {
-    let reason = match code {
-        200 => "OK",
-        400 => "Bad Request",
-        403 => "Forbidden",
-        404 => "Not Found",
-        405 => "Method Not Allowed",
-        409 => "Conflict",
-        413 => "Payload Too Large",
-        431 => "Request Header Fields Too Large",
-        503 => "Service Unavailable",
-        _ => "Error",
-    };
-    let head = format!(
-        "HTTP/1.1 {code} {reason}\r\nContent-Type: {ty}\r\nContent-Length: {}\r\nCache-Control: no-store\r\n\
-         X-Content-Type-Options: nosniff\r\nConnection: close\r\n\r\n",
-        body.len()
-    );
-    s.write_all(head.as_bytes())?;
-    s.write_all(body)?;
-    s.flush()
-}
-
-fn json_response(s: &mut TcpStream, v: &Value) -> std::io::Result<()> {
-    respond(s, 200, "application/json", v.to_string().as_bytes())
 }
 
 /// The status the page and the event stream show.
@@ -232,11 +192,36 @@ pub(crate) fn status(shared: &Shared) -> Value {
 }
 
 /// The event stream: the status now, then again after every rebuild;
-/// a comment every 10 s keeps it open; it ends when the server stops.
-fn events(s: &mut TcpStream, shared: &Shared) -> std::io::Result<()> {
-    s.write_all(
-        b"HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\nConnection: close\r\n\r\n",
-    )?;
+/// a comment every 10 s keeps it open; it ends (the chunked body's last
+/// chunk) when the server stops. tiny_http writes the head; the body goes
+/// out a chunk per event, flushed at once.
+fn events(req: Request, shared: &Shared) {
+    if *req.http_version() < (1, 1) {
+        let _ = req.respond(reply(505, "text/plain", "the event stream needs HTTP/1.1"));
+        return;
+    }
+    let version = req.http_version().clone();
+    let head = Response::new(
+        StatusCode(200),
+        vec![header("Content-Type", "text/event-stream"), header("Cache-Control", "no-store")],
+        std::io::empty(),
+        None,
+        None,
+    );
+    let mut w = req.into_writer();
+    // No length: tiny_http sends `Transfer-Encoding: chunked` (the request's
+    // TE header is not consulted) and, without a body, only the head.
+    if head.raw_print(&mut w, version, &[], true, None).is_err() || w.flush().is_err() {
+        return;
+    }
+    {
+        let mut out = chunked_transfer::Encoder::with_flush_after_write(&mut w);
+        let _ = stream_events(&mut out, shared);
+    }
+    let _ = w.flush();
+}
+
+fn stream_events<W: Write>(out: &mut chunked_transfer::Encoder<W>, shared: &Shared) -> std::io::Result<()> {
     let mut sent = None;
     let mut idle = Duration::ZERO;
     loop {
@@ -245,16 +230,16 @@ fn events(s: &mut TcpStream, shared: &Shared) -> std::io::Result<()> {
         }
         let g = shared.lock().generation;
         if sent != Some(g) {
-            let text = format!("data: {}\n\n", status(shared));
-            s.write_all(text.as_bytes())?;
-            s.flush()?;
+            out.write_all(format!("data: {}\n\n", status(shared)).as_bytes())?;
             sent = Some(g);
             idle = Duration::ZERO;
         } else if idle >= Duration::from_secs(10) {
-            s.write_all(b": still here\n\n")?;
-            s.flush()?;
+            out.write_all(b": still here\n\n")?;
             idle = Duration::ZERO;
         }
+        // The encoder sends a chunk per write; the connection's buffer
+        // is flushed here.
+        out.get_mut().flush()?;
         let st = shared.lock();
         let step = Duration::from_millis(250);
         let (st, _) = shared
@@ -535,12 +520,11 @@ mod tests {
     }
 
     #[test]
-    fn heads() {
-        let r = parse_head("GET /api/view?yaw=1 HTTP/1.1\r\nHost: 127.0.0.1:80\r\nContent-Length: 3").expect("parses");
-        assert_eq!((r.method.as_str(), r.path.as_str(), r.query.as_str()), ("GET", "/api/view", "yaw=1"));
-        assert_eq!(r.host.as_deref(), Some("127.0.0.1:80"));
-        assert_eq!(r.content_length, 3);
-        assert!(parse_head("GET / HTTP/1.1\r\nHost: a\r\nHost: b").is_none());
-        assert!(parse_head("GET /").is_none());
+    fn one_host_header() {
+        let h = |f: &str, v: &str| header(f, v);
+        assert_eq!(host_of(&[h("Host", "LocalHost:80"), h("Accept", "*/*")]).as_deref(), Some("localhost:80"));
+        assert_eq!(host_of(&[h("host", "127.0.0.1:80")]).as_deref(), Some("127.0.0.1:80"));
+        assert_eq!(host_of(&[h("Host", "a"), h("Host", "b")]), None);
+        assert_eq!(host_of(&[h("Accept", "*/*")]), None);
     }
 }

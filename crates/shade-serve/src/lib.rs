@@ -91,6 +91,7 @@ pub(crate) struct Shared {
     pub changed: Condvar,
     pub stop: AtomicBool,
     pub compiles: AtomicU64,
+    /// Requests being answered (an open event stream is one).
     pub connections: AtomicUsize,
     /// Host header values accepted (lower case, with the port).
     pub hosts: Vec<String>,
@@ -136,7 +137,6 @@ impl Server {
         let listener = TcpListener::bind((options.host, options.port))
             .map_err(|e| format!("cannot listen on {}:{}: {e}", options.host, options.port))?;
         let addr = listener.local_addr().map_err(|e| e.to_string())?;
-        listener.set_nonblocking(true).map_err(|e| e.to_string())?;
         let host = match addr.ip() {
             IpAddr::V6(ip) => format!("[{ip}]"),
             IpAddr::V4(ip) => ip.to_string(),
@@ -165,13 +165,15 @@ impl Server {
             any_address: addr.ip().is_unspecified().then_some(addr.port()),
             log,
         });
+        let http = tiny_http::Server::from_listener(listener, None)
+            .map_err(|e| format!("cannot serve on {}:{}: {e}", shared.options.host, addr.port()))?;
         rebuild(&shared);
         let mut threads = Vec::new();
         let s = shared.clone();
         threads.push(
             std::thread::Builder::new()
                 .name("shade-serve-http".into())
-                .spawn(move || http::accept_loop(listener, s))
+                .spawn(move || http::serve_loop(http, s))
                 .map_err(|e| e.to_string())?,
         );
         let s = shared.clone();
@@ -204,9 +206,9 @@ impl Server {
         (st.generation, st.error.is_none())
     }
 
-    /// Stops serving: the watcher and the accept loop end, open event
-    /// streams are closed, and this waits (a few seconds at most) for the
-    /// connections being answered.
+    /// Stops serving: the watcher and the HTTP server end (the port is
+    /// closed when this returns), open event streams end, and this waits
+    /// (a few seconds at most) for the requests being answered.
     pub fn shutdown(mut self) {
         self.stop_all();
     }
@@ -216,6 +218,21 @@ impl Server {
         self.shared.changed.notify_all();
         for t in self.threads.drain(..) {
             let _ = t.join();
+        }
+        // tiny_http's accept thread closes the listener soon after its
+        // server is dropped; wait until it has.
+        let mut probe = self.addr;
+        if probe.ip().is_unspecified() {
+            probe.set_ip(match probe.ip() {
+                IpAddr::V4(_) => IpAddr::from([127, 0, 0, 1]),
+                IpAddr::V6(_) => IpAddr::from(std::net::Ipv6Addr::LOCALHOST),
+            });
+        }
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while std::net::TcpStream::connect_timeout(&probe, Duration::from_millis(200)).is_ok()
+            && Instant::now() < deadline
+        {
+            std::thread::sleep(Duration::from_millis(5));
         }
         let deadline = Instant::now() + Duration::from_secs(5);
         while self.shared.connections.load(Ordering::SeqCst) > 0 && Instant::now() < deadline {

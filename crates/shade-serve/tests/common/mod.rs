@@ -80,16 +80,46 @@ pub fn start(source: Source, size: (u32, u32), spp: u32) -> (Server, Logged) {
     (server, logged)
 }
 
-/// One raw request; the status code and the body.
+/// One raw request; the status code and the body. The connection may
+/// stay open after the response (HTTP/1.1), so the body is read by its
+/// `Content-Length` (to the end of the stream when it has none).
 pub fn request(addr: SocketAddr, head: &str) -> (u16, Vec<u8>) {
     let mut s = TcpStream::connect(addr).expect("connect");
     s.set_read_timeout(Some(Duration::from_secs(20))).expect("timeout");
     s.write_all(head.as_bytes()).expect("send");
     let mut out = Vec::new();
-    let _ = s.read_to_end(&mut out);
+    let mut buf = [0u8; 16384];
+    let end = loop {
+        if let Some(k) = out.windows(4).position(|w| w == b"\r\n\r\n") {
+            break Some(k);
+        }
+        match s.read(&mut buf) {
+            Ok(0) | Err(_) => break None,
+            Ok(n) => out.extend_from_slice(&buf[..n]),
+        }
+    };
     let text = String::from_utf8_lossy(&out);
     let code = text.split(' ').nth(1).and_then(|c| c.parse().ok()).unwrap_or(0);
-    let body = out.windows(4).position(|w| w == b"\r\n\r\n").map(|k| out[k + 4..].to_vec()).unwrap_or_default();
+    let Some(end) = end else { return (code, Vec::new()) };
+    let length = text[..end].split("\r\n").find_map(|l| {
+        let (k, v) = l.split_once(':')?;
+        k.trim().eq_ignore_ascii_case("content-length").then(|| v.trim().parse::<usize>().ok())?
+    });
+    let mut body = out.split_off(end + 4);
+    match length {
+        Some(n) => {
+            while body.len() < n {
+                match s.read(&mut buf) {
+                    Ok(0) | Err(_) => break,
+                    Ok(k) => body.extend_from_slice(&buf[..k]),
+                }
+            }
+            body.truncate(n);
+        }
+        None => {
+            let _ = s.read_to_end(&mut body);
+        }
+    }
     (code, body)
 }
 
