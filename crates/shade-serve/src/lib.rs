@@ -9,7 +9,7 @@
 //! uploads them, casts a few strata a frame and adds them up (progressive
 //! refinement; after all the strata its image is `render --gpu`'s).
 //!
-//! A watcher thread polls every file the scene was made from; on a change
+//! A watcher thread (notify) watches every file the scene was made from; on a change
 //! the scene is loaded and compiled again and the page is told over
 //! Server-Sent Events (`/api/events`): a new generation to fetch, or the
 //! diagnostics as the command line renders them (the page keeps its last
@@ -24,10 +24,11 @@ mod build;
 mod http;
 mod view;
 
+use std::ffi::OsString;
 use std::net::{IpAddr, SocketAddr, TcpListener};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
+use std::sync::{Arc, Condvar, Mutex, mpsc};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
@@ -52,7 +53,8 @@ pub struct Options {
     /// The asset root (default: the scene's directory or its `root` key;
     /// for a `.shade` file, its directory).
     pub root: Option<PathBuf>,
-    /// How often the watched files are looked at.
+    /// How often the watched files are looked at where notify's native
+    /// watcher cannot watch them (its poll watcher is used there).
     pub poll: Duration,
 }
 
@@ -82,8 +84,8 @@ pub(crate) struct State {
     pub watched: Vec<(PathBuf, Option<Stamp>)>,
 }
 
-/// Size and modification time of a file.
-pub(crate) type Stamp = (u64, SystemTime);
+/// Size, modification time and identity (inode) of a file.
+pub(crate) type Stamp = (u64, SystemTime, u64);
 
 pub(crate) struct Shared {
     pub options: Options,
@@ -247,9 +249,13 @@ impl Drop for Server {
     }
 }
 
-fn stamp(p: &std::path::Path) -> Option<Stamp> {
+fn stamp(p: &Path) -> Option<Stamp> {
     let m = std::fs::metadata(p).ok()?;
-    Some((m.len(), m.modified().ok()?))
+    #[cfg(unix)]
+    let id = std::os::unix::fs::MetadataExt::ino(&m);
+    #[cfg(not(unix))]
+    let id = 0;
+    Some((m.len(), m.modified().ok()?, id))
 }
 
 /// Loads and compiles the scene again and publishes the result.
@@ -307,15 +313,145 @@ fn rebuild(shared: &Shared) {
     shared.changed.notify_all();
 }
 
+/// A watched file as notify names it: its directory (resolved) and name.
+fn watch_key(p: &Path) -> Option<(PathBuf, OsString)> {
+    let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    Some((std::fs::canonicalize(dir).ok()?, p.file_name()?.to_os_string()))
+}
+
+/// Whether an event may change a file the scene reads: it names one of
+/// `keys` (or asks for a rescan) and is not just a read.
+fn relevant(event: &notify::Result<notify::Event>, keys: &[(PathBuf, OsString)]) -> bool {
+    use notify::EventKind;
+    use notify::event::{AccessKind, AccessMode};
+    let Ok(e) = event else { return true };
+    if e.need_rescan() {
+        return true;
+    }
+    if matches!(e.kind, EventKind::Access(a) if a != AccessKind::Close(AccessMode::Write)) {
+        return false;
+    }
+    e.paths.iter().any(|p| {
+        let (Some(dir), Some(name)) = (p.parent(), p.file_name()) else { return false };
+        keys.iter().any(|(d, n)| d == dir && n == name)
+    })
+}
+
+/// The watchers: notify's recommended one (inotify, FSEvents, ...), and
+/// its poll watcher for a directory the first cannot watch.
+struct Watchers {
+    tx: mpsc::Sender<notify::Result<notify::Event>>,
+    native: Option<notify::RecommendedWatcher>,
+    poll: Option<notify::PollWatcher>,
+    interval: Duration,
+    /// The directories watched, and whether by the poll watcher.
+    dirs: Vec<(PathBuf, bool)>,
+}
+
+impl Watchers {
+    fn new(tx: mpsc::Sender<notify::Result<notify::Event>>, interval: Duration, log: &Log) -> Watchers {
+        let native = notify::recommended_watcher(tx.clone())
+            .map_err(|e| log(&format!("note: watching files by polling ({e})")))
+            .ok();
+        Watchers { tx, native, poll: None, interval, dirs: Vec::new() }
+    }
+
+    /// Watches exactly `dirs` (each without its subdirectories).
+    fn set(&mut self, dirs: &[PathBuf], log: &Log) {
+        use notify::{RecursiveMode, Watcher};
+        for (d, polled) in std::mem::take(&mut self.dirs) {
+            if dirs.contains(&d) {
+                self.dirs.push((d, polled));
+                continue;
+            }
+            let _ = match (polled, &mut self.native, &mut self.poll) {
+                (false, Some(w), _) => w.unwatch(&d),
+                (true, _, Some(w)) => w.unwatch(&d),
+                _ => Ok(()),
+            };
+        }
+        for d in dirs {
+            if self.dirs.iter().any(|(e, _)| e == d) {
+                continue;
+            }
+            let native = match &mut self.native {
+                Some(w) => w.watch(d, RecursiveMode::NonRecursive),
+                None => Err(notify::Error::generic("no native watcher")),
+            };
+            if native.is_ok() {
+                self.dirs.push((d.clone(), false));
+                continue;
+            }
+            if self.poll.is_none() {
+                let config = notify::Config::default().with_poll_interval(self.interval);
+                self.poll = notify::PollWatcher::new(self.tx.clone(), config)
+                    .map_err(|e| log(&format!("warning: cannot watch files: {e}")))
+                    .ok();
+            }
+            match self.poll.as_mut().map(|w| w.watch(d, RecursiveMode::NonRecursive)) {
+                Some(Ok(())) => self.dirs.push((d.clone(), true)),
+                Some(Err(e)) => log(&format!("warning: cannot watch `{}`: {e}", d.display())),
+                None => {}
+            }
+        }
+    }
+}
+
+/// Whether a watched file differs from what it was when last built.
+fn stamps_changed(shared: &Shared) -> bool {
+    shared.lock().watched.iter().any(|(p, s)| stamp(p) != *s)
+}
+
+/// Rebuilds when a file the scene reads changes: notify watches the
+/// files' directories (an editor that saves by renaming a new file over
+/// the old one is seen), events for other files or for reads are
+/// dropped, and a rebuild happens only when a file's size, time or
+/// identity differs from when it was read. A change made during a build
+/// is seen by the look at the stamps that follows every build.
 fn watch_loop(shared: Arc<Shared>) {
+    let (tx, rx) = mpsc::channel();
+    let mut watchers = Watchers::new(tx, shared.options.poll, &shared.log);
     while !shared.stop.load(Ordering::SeqCst) {
-        std::thread::sleep(shared.options.poll);
-        let changed = {
-            let st = shared.lock();
-            st.watched.iter().any(|(p, s)| stamp(p) != *s)
-        };
-        if changed && !shared.stop.load(Ordering::SeqCst) {
+        let keys: Vec<(PathBuf, OsString)> = shared.lock().watched.iter().filter_map(|(p, _)| watch_key(p)).collect();
+        let mut dirs: Vec<PathBuf> = keys.iter().map(|(d, _)| d.clone()).collect();
+        dirs.sort();
+        dirs.dedup();
+        watchers.set(&dirs, &shared.log);
+        let mut changed = stamps_changed(&shared);
+        while !changed {
+            if shared.stop.load(Ordering::SeqCst) {
+                return;
+            }
+            if let Ok(event) = rx.recv_timeout(Duration::from_millis(100))
+                && relevant(&event, &keys)
+            {
+                // Let the rest of a save arrive (the stamps cover what is dropped).
+                std::thread::sleep(Duration::from_millis(20));
+                while rx.try_recv().is_ok() {}
+                changed = stamps_changed(&shared);
+            }
+        }
+        if !shared.stop.load(Ordering::SeqCst) {
             rebuild(&shared);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use notify::event::{AccessKind, AccessMode, CreateKind, DataChange, ModifyKind};
+    use notify::{Event, EventKind};
+
+    #[test]
+    fn only_changes_to_the_scene_files_are_relevant() {
+        let keys = vec![(PathBuf::from("/d"), OsString::from("a.shade"))];
+        let ev = |kind: EventKind, p: &str| Ok(Event::new(kind).add_path(PathBuf::from(p)));
+        assert!(relevant(&ev(EventKind::Modify(ModifyKind::Data(DataChange::Any)), "/d/a.shade"), &keys));
+        assert!(relevant(&ev(EventKind::Create(CreateKind::File), "/d/a.shade"), &keys));
+        assert!(relevant(&ev(EventKind::Access(AccessKind::Close(AccessMode::Write)), "/d/a.shade"), &keys));
+        assert!(!relevant(&ev(EventKind::Access(AccessKind::Open(AccessMode::Any)), "/d/a.shade"), &keys));
+        assert!(!relevant(&ev(EventKind::Modify(ModifyKind::Any), "/d/a.tmp"), &keys));
+        assert!(!relevant(&ev(EventKind::Modify(ModifyKind::Any), "/e/a.shade"), &keys));
     }
 }

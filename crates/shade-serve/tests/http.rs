@@ -306,3 +306,22 @@ fn parameters_are_written_into_the_scene_file_only_when_asked() {
     assert!(v["error"].as_str().is_some_and(|e| e.contains("--set")), "{v}");
     server.shutdown();
 }
+
+#[test]
+fn an_edit_in_place_rebuilds_and_other_files_do_not() {
+    let dir = Scratch::new("inplace");
+    let f = dir.path("plastic.shade");
+    write(&f, &shader("0.8, 0.3, 0.2"));
+    let (server, _) = start(Source::Shader(f.clone()), (8, 8), 1);
+    let addr = server.addr();
+    let g0 = status(addr)["generation"].as_u64().expect("generation");
+    // A file in the same directory that the scene does not read.
+    std::fs::write(dir.path("notes.txt"), "not read").expect("write");
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(server.compiles(), 1, "a file the scene does not read changed");
+    // Written over in place (no rename), a longer text.
+    std::fs::write(&f, shader("0.25, 0.75, 0.125")).expect("write");
+    wait_until("the edit in place is built", || status(addr)["generation"].as_u64() > Some(g0));
+    assert_eq!(status(addr)["ok"], true);
+    server.shutdown();
+}
