@@ -475,6 +475,8 @@ fn documented_limits_match_the_code() {
         ("shade_bake::MAX_SIZE", shade_bake::MAX_SIZE as u64),
         ("shade_diag::suggest::SUGGEST_MAX_LEN", shade_diag::suggest::SUGGEST_MAX_LEN as u64),
         ("shade_diag::suggest::SUGGEST_MAX_CANDIDATES", shade_diag::suggest::SUGGEST_MAX_CANDIDATES as u64),
+        ("shade_serve::MAX_BODY", shade_serve::MAX_BODY as u64),
+        ("shade_serve::MAX_REQUESTS", shade_serve::MAX_REQUESTS as u64),
     ];
     let doc = std::fs::read_to_string(root().join("docs/reliability.md")).unwrap();
     for (name, value) in limits {

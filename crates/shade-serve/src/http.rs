@@ -30,9 +30,9 @@ const APP_JS: &str = include_str!("page/app.js");
 const STYLE_CSS: &str = include_str!("page/style.css");
 
 /// The largest request body read (the page's image for a comparison).
-pub(crate) const MAX_BODY: usize = 256 * 1024 * 1024;
+pub const MAX_BODY: usize = 256 * 1024 * 1024;
 /// Requests answered at once (an open event stream is one); more get 503.
-pub(crate) const MAX_REQUESTS: usize = 64;
+pub const MAX_REQUESTS: usize = 64;
 
 /// Takes the requests tiny_http has read, one thread each, until the
 /// server stops; then drops the tiny_http server, which closes the port.

@@ -33,6 +33,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime};
 
 pub use build::{Failure, Source, preview_scene_text};
+pub use http::{MAX_BODY, MAX_REQUESTS};
 
 /// Where messages for the person running the server go (one line or a
 /// block of rendered diagnostics each).
