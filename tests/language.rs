@@ -99,7 +99,11 @@ fn a_constant_bound_unrolls_to_no_select() {
     assert!(!checked.has_errors(), "{}", rendered(&checked));
     let tree = &checked.program.surfaces[0];
     assert!(!tree.nodes.iter().any(|n| matches!(n, Node::Select { .. })));
-    assert!(tree.nodes.iter().any(|n| matches!(n, Node::Const(c) if c.components().map(|v| v.to_vec()) == Some(vec![15.0; 3]))));
+    assert!(
+        tree.nodes
+            .iter()
+            .any(|n| matches!(n, Node::Const(c) if c.components().map(|v| v.to_vec()) == Some(vec![15.0; 3])))
+    );
 }
 
 /// `shadec eval` of the hand-written fBm of examples/shaders/fbm_loop.shade
@@ -211,10 +215,8 @@ fn phong_ka_counts_per_light_and_once_for_the_ambient() {
         let first: f64 = out.split_whitespace().next().expect("a value").parse().expect("a number");
         assert_eq!(first, 1.0 * 4.0 / 4.0 + 0.5, "light {light}: {out}");
     }
-    let (_, out, err) = shadec_io(
-        &["eval", expr, "--light", "0,0,2,4,4,4", "--light", "0,2,0,8,8,8", "--precision", "f64"],
-        "0 0 0\n",
-    );
+    let (_, out, err) =
+        shadec_io(&["eval", expr, "--light", "0,0,2,4,4,4", "--light", "0,2,0,8,8,8", "--precision", "f64"], "0 0 0\n");
     let first: f64 = out.split_whitespace().next().expect("a value").parse().expect(&err);
     assert_eq!(first, 4.0 / 4.0 + 8.0 / 4.0, "two lights: {out}");
 }

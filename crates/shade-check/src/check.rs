@@ -883,12 +883,18 @@ impl<'m> Checker<'m> {
                 ))
                 .with_help("give it a constant maximum and leave early: `for (int i = 0; i < 16; i += 1) { if (i >= n) break; ... }`")
         } else if trips > MAX_LOOP_ITERATIONS {
-            Diagnostic::error(codes::TOO_MANY_ITERATIONS, format!("this loop runs more than {MAX_LOOP_ITERATIONS} times"))
-                .with_primary(head, format!("unrolled when checking: at most {MAX_LOOP_ITERATIONS} iterations"))
-                .with_help("lower the bound, or split the work into a built-in such as `fbm`")
+            Diagnostic::error(
+                codes::TOO_MANY_ITERATIONS,
+                format!("this loop runs more than {MAX_LOOP_ITERATIONS} times"),
+            )
+            .with_primary(head, format!("unrolled when checking: at most {MAX_LOOP_ITERATIONS} iterations"))
+            .with_help("lower the bound, or split the work into a built-in such as `fbm`")
         } else {
             Diagnostic::error(codes::TOO_MANY_ITERATIONS, "these loops unroll into too large a shade tree")
-                .with_primary(head, format!("more than {MAX_UNROLLED_ITERATIONS} iterations or {MAX_TREE_NODES} nodes in all"))
+                .with_primary(
+                    head,
+                    format!("more than {MAX_UNROLLED_ITERATIONS} iterations or {MAX_TREE_NODES} nodes in all"),
+                )
                 .with_help("lower the bounds of the loops")
         };
         if self.reporting() {
@@ -2420,7 +2426,6 @@ impl Checker<'_> {
         Some(Swizzle { len: idx.len() as u8, idx: arr })
     }
 }
-
 
 /// The closest candidate by edit distance, if close enough to be a typo.
 pub(crate) use shade_diag::did_you_mean;

@@ -276,7 +276,13 @@ fn build() -> Vec<Overload> {
         add!("clamp", Op::Clamp, vec![p("x", ty), p("lo", ty), p("hi", ty)], ty, "min(max(x, lo), hi)");
     }
     for ty in GEN_TYPES {
-        add!("mix", Op::Mix, vec![p("a", ty), p("b", ty), p("t", ty)], ty, "a (1 - t) + b t, componentwise (exact at t = 0 and t = 1)");
+        add!(
+            "mix",
+            Op::Mix,
+            vec![p("a", ty), p("b", ty), p("t", ty)],
+            ty,
+            "a (1 - t) + b t, componentwise (exact at t = 0 and t = 1)"
+        );
     }
     for ty in GEN_TYPES {
         add!(

@@ -20,8 +20,7 @@ use crate::locate::{Place, call_at, place_at};
 use crate::text::LineIndex;
 use crate::types::def_type;
 
-const KEYWORDS: &[&str] =
-    &["surface", "import", "if", "else", "return", "for", "break", "continue", "true", "false"];
+const KEYWORDS: &[&str] = &["surface", "import", "if", "else", "return", "for", "break", "continue", "true", "false"];
 const TYPES: &[&str] = &["bool", "int", "float", "vec2", "vec3", "vec4", "color", "texture", "material"];
 const CONSTRUCTORS: &[&str] = &["float", "int", "bool", "vec2", "vec3", "vec4", "color"];
 

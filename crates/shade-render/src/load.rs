@@ -296,9 +296,9 @@ fn blank_line(text: &str, at: usize) -> Option<String> {
     let mut out = String::with_capacity(text.len());
     out.push_str(&text[..start]);
     // Every byte offset is kept: a multi-byte character becomes as many spaces.
-    out.extend(text[start..end].chars().flat_map(|c| {
-        std::iter::repeat_n(if c == '\r' { '\r' } else { ' ' }, c.len_utf8())
-    }));
+    out.extend(
+        text[start..end].chars().flat_map(|c| std::iter::repeat_n(if c == '\r' { '\r' } else { ' ' }, c.len_utf8())),
+    );
     out.push_str(&text[end..]);
     Some(out)
 }
@@ -653,11 +653,7 @@ fn similar_file(root: &Path, dir: &Path, written: &str) -> Option<String> {
         .collect();
     names.sort();
     let best = shade_diag::did_you_mean(name, names.iter().map(String::as_str))?;
-    Some(if parent.as_os_str().is_empty() {
-        best.to_string()
-    } else {
-        format!("{}/{best}", parent.display())
-    })
+    Some(if parent.as_os_str().is_empty() { best.to_string() } else { format!("{}/{best}", parent.display()) })
 }
 
 fn shade_like_best<'a>(name: &str, candidates: &[&'a str]) -> Option<&'a str> {

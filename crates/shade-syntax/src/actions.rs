@@ -358,8 +358,12 @@ pub fn foreign_type(name: &str) -> (Option<TypeName>, &'static str) {
         "half" | "double" | "real" | "f32" | "f64" | "scalar" | "Float" => {
             (Some(TypeName::Float), "shade has one float type: `float` (f32 on the GPU)")
         }
-        "color3" | "color3f" | "rgb" | "Color" | "colour" | "RGB" => (Some(TypeName::Color), "colours are `color` (linear RGB)"),
-        "uint" | "i32" | "u32" | "long" | "short" | "integer" => (Some(TypeName::Int), "integers are `int` (32-bit, signed)"),
+        "color3" | "color3f" | "rgb" | "Color" | "colour" | "RGB" => {
+            (Some(TypeName::Color), "colours are `color` (linear RGB)")
+        }
+        "uint" | "i32" | "u32" | "long" | "short" | "integer" => {
+            (Some(TypeName::Int), "integers are `int` (32-bit, signed)")
+        }
         "boolean" | "Bool" => (Some(TypeName::Bool), "truth values are `bool`"),
         "closure" | "bsdf" | "shader" => (Some(TypeName::Material), "a BSDF is a `material` in shade"),
         "string" => (None, "there is no string type: a texture file is a `texture`, written as a string literal"),

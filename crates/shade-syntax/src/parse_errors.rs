@@ -118,8 +118,8 @@ impl Expected {
         if has("\"import\"") && has("\"surface\"") {
             group = Some("an item");
             // An identifier starts only the error forms of an item (a type of
-        // another language, a function without a type): not listed.
-        remove(&["\"import\"", "\"surface\"", "TypeKw", "Ident"], &mut rest);
+            // another language, a function without a type): not listed.
+            remove(&["\"import\"", "\"surface\"", "TypeKw", "Ident"], &mut rest);
         }
         // The operators first, as `+` and `-` also start expressions.
         let operator_count = OPERATORS.iter().filter(|o| has(o) && !matches!(**o, "\"+\"" | "\"-\"")).count();
@@ -134,16 +134,7 @@ impl Expected {
             remove(EXPRESSION_START, &mut rest);
             if statement {
                 remove(
-                    &[
-                        "\"if\"",
-                        "\"return\"",
-                        "\"{\"",
-                        "\"for\"",
-                        "\"break\"",
-                        "\"continue\"",
-                        "\"while\"",
-                        "\"do\"",
-                    ],
+                    &["\"if\"", "\"return\"", "\"{\"", "\"for\"", "\"break\"", "\"continue\"", "\"while\"", "\"do\""],
                     &mut rest,
                 );
             }

@@ -88,7 +88,10 @@ pub fn repair_braces<'s>(file: FileId, tokens: Vec<Triple<'s>>) -> Repaired<'s> 
             let (_, name) = body_start.take().unwrap_or((i, Span::new(file, l..r)));
             // Only where a statement clearly starts: `(f(x), y) z` is no
             // header's end.
-            if matches!(token, Token::Type(_) | Token::Ident(_) | Token::If | Token::For | Token::Return | Token::RBrace) {
+            if matches!(
+                token,
+                Token::Type(_) | Token::Ident(_) | Token::If | Token::For | Token::Return | Token::RBrace
+            ) {
                 diagnostics.push(
                     Diagnostic::error(UNEXPECTED_TOKEN, format!("expected `{{`, found {}", token.describe()))
                         .with_primary(Span::new(file, l..r), "expected `{`")

@@ -1258,12 +1258,12 @@ fn pathological_inputs_parse_in_linear_time() {
 
 #[test]
 fn parses_for_loops_break_and_continue() {
-    check_stmts(
-        "for (int i = 0; i < 4; i += 1) { break; }",
-        "(for (decl int i 0) (< i 4) (+= i 1) {(break)})",
-    );
+    check_stmts("for (int i = 0; i < 4; i += 1) { break; }", "(for (decl int i 0) (< i 4) (+= i 1) {(break)})");
     check_stmts("for (int i = 8; i > 0; i--) continue;", "(for (decl int i 8) (> i 0) (-= i 1) (continue))");
-    check_stmts("for (int i = 0; i < 2; i++) if (P.x > 0.0) x = 1; else x = 2;", "(for (decl int i 0) (< i 2) (+= i 1) (if (> (. P x) 0.0) (= x 1) (= x 2)))");
+    check_stmts(
+        "for (int i = 0; i < 2; i++) if (P.x > 0.0) x = 1; else x = 2;",
+        "(for (decl int i 0) (< i 2) (+= i 1) (if (> (. P x) 0.0) (= x 1) (= x 2)))",
+    );
 }
 
 #[test]

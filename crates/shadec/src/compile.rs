@@ -323,7 +323,9 @@ fn apply_set(
             "the surface has no parameters".to_string()
         } else {
             match shade_diag::did_you_mean(name, names.iter().copied()) {
-                Some(best) => format!("no parameter `{name}`: did you mean `{best}`? (there are: {})", names.join(", ")),
+                Some(best) => {
+                    format!("no parameter `{name}`: did you mean `{best}`? (there are: {})", names.join(", "))
+                }
                 None => format!("no parameter `{name}` (there are: {})", names.join(", ")),
             }
         })

@@ -521,7 +521,8 @@ impl Renderer {
             for (b, view) in &views {
                 entries.push(wgpu::BindGroupEntry { binding: *b, resource: wgpu::BindingResource::TextureView(view) });
             }
-            let group = d.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&o.surface), layout, entries: &entries });
+            let group =
+                d.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(&o.surface), layout, entries: &entries });
             let vertices = buffer("vertices", bytemuck::cast_slice(&o.mesh.vertices), wgpu::BufferUsages::VERTEX);
             let indices = buffer("indices", bytemuck::cast_slice(&o.mesh.indices), wgpu::BufferUsages::INDEX);
             let id = buffer("id", bytemuck::cast_slice(&[k as i32, 0, 0, 0]), wgpu::BufferUsages::UNIFORM);

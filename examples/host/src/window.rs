@@ -69,15 +69,15 @@ struct State {
 
 impl State {
     fn new(event_loop: &ActiveEventLoop, title: &str) -> Result<State, String> {
-        let attributes = Window::default_attributes()
-            .with_title(title)
-            .with_inner_size(winit::dpi::LogicalSize::new(640.0, 480.0));
+        let attributes =
+            Window::default_attributes().with_title(title).with_inner_size(winit::dpi::LogicalSize::new(640.0, 480.0));
         let window = Arc::new(event_loop.create_window(attributes).map_err(|e| format!("cannot open a window: {e}"))?);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
             display: Some(Box::new(event_loop.owned_display_handle())),
             ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
         });
-        let surface = instance.create_surface(window.clone()).map_err(|e| format!("cannot draw into the window: {e}"))?;
+        let surface =
+            instance.create_surface(window.clone()).map_err(|e| format!("cannot draw into the window: {e}"))?;
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             compatible_surface: Some(&surface),
             ..Default::default()
@@ -167,7 +167,10 @@ impl State {
                     view: &target_view,
                     depth_slice: None,
                     resolve_target: None,
-                    ops: wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::BLACK), store: wgpu::StoreOp::Store },
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Store,
+                    },
                 })],
                 depth_stencil_attachment: None,
                 timestamp_writes: None,

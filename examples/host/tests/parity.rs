@@ -101,8 +101,7 @@ fn gallery_scenes_through_the_host_match_the_cpu() {
             let opts = RenderOptions { spp: 1, size: Some(SIZE), f64: false, time: 0.0, shadows: false, filter };
             let cpu = render(&scene, &opts, &|_| {});
             let host = r.render(&frame, w, h).unwrap_or_else(|e| panic!("{name}: {e}"));
-            let image =
-                Image { width: w, height: h, pixels: host.pixels.iter().map(|p| [p[0], p[1], p[2]]).collect() };
+            let image = Image { width: w, height: h, pixels: host.pixels.iter().map(|p| [p[0], p[1], p[2]]).collect() };
             let d = compare(&image, &host.ids, &cpu, &ids);
             // Both pictures, for a look when the numbers are off.
             let tag = if filter { "filtered" } else { "point" };
