@@ -234,3 +234,223 @@ fn check_reports_every_problem_of_a_scene() {
     let (code, out, err) = shadec_io(&["check", "examples/scenes/bricks.toml"], "");
     assert_eq!((code, out.as_str(), err.as_str()), (Some(0), "", ""));
 }
+
+/// A data texture reads as stored: an 8-bit grey of 180 is 180/255 through
+/// `sample_data`, and its sRGB decoding (0.456) through `sample`.
+#[test]
+fn sample_data_reads_texels_as_stored() {
+    let dir = root().join("target/tmp/sample-data");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    image::GrayImage::from_pixel(4, 4, image::Luma([180u8])).save(dir.join("grey.png")).expect("write png");
+    let run = |expr: &str| -> Vec<f64> {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_shadec"))
+            .current_dir(&dir)
+            .args(["eval", expr, "--precision", "f64"])
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("run shadec eval");
+        child.stdin.take().expect("stdin").write_all(b"0.375 0.625 0\n").expect("write");
+        let out = child.wait_with_output().expect("wait");
+        assert!(out.status.success(), "{expr}");
+        String::from_utf8_lossy(&out.stdout).split_whitespace().map(|v| v.parse().expect("a number")).collect()
+    };
+    let data = run("sample_data(\"grey.png\", P.xy)");
+    let colour = run("sample(\"grey.png\", P.xy)");
+    let srgb = (180.0f64 / 255.0 + 0.055) / 1.055;
+    let decoded = srgb.powf(2.4);
+    assert_eq!(data.len(), 3);
+    assert!(data.iter().all(|v| (v - 180.0 / 255.0).abs() < 1e-6), "sample_data: {data:?}");
+    assert!(colour.iter().all(|v| (v - decoded).abs() < 1e-3), "sample: {colour:?}, want {decoded}");
+}
+
+/// Writes `files` (name, contents) under target/tmp/`name`, with the brick
+/// image beside them, and renders `scene.toml` there at 32x24.
+fn render_in(name: &str, files: &[(&str, &str)]) -> Result<Vec<[f32; 3]>, String> {
+    let dir = root().join("target/tmp").join(name);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::copy(root().join("examples/textures/brick_albedo.png"), dir.join("bricks.png")).expect("copy texture");
+    for (file, text) in files {
+        std::fs::write(dir.join(file), text).expect("write");
+    }
+    let path = dir.join("scene.toml");
+    let text = std::fs::read_to_string(&path).expect("scene");
+    let scene = shade_render::load_scene(&path, &text, None).map_err(|e| e.render(false))?;
+    let opts = shade_render::RenderOptions { size: Some((32, 24)), ..Default::default() };
+    Ok(shade_render::render(&scene, &opts, &|_| {}).pixels)
+}
+
+const WRAP_SCENE: &str = r#"
+[camera]
+position = [0.0, 0.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+[[light]]
+position = [0.0, 1.0, 4.0]
+intensity = 20.0
+[[object]]
+shape = "plane"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+shader = "tiles.shade"
+"#;
+
+/// A `wrap` parameter: the scene sets it by name, and the image is the one
+/// of the mode written in the shader; a misspelt mode is an error with a
+/// did-you-mean.
+#[test]
+fn a_wrap_parameter_is_set_by_name() {
+    let by_param =
+        "surface tiles(wrap mode = repeat) { return emission(sample(\"bricks.png\", P.xy * 0.7, wrap: mode)); }";
+    let fixed =
+        |w: &str| format!("surface tiles() {{ return emission(sample(\"bricks.png\", P.xy * 0.7, wrap: {w})); }}");
+    let scene = |extra: &str| format!("{WRAP_SCENE}{extra}");
+    let mirrored = render_in(
+        "wrap-param",
+        &[("tiles.shade", by_param), ("scene.toml", &scene("params = { mode = \"mirror\" }\n"))],
+    )
+    .expect("renders");
+    let default = render_in("wrap-param", &[("tiles.shade", by_param), ("scene.toml", &scene(""))]).expect("renders");
+    let want_mirror =
+        render_in("wrap-param", &[("tiles.shade", &fixed("mirror")), ("scene.toml", &scene(""))]).expect("renders");
+    let want_repeat =
+        render_in("wrap-param", &[("tiles.shade", &fixed("repeat")), ("scene.toml", &scene(""))]).expect("renders");
+    assert_eq!(mirrored, want_mirror);
+    assert_eq!(default, want_repeat);
+    assert_ne!(mirrored, default, "the mode changes the image");
+    let err = render_in(
+        "wrap-param",
+        &[("tiles.shade", by_param), ("scene.toml", &scene("params = { mode = \"mirorr\" }\n"))],
+    )
+    .expect_err("a misspelt mode");
+    assert!(err.contains("E0606") && err.contains("did you mean `mirror`?"), "{err}");
+    let (code, out, _) = shadec_io(&["compile", "examples/shaders/planar.shade", "--set", "tiling=mirror"], "");
+    assert_eq!(code, Some(0));
+    assert!(out.contains("wrap: u32") || out.contains(", 2u)"), "mirror is folded to its code: {out}");
+    let (code, _, err) = shadec_io(&["compile", "examples/shaders/planar.shade", "--set", "tiling=clmap"], "");
+    assert_eq!(code, Some(2), "a bad --set is a usage error");
+    assert!(err.contains("did you mean `clamp`?"), "{err}");
+}
+
+/// Nested parameters: `a.scale` of the checkerboard's marble square, set
+/// from a scene in each TOML form, gives the image of the shader with that
+/// argument written in; unset, the image of the default.
+#[test]
+fn nested_parameters_are_set_from_a_scene() {
+    let board = |scale: &str| {
+        format!(
+            "import \"marble.shade\";\nsurface board() {{\n    material a = marble(scale: {scale});\n    material b = phong(kd: color(0.2));\n    return checker(P.xy * 2.0, a, b);\n}}\n"
+        )
+    };
+    let marble = std::fs::read_to_string(root().join("examples/shaders/marble.shade")).expect("marble");
+    let scene = |extra: &str| format!("{}{extra}", WRAP_SCENE.replace("tiles.shade", "board.shade"));
+    let text = board("2.0");
+    let mut loader = shade_check::FsLoader;
+    let dir = root().join("target/tmp/nested");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(dir.join("marble.shade"), &marble).expect("write");
+    let checked = shade_check::check_source("board.shade", &dir.join("board.shade"), text.clone(), &mut loader);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let names: Vec<&str> = checked.program.surfaces[0].params.iter().map(|p| p.name.as_str()).collect();
+    assert!(names.contains(&"a.scale") && names.contains(&"a.gain"), "{names:?}");
+    let want =
+        render_in("nested", &[("marble.shade", &marble), ("board.shade", &board("3.5")), ("scene.toml", &scene(""))])
+            .expect("renders");
+    let plain = render_in("nested", &[("board.shade", &board("2.0")), ("scene.toml", &scene(""))]).expect("renders");
+    assert_ne!(want, plain, "the scale changes the image");
+    for form in [
+        "[object.params]\n\"a.scale\" = 3.5\n",
+        "[object.params]\na.scale = 3.5\n",
+        "params = { a = { scale = 3.5 } }\n",
+    ] {
+        let got =
+            render_in("nested", &[("board.shade", &board("2.0")), ("scene.toml", &scene(form))]).expect("renders");
+        assert_eq!(got, want, "{form}");
+    }
+    let err = render_in(
+        "nested",
+        &[("board.shade", &board("2.0")), ("scene.toml", &scene("[object.params]\n\"a.scael\" = 3.5\n"))],
+    )
+    .expect_err("a misspelt nested name");
+    assert!(err.contains("E0605") && err.contains("did you mean `a.scale`?"), "{err}");
+    let err = render_in(
+        "nested",
+        &[("board.shade", &board("2.0")), ("scene.toml", &scene("[object.params]\n\"a.scale\" = true\n"))],
+    )
+    .expect_err("a wrong type");
+    assert!(err.contains("E0606"), "{err}");
+}
+
+/// An `int` with `choices` is set by the choice's name or by its number,
+/// from a scene and from `--set`.
+#[test]
+fn a_choice_is_set_by_name_or_number() {
+    let shader = "surface tiles(int pattern = 0 [[ choices = [\"checks\", \"bricks\", \"noise\"] ]]) {\n    return emission(color(float(pattern) * 0.25));\n}\n";
+    let scene = |extra: &str| format!("{WRAP_SCENE}{extra}");
+    let by_name =
+        render_in("choice", &[("tiles.shade", shader), ("scene.toml", &scene("params = { pattern = \"noise\" }\n"))])
+            .expect("renders");
+    let by_number =
+        render_in("choice", &[("tiles.shade", shader), ("scene.toml", &scene("params = { pattern = 2 }\n"))])
+            .expect("renders");
+    assert_eq!(by_name, by_number);
+    assert!(by_name.iter().any(|p| (p[0] - 0.5).abs() < 1e-6), "pattern 2 emits 0.5");
+    let err =
+        render_in("choice", &[("tiles.shade", shader), ("scene.toml", &scene("params = { pattern = \"brick\" }\n"))])
+            .expect_err("not a choice");
+    assert!(err.contains("did you mean `bricks`?"), "{err}");
+    let dir = root().join("target/tmp/choice");
+    let (code, out, err) =
+        shadec_io(&["compile", &dir.join("tiles.shade").display().to_string(), "--set", "pattern=bricks"], "");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.contains("0.25f"), "pattern 1 folded: {out}");
+}
+
+/// The footprint of a periodic mapping's angular coordinate is as small on
+/// the seam as beside it: the forward difference is taken the short way
+/// round, not across a whole period.
+#[test]
+fn periodic_mappings_have_small_footprints_on_the_seam() {
+    for mapping in ["spherical", "cylindrical"] {
+        let text = format!("surface s() {{ return emission(color(filterwidth({mapping}(P).x))); }}");
+        let checked = check_text(&text);
+        assert!(!checked.has_errors(), "{}", rendered(&checked));
+        let surface = Surface::new(&checked.program.surfaces[0]).expect("verifies");
+        for precision_f32 in [false, true] {
+            let widths = |points: &[(V3<f64>, V3<f64>)]| -> Vec<f64> {
+                let run = |p: V3<f64>, d: V3<f64>| -> f64 {
+                    if precision_f32 {
+                        let c = |v: V3<f64>| V3::new(v.x as f32, v.y as f32, v.z as f32);
+                        let env: Env<f32> = Env::defaults(surface.tree());
+                        let mut batch = Batch::new();
+                        batch.push(&ShadingPoint { p: c(p), po: c(p), dpdx: c(d), ..ShadingPoint::default() });
+                        let mut ws = Workspace::new();
+                        surface.eval(&env, &batch, &mut ws).get(0, 0, 1).to_f64()
+                    } else {
+                        let env: Env<f64> = Env::defaults(surface.tree());
+                        let mut batch = Batch::new();
+                        batch.push(&ShadingPoint { p, po: p, dpdx: d, ..ShadingPoint::default() });
+                        let mut ws = Workspace::new();
+                        surface.eval(&env, &batch, &mut ws).get(0, 0, 1).to_f64()
+                    }
+                };
+                points.iter().map(|(p, d)| run(*p, *d)).collect()
+            };
+            // On the seam (u = 0 at -z), stepping across it along x; and a
+            // quarter turn away (at +x), stepping along z by the same amount.
+            let step = 0.01;
+            let seam = widths(&[
+                (V3::new(-0.001, 0.3, -1.0), V3::new(step, 0.0, 0.0)),
+                (V3::new(0.0, 0.3, -1.0), V3::new(step, 0.0, 0.0)),
+                (V3::new(-0.004, 0.3, -1.0), V3::new(step, 0.0, 0.0)),
+            ]);
+            let side = widths(&[(V3::new(1.0, 0.3, 0.0), V3::new(0.0, 0.0, step))]);
+            for w in &seam {
+                assert!(
+                    (w - side[0]).abs() < 0.1 * side[0],
+                    "{mapping} (f32: {precision_f32}): seam {seam:?}, side {side:?}"
+                );
+            }
+            assert!(side[0] > 0.0 && side[0] < 0.01, "{mapping}: {side:?}");
+        }
+    }
+}

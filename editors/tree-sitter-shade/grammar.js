@@ -76,7 +76,7 @@ module.exports = grammar({
     ),
 
     function_definition: $ => seq(
-      field('return_type', $.primitive_type),
+      field('return_type', $._type),
       field('name', $.identifier),
       field('parameters', $.parameter_list),
       field('body', $.block),
@@ -85,7 +85,7 @@ module.exports = grammar({
     parameter_list: $ => seq('(', commaSep($.parameter), ')'),
 
     parameter: $ => seq(
-      field('type', $.primitive_type),
+      field('type', $._type),
       field('name', $.identifier),
       optional(seq('=', field('default', $._expression))),
       optional(field('metadata', $.metadata)),
@@ -114,6 +114,10 @@ module.exports = grammar({
 
     primitive_type: _ => choice(...TYPES),
 
+    // Where a type is declared, `wrap` (a wrap mode) is a type too. It is
+    // not a constructor, and elsewhere (`wrap: mirror`) it is a name.
+    _type: $ => choice($.primitive_type, alias('wrap', $.primitive_type)),
+
     // ------------------------------------------------------------ statements
 
     block: $ => seq('{', repeat($._statement), '}'),
@@ -131,7 +135,7 @@ module.exports = grammar({
     ),
 
     declaration: $ => seq(
-      field('type', $.primitive_type),
+      field('type', $._type),
       field('name', $.identifier),
       optional(seq('=', field('value', $._expression))),
       ';',

@@ -27,9 +27,11 @@ const KEYWORDS: &[&str] = &[
     "override", "priv", "typeof", "unsized", "virtual", "yield", "try", "gen",
 ];
 
-/// A Rust identifier for a shade name (`type` is `r#type`; `self` is `self_`).
+/// A Rust identifier for a shade name (`type` is `r#type`; `self` is
+/// `self_`; a nested parameter `a.scale` is `a_scale`, as in the WGSL).
 fn ident(name: &str) -> String {
-    match name {
+    let name = shade_ir::field_name(name);
+    match name.as_str() {
         "self" | "Self" | "super" | "crate" | "_" => format!("{name}_"),
         n if KEYWORDS.contains(&n) => format!("r#{n}"),
         n => n.to_string(),
@@ -103,6 +105,7 @@ fn components(p: &ParamInfo) -> Vec<f64> {
         shade_info::Value::Int(i) => vec![*i as f64],
         shade_info::Value::Float(x) => vec![*x],
         shade_info::Value::Vector(v) => v.clone(),
+        shade_info::Value::Wrap(w) => vec![shade_ir::Wrap::from_name(w).map_or(0.0, |w| f64::from(w.code()))],
     }
 }
 

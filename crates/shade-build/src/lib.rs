@@ -410,7 +410,7 @@ impl Build {
                 }
                 if let Some(i) = tree.params.iter().position(|p| &p.name == pname) {
                     let p = &tree.params[i];
-                    fixed[i] = Some(shade_opt::parse_value(value, p.ty).map_err(|m| {
+                    fixed[i] = Some(shade_opt::parse_param(value, p).map_err(|m| {
                         fail(
                             Diagnostic::error(BAD_VALUE, format!("cannot set `{pname}` to `{value}`"))
                                 .with_primary(p.span, format!("`{pname}` is a {}: {m}", p.ty)),

@@ -299,6 +299,7 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
     let f = checker.function(item)?;
     checker.reset_builder();
     checker.root_item = Some(item);
+    checker.expose_nested = checker.infer_return != Some(item);
     let errors_before = checker.diagnostics.iter().filter(|d| d.is_error()).count();
     let mut entry = true;
     let mut params = Vec::new();
@@ -377,6 +378,7 @@ fn check_surface(checker: &mut Checker<'_>, item: ItemRef) -> Option<shade_ir::S
     }
     let root = checker.body(item, params, true);
     checker.root_item = None;
+    checker.expose_nested = false;
     let root = root?;
     if checker.infer_return == Some(item) && checker.b.ty(root).is_static() {
         // `shadec eval` of a string, a wrap mode or a texture.

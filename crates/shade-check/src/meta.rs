@@ -19,6 +19,22 @@ pub(crate) fn check_param_meta(
     default: Option<(&Constant, Span)>,
     out: &mut Vec<Diagnostic>,
 ) -> ParamMeta {
+    let mut m = check_written_meta(param, ty, default, out);
+    if ty == Type::Wrap {
+        // A wrap mode is a choice among the modes, in the order of their
+        // run-time codes.
+        m.choices = shade_ir::Wrap::ALL.iter().map(|w| w.name().to_string()).collect();
+        m.widget = Some(Widget::Choice);
+    }
+    m
+}
+
+fn check_written_meta(
+    param: &Param,
+    ty: Type,
+    default: Option<(&Constant, Span)>,
+    out: &mut Vec<Diagnostic>,
+) -> ParamMeta {
     let Some(meta) = &param.meta else { return ParamMeta::default() };
     let mut m = ParamMeta::default();
     // Where each key was given, for "first given here" and range messages.
@@ -257,12 +273,13 @@ fn fits_type(
     meta: &Meta,
     out: &mut Vec<Diagnostic>,
 ) {
+    let kw = ty.keyword();
     let numeric = matches!(ty, Type::Int | Type::Float | Type::Vec2 | Type::Vec3 | Type::Vec4 | Type::Color);
     let unfit = |out: &mut Vec<Diagnostic>, key: &str, help: String| {
         let span = span_of(key).unwrap_or(meta.span);
         out.push(
-            Diagnostic::error(codes::META_UNFIT, format!("`{key}` does not apply to a `{ty}` parameter"))
-                .with_primary(span, format!("given for a `{ty}`"))
+            Diagnostic::error(codes::META_UNFIT, format!("`{key}` does not apply to a `{kw}` parameter"))
+                .with_primary(span, format!("given for a `{kw}`"))
                 .with_help(help),
         );
     };
@@ -284,16 +301,16 @@ fn fits_type(
         if !w.fits(ty) {
             let fitting: Vec<Widget> = Widget::ALL.into_iter().filter(|w| w.fits(ty)).collect();
             let help = if fitting.is_empty() {
-                format!("no widget edits a `{ty}`; remove `widget`")
+                format!("no widget edits a `{kw}`; remove `widget`")
             } else {
                 format!(
-                    "for a `{ty}`, write `widget = {}`",
+                    "for a `{kw}`, write `widget = {}`",
                     fitting.iter().map(|w| w.name()).collect::<Vec<_>>().join("` or `widget = ")
                 )
             };
             let span = span_of("widget").unwrap_or(meta.span);
             out.push(
-                Diagnostic::error(codes::META_UNFIT, format!("a `{}` widget cannot edit a `{ty}` parameter", w.name()))
+                Diagnostic::error(codes::META_UNFIT, format!("a `{}` widget cannot edit a `{kw}` parameter", w.name()))
                     .with_primary(span, format!("edits {}", type_list(w.types())))
                     .with_help(help),
             );
@@ -311,7 +328,7 @@ fn fits_type(
 }
 
 fn type_list(tys: &[Type]) -> String {
-    let names: Vec<String> = tys.iter().map(|t| format!("`{t}`")).collect();
+    let names: Vec<String> = tys.iter().map(|t| format!("`{}`", t.keyword())).collect();
     match names.split_last() {
         Some((last, [])) => format!("{last} parameters"),
         Some((last, rest)) => format!("{} and {last} parameters", rest.join(", ")),

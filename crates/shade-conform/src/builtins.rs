@@ -579,7 +579,7 @@ pub fn groups() -> Vec<Group> {
                 );
                 add!(o.name, c, filter_points());
             }
-            (Op::Sample | Op::SampleNormal, _) => {
+            (Op::Sample | Op::SampleNormal | Op::SampleData, _) => {
                 let mut cs = Vec::new();
                 for w in ["repeat", "clamp", "mirror"] {
                     cs.extend(cases_for(

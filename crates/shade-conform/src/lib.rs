@@ -312,6 +312,7 @@ pub fn build_job(probe: &Probe, pts: &[ShadingPoint<f32>]) -> Result<(Job, usize
                     match c {
                         Constant::Bool(v) => bytes[off..off + 4].copy_from_slice(&(*v as u32).to_le_bytes()),
                         Constant::Int(v) => bytes[off..off + 4].copy_from_slice(&v.to_le_bytes()),
+                        Constant::Wrap(w) => bytes[off..off + 4].copy_from_slice(&w.code().to_le_bytes()),
                         c => {
                             let comps: Vec<f32> =
                                 c.components().unwrap_or_default().iter().map(|x| *x as f32).collect();

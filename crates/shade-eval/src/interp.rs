@@ -249,7 +249,7 @@ pub struct Light<R> {
 }
 
 /// A texture slot's images: decoded from sRGB (for `sample`) and/or read as
-/// linear data (for `sample_normal`), as the surface uses it.
+/// linear data (for `sample_normal` and `sample_data`), as the surface uses it.
 #[derive(Clone, Debug, Default)]
 pub struct SlotTextures {
     pub srgb: Option<Arc<Texture>>,
@@ -291,11 +291,12 @@ fn identity<R: Real>() -> Mat4<R> {
     m
 }
 
-/// How each texture slot is read by a tree: (by `sample`, by `sample_normal`).
+/// How each texture slot is read by a tree: (by `sample`, as data by
+/// `sample_normal` or `sample_data`).
 pub fn texture_usage(tree: &ShadeTree) -> Vec<(bool, bool)> {
     let mut usage = vec![(false, false); tree.textures.len()];
     for node in &tree.nodes {
-        if let Node::Call(op @ (Op::Sample | Op::SampleNormal), args) = node {
+        if let Node::Call(op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args) = node {
             if let Some(Constant::Texture(t)) = args.first().and_then(|a| tree.constant(*a)) {
                 if let Some(u) = usage.get_mut(t.index()) {
                     if *op == Op::Sample {
@@ -386,7 +387,7 @@ impl Surface {
     /// from the checker always passes; an error here is a compiler bug.
     pub fn new(tree: &ShadeTree) -> Result<Surface, shade_ir::VerifyError> {
         let tree = shade_ir::deriv::expand(tree);
-        shade_ir::verify_any_root(&tree)?;
+        shade_ir::verify_expanded(&tree)?;
         Ok(Surface { tree })
     }
 
@@ -471,7 +472,8 @@ fn constant_comps<R: Real>(c: &Constant) -> ([R; 4], usize) {
         Constant::Int(i) => ([R::from_f64(i as f64), z, z, z], 1),
         Constant::Float(f) => ([R::from_f64(f), z, z, z], 1),
         Constant::Vector { ty, c } => (c.map(R::from_f64), ty.width().clamp(1, 4)),
-        Constant::Texture(_) | Constant::Wrap(_) | Constant::Projector(_) => ([z; 4], 1),
+        Constant::Wrap(w) => ([R::from_f64(f64::from(w.code())), z, z, z], 1),
+        Constant::Texture(_) | Constant::Projector(_) => ([z; 4], 1),
     }
 }
 
@@ -947,13 +949,17 @@ fn call<R: Real>(
                 }
             }
         }
-        Op::Sample | Op::SampleNormal => {
+        Op::Sample | Op::SampleNormal | Op::SampleData => {
             let slot = match tree.constant(args[0]) {
                 Some(Constant::Texture(t)) => env.textures.get(t.index()),
                 _ => None,
             };
             let tex = slot.and_then(|s| if op == Op::Sample { s.srgb.as_ref() } else { s.linear.as_ref() });
-            let wrap = wrap_of(tree.constant(args[2]));
+            let wrap = match (tree.constant(args[2]), tree.node(args[2])) {
+                // A `wrap` parameter: its value is uniform over the batch.
+                (None, Node::Param(p)) => wrap_of(env.params.get(p.index())),
+                (c, _) => wrap_of(c),
+            };
             let normal = op == Op::SampleNormal;
             pointwise(out, 3, &a[1..], len, |i, n| {
                 let st = a[1].v2(i, n);

@@ -112,8 +112,8 @@ pub struct ParamInfo {
     pub meta: Meta,
 }
 
-/// A parameter value: a bool, an int, a float or the components of a vector
-/// or colour.
+/// A parameter value: a bool, an int, a float, the components of a vector
+/// or colour, or a wrap mode's name.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum Value {
@@ -121,6 +121,8 @@ pub enum Value {
     Int(i64),
     Float(f64),
     Vector(Vec<f64>),
+    /// A `wrap` parameter's mode (its uniform holds `Wrap::code`).
+    Wrap(String),
 }
 
 impl Value {
@@ -131,6 +133,7 @@ impl Value {
             Type::Bool => Value::Bool(first != 0.0),
             Type::Int => Value::Int(first as i64),
             Type::Float => Value::Float(first),
+            Type::Wrap => Value::Wrap(shade_ir::Wrap::from_code(first).name().to_string()),
             _ => Value::Vector(components.to_vec()),
         }
     }
@@ -141,6 +144,7 @@ impl fmt::Display for Value {
         match self {
             Value::Bool(b) => write!(f, "{b}"),
             Value::Int(i) => write!(f, "{i}"),
+            Value::Wrap(w) => write!(f, "{w}"),
             Value::Float(x) => write!(f, "{x:?}"),
             Value::Vector(v) => {
                 let parts: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
@@ -177,7 +181,8 @@ pub struct TextureRead {
     pub binding: u32,
     /// The variable's name in the WGSL.
     pub name: String,
-    /// The built-in that reads it: `sample` or `sample_normal`.
+    /// The built-ins that read it: `sample` for a colour read; for a data
+    /// read `sample_normal`, `sample_data`, or both (`"sample_normal, sample_data"`).
     pub sampled_by: String,
     pub color_space: ColorSpace,
 }
@@ -310,7 +315,7 @@ pub fn describe(program: &Program, output: &Output, sources: &SourceMap) -> Resu
             params.push(ParamInfo {
                 name: p.name.clone(),
                 doc: p.docs.join("\n"),
-                ty: p.ty.name().to_string(),
+                ty: p.ty.keyword().to_string(),
                 wgsl_type: layout.wgsl_type.to_string(),
                 offset: layout.offset,
                 size: layout.size,
@@ -320,6 +325,7 @@ pub fn describe(program: &Program, output: &Output, sources: &SourceMap) -> Resu
         }
         let bindings: Vec<BindingInfo> = stats.bindings.iter().map(BindingInfo::from).collect();
         let wraps = texture_wraps(tree);
+        let readers = texture_readers(tree);
         let textures = tree
             .textures
             .iter()
@@ -339,7 +345,13 @@ pub fn describe(program: &Program, output: &Output, sources: &SourceMap) -> Resu
                                 group: b.group,
                                 binding: b.binding,
                                 name: b.name.clone(),
-                                sampled_by: if *linear { "sample_normal" } else { "sample" }.to_string(),
+                                sampled_by: readers.get(slot).map_or(String::new(), |r| {
+                                    r.iter()
+                                        .filter(|op| (**op != Op::Sample) == *linear)
+                                        .map(|op| op.name())
+                                        .collect::<Vec<_>>()
+                                        .join(", ")
+                                }),
                                 color_space: if *linear { ColorSpace::Linear } else { ColorSpace::Srgb },
                             })
                         }
@@ -438,12 +450,25 @@ fn builtin_name(op: Op) -> String {
         .unwrap_or_else(|| op.name())
 }
 
-/// Per texture slot, the wrap modes of the `sample`/`sample_normal` calls
-/// that read it.
+/// Per texture slot, the texture built-ins that read it.
+fn texture_readers(tree: &ShadeTree) -> Vec<BTreeSet<Op>> {
+    let mut out = vec![BTreeSet::new(); tree.textures.len()];
+    for node in &tree.nodes {
+        let Node::Call(op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args) = node else { continue };
+        if let Some(Constant::Texture(t)) = args.first().and_then(|a| tree.constant(*a))
+            && let Some(set) = out.get_mut(t.index())
+        {
+            set.insert(*op);
+        }
+    }
+    out
+}
+
+/// Per texture slot, the wrap modes of the texture calls that read it.
 fn texture_wraps(tree: &ShadeTree) -> Vec<BTreeSet<shade_ir::Wrap>> {
     let mut out = vec![BTreeSet::new(); tree.textures.len()];
     for node in &tree.nodes {
-        let Node::Call(Op::Sample | Op::SampleNormal, args) = node else { continue };
+        let Node::Call(Op::Sample | Op::SampleNormal | Op::SampleData, args) = node else { continue };
         let tex = args.first().and_then(|a| tree.constant(*a));
         let wrap = args.get(2).and_then(|a| tree.constant(*a));
         if let (Some(Constant::Texture(t)), Some(Constant::Wrap(w))) = (tex, wrap)

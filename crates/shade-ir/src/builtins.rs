@@ -84,6 +84,8 @@ pub enum Op {
     Sample,
     /// `sample_normal(texture, st, wrap)` -> 2 rgb - 1.
     SampleNormal,
+    /// `sample_data(texture, st, wrap)` -> the texels as stored (no sRGB decoding).
+    SampleData,
     // Mappings.
     Planar,
     Cylindrical,
@@ -181,7 +183,7 @@ impl Overload {
             .iter()
             .filter(|p| !p.implicit)
             .map(|p| {
-                let mut s = format!("{} {}", p.ty.name().replace("wrap mode", "wrap"), p.name);
+                let mut s = format!("{} {}", p.ty.keyword(), p.name);
                 if let Some(d) = &p.default {
                     s.push_str(" = ");
                     s.push_str(&describe_default(d));
@@ -396,6 +398,13 @@ fn build() -> Vec<Overload> {
         "normal-map lookup decoded as 2 rgb - 1 (texture read as linear data)",
     );
     add!(
+        "sample_data",
+        Op::SampleData,
+        vec![p("tex", Type::Texture), p("st", Type::Vec2), wrap()],
+        Type::Color,
+        "trilinear-filtered lookup of a data texture (gloss, roughness, masks): the texels as stored, no sRGB decoding",
+    );
+    add!(
         "planar",
         Op::Planar,
         vec![p("p", Type::Vec3), pd("u", Type::Vec3, v3(1.0, 0.0, 0.0)), pd("v", Type::Vec3, v3(0.0, 1.0, 0.0))],
@@ -540,7 +549,11 @@ fn build() -> Vec<Overload> {
         Type::Float,
         "filter = |dst/dx| + |dst/dy|",
     ));
-    for (name, op, ret) in [("sample", Op::Sample, Type::Color), ("sample_normal", Op::SampleNormal, Type::Vec3)] {
+    for (name, op, ret) in [
+        ("sample", Op::Sample, Type::Color),
+        ("sample_normal", Op::SampleNormal, Type::Vec3),
+        ("sample_data", Op::SampleData, Type::Color),
+    ] {
         t.push(internal(
             name,
             op,

@@ -14,7 +14,10 @@
 //! footprint far from the origin. Everything else (noise, patterns, texture
 //! lookups, mappings) uses a forward difference over the footprint itself,
 //! `f(a + da) - f(a)`, as a GPU's quad derivatives do: finite, and free of
-//! cancellation because those functions' values are of order one.
+//! cancellation because those functions' values are of order one. The
+//! angular coordinate of `cylindrical` and `spherical` is periodic, so its
+//! difference is taken the short way round (across the seam it would
+//! otherwise be a whole period).
 
 /// Bump's forward-difference step, relative to max|P_i| / |dP/du| (2^-16):
 /// the step moves P by 2^-16 |P|, 128 ulps of f32.
@@ -40,14 +43,14 @@ pub fn is_expanded(tree: &ShadeTree) -> bool {
     tree.nodes.iter().all(|n| !matches!(n, Node::Call(op, args) if needs_expansion(*op, args.len())))
 }
 
-fn needs_expansion(op: Op, arity: usize) -> bool {
+pub(crate) fn needs_expansion(op: Op, arity: usize) -> bool {
     matches!(
         (op, arity),
         (Op::Fbm | Op::Turbulence, 4)
             | (Op::Filterwidth, 1)
             | (Op::Checker, 1)
             | (Op::BrickMortar, 2)
-            | (Op::Sample | Op::SampleNormal, 3)
+            | (Op::Sample | Op::SampleNormal | Op::SampleData, 3)
             | (Op::Bump, 5)
     )
 }
@@ -59,7 +62,7 @@ fn filtered_operand(op: Op, arity: usize) -> Option<(usize, &'static [Dir])> {
         return None;
     }
     Some(match op {
-        Op::Sample | Op::SampleNormal => (1, &[Dir::X, Dir::Y]),
+        Op::Sample | Op::SampleNormal | Op::SampleData => (1, &[Dir::X, Dir::Y]),
         Op::Bump => (0, &[Dir::U, Dir::V]),
         _ => (0, &[Dir::X, Dir::Y]),
     })
@@ -241,7 +244,7 @@ impl Expander<'_> {
                 let w = self.width(old[0].index(), i);
                 out.push(w);
             }
-            Op::Sample | Op::SampleNormal => {
+            Op::Sample | Op::SampleNormal | Op::SampleData => {
                 let w = self.width(old[1].index(), i);
                 out.push(w);
             }
@@ -491,6 +494,21 @@ impl Expander<'_> {
         }
     }
 
+    /// The difference of two angular coordinates (`u` of `cylindrical` and
+    /// `spherical`, period 1) taken the short way round: `du - floor(du +
+    /// 1/2)`, so that a footprint across the seam is as small as anywhere
+    /// else instead of a whole period.
+    fn wrap_period(&mut self, diff: NodeId, i: usize) -> NodeId {
+        let comp = |k: u8| Swizzle { len: 1, idx: [k, 0, 0, 0] };
+        let du = self.add(Node::Swizzle(diff, comp(0)), Type::Float, i);
+        let dv = self.add(Node::Swizzle(diff, comp(1)), Type::Float, i);
+        let half = self.float(0.5, i);
+        let shifted = self.bin(BinaryOp::Add, du, half, i);
+        let turns = self.call(Op::Floor, vec![shifted], Type::Float, i);
+        let du = self.bin(BinaryOp::Sub, du, turns, i);
+        self.add(Node::Compose(vec![du, dv]), Type::Vec2, i)
+    }
+
     /// `(f(a + h da) - f(a)) / h`, with h = 1 for screen directions.
     fn difference(
         &mut self,
@@ -524,7 +542,10 @@ impl Expander<'_> {
             }
         }
         let g = self.call(op, shifted, ty, i);
-        let diff = self.bin(BinaryOp::Sub, g, f, i);
+        let mut diff = self.bin(BinaryOp::Sub, g, f, i);
+        if matches!(op, Op::Cylindrical | Op::Spherical) {
+            diff = self.wrap_period(diff, i);
+        }
         match h {
             Some(h) => {
                 let ht = if ty == Type::Float { h } else { self.add(Node::Splat(h), ty, i) };

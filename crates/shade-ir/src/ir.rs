@@ -73,6 +73,8 @@ impl Constant {
             Constant::Int(i) => Some(vec![i as f64]),
             Constant::Float(f) => Some(vec![f]),
             Constant::Vector { ty, c } => Some(c[..ty.width()].to_vec()),
+            // A wrap mode's uniform holds its code (a `wrap` parameter).
+            Constant::Wrap(w) => Some(vec![f64::from(w.code())]),
             _ => None,
         }
     }
@@ -257,6 +259,13 @@ impl Node {
             Node::Call(op, xs) => Node::Call(*op, xs.iter().map(|x| f(*x)).collect()),
         }
     }
+}
+
+/// The WGSL (and generated Rust) field name of a parameter: the name with
+/// each `.` of a nested parameter (`a.scale`, docs/language.md section 7)
+/// written `_`.
+pub fn field_name(name: &str) -> String {
+    name.replace('.', "_")
 }
 
 /// A uniform parameter: a value of the surface the scene may override.

@@ -29,10 +29,10 @@ mod verify;
 pub use builtins::Op;
 pub use ir::{
     BinaryOp, Constant, Node, NodeId, ParamId, ParamInfo, Program, ProjectorId, ShadeTree, Swizzle, TextureId,
-    TextureInfo, UnaryOp,
+    TextureInfo, UnaryOp, field_name,
 };
 pub use meta::{ParamMeta, Widget};
 pub use types::{
     Global, GlobalRow, SHADE_INPUT_SIZE, SHADE_INPUT_VISIBLE_OFFSET, SHADING_POINT, Type, Wrap, shade_input_wgsl,
 };
-pub use verify::{VerifyError, verify, verify_any_root};
+pub use verify::{VerifyError, verify, verify_any_root, verify_expanded};

@@ -107,7 +107,7 @@ impl Widget {
             Widget::Number => &[Type::Int, Type::Float, Type::Vec2, Type::Vec3, Type::Vec4, Type::Color],
             Widget::Color => &[Type::Color],
             Widget::Checkbox => &[Type::Bool],
-            Widget::Choice => &[Type::Int],
+            Widget::Choice => &[Type::Int, Type::Wrap],
             Widget::File => &[Type::Texture],
         }
     }

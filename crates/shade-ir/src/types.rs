@@ -24,6 +24,15 @@ pub enum Type {
 }
 
 impl Type {
+    /// The type as a declaration writes it (`wrap` for a wrap mode; the
+    /// string type has no keyword and reads `string`).
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Type::Wrap => "wrap",
+            Type::Str => "string",
+            t => t.name(),
+        }
+    }
     /// Number of scalar components (1 for scalars, 0 for non-numeric types).
     pub fn width(self) -> usize {
         match self {
@@ -100,6 +109,17 @@ impl Wrap {
     }
     pub fn from_name(name: &str) -> Option<Wrap> {
         Wrap::ALL.into_iter().find(|w| w.name() == name)
+    }
+    /// The mode's number where it is a run-time value (a `wrap` parameter's
+    /// uniform, the `wrap` operand of the WGSL texture functions): its index
+    /// in `ALL`.
+    pub fn code(self) -> u32 {
+        Wrap::ALL.iter().position(|w| *w == self).unwrap_or(0) as u32
+    }
+    /// The mode of a run-time code; out-of-range codes are `repeat`, as in
+    /// the WGSL texture functions.
+    pub fn from_code(code: f64) -> Wrap {
+        Wrap::ALL.into_iter().find(|w| f64::from(w.code()) == code).unwrap_or(Wrap::Repeat)
     }
 }
 

@@ -34,6 +34,26 @@ pub fn verify_any_root(tree: &ShadeTree) -> Result<(), VerifyError> {
     verify_impl(tree, false)
 }
 
+/// [`verify_any_root`], and in addition: every filtering built-in is in
+/// its filtered form (the `Lowering::Internal` overload that carries the
+/// footprint, as `deriv::expand` writes it). What the back ends run must
+/// pass this, so a missing footprint is an error here, never a silent zero.
+pub fn verify_expanded(tree: &ShadeTree) -> Result<(), VerifyError> {
+    verify_impl(tree, false)?;
+    for (i, node) in tree.nodes.iter().enumerate() {
+        if let Node::Call(op, args) = node
+            && crate::deriv::needs_expansion(*op, args.len())
+        {
+            return Err(VerifyError {
+                surface: tree.name.clone(),
+                node: Some(i as u32),
+                message: format!("`{}` has no footprint operand: the tree was not expanded", op.name()),
+            });
+        }
+    }
+    Ok(())
+}
+
 fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError> {
     let err = |node: Option<usize>, message: String| VerifyError {
         surface: tree.name.clone(),
@@ -112,12 +132,16 @@ fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError>
                 match builtins::find(*op, &tys) {
                     None => return Err(err(Some(i), format!("no overload of {} takes {:?}", op.name(), tys))),
                     Some(o) => {
-                        let statics_ok = ops
-                            .iter()
-                            .zip(&tys)
-                            .all(|(o, t)| !t.is_static() || matches!(tree.node(*o), Node::Const(_)));
+                        let statics_ok = ops.iter().zip(&tys).all(|(o, t)| {
+                            !t.is_static()
+                                || matches!(tree.node(*o), Node::Const(_))
+                                || (*t == Type::Wrap && matches!(tree.node(*o), Node::Param(_)))
+                        });
                         if !statics_ok {
-                            return Err(err(Some(i), "a static operand is not a constant".into()));
+                            return Err(err(
+                                Some(i),
+                                "a static operand is neither a constant nor (for a wrap mode) a parameter".into(),
+                            ));
                         }
                         o.ret == ty || (*op == Op::Spline && ty == tys[1])
                     }
@@ -129,4 +153,52 @@ fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError>
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builder::Builder;
+    use crate::types::Global;
+    use shade_diag::{FileId, Span};
+
+    fn span() -> Span {
+        Span::new(FileId(0), 0..0)
+    }
+
+    /// `emission(color(checker(P.xy)))`, before or after expansion.
+    fn checker_tree() -> ShadeTree {
+        let mut b = Builder::new();
+        let p = b.add(Node::Global(Global::P), Type::Vec3, span()).0;
+        let st = b.add(Node::Swizzle(p, crate::ir::Swizzle { len: 2, idx: [0, 1, 0, 0] }), Type::Vec2, span()).0;
+        let c = b.add(Node::Call(Op::Checker, vec![st]), Type::Float, span()).0;
+        let col = b.add(Node::Splat(c), Type::Color, span()).0;
+        let m = b.add(Node::Call(Op::Emission, vec![col]), Type::Material, span()).0;
+        b.finish("t".into(), span(), Vec::new(), m)
+    }
+
+    #[test]
+    fn a_plain_tree_verifies_but_is_not_expanded() {
+        let tree = checker_tree();
+        verify(&tree).expect("well-formed");
+        let e = verify_expanded(&tree).expect_err("checker has no footprint");
+        assert!(e.message.contains("`checker` has no footprint operand"), "{e}");
+        assert_eq!(e.node, Some(2));
+    }
+
+    #[test]
+    fn an_expanded_tree_verifies_expanded() {
+        let tree = crate::deriv::expand(&checker_tree());
+        verify_expanded(&tree).expect("expanded");
+        assert!(tree.nodes.iter().any(|n| matches!(n, Node::Call(Op::Checker, a) if a.len() == 2)));
+    }
+
+    #[test]
+    fn a_wrong_type_is_reported_with_its_node() {
+        let mut b = Builder::new();
+        let p = b.add(Node::Global(Global::P), Type::Vec3, span()).0;
+        let m = b.add(Node::Call(Op::Emission, vec![p]), Type::Material, span()).0;
+        let e = verify(&b.finish("t".into(), span(), Vec::new(), m)).expect_err("emission of a vec3");
+        assert!(e.message.contains("no overload of emission"), "{e}");
+    }
 }

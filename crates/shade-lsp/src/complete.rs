@@ -112,7 +112,7 @@ fn code(an: &Analysis, file: FileId, offset: usize) -> Vec<CompletionItem> {
                     }
                 }
             }
-            if call.callee == "sample" || call.callee == "sample_normal" {
+            if matches!(call.callee.as_str(), "sample" | "sample_normal" | "sample_data") {
                 for w in crate::types::wrap_names() {
                     out.push(item(w, CompletionItemKind::ENUM_MEMBER, "wrap mode", "0"));
                 }

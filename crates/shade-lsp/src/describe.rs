@@ -19,7 +19,7 @@ pub struct Signature {
 }
 
 fn type_name(t: Type) -> &'static str {
-    if t == Type::Wrap { "wrap" } else { t.name() }
+    t.keyword()
 }
 
 pub fn default_text(d: &ArgDefault) -> String {

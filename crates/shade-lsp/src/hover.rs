@@ -38,7 +38,7 @@ pub fn hover(an: &Analysis, file: FileId, offset: usize) -> Option<Hover> {
             if n.span.start as usize <= offset && offset <= n.span.end as usize {
                 for o in shade_ir::builtins::overloads(&callee.name) {
                     if let Some(p) = o.params.iter().find(|p| p.name == n.name && !p.implicit) {
-                        let mut s = format!("{} {}", p.ty.name(), p.name);
+                        let mut s = format!("{} {}", p.ty.keyword(), p.name);
                         if let Some(d) = &p.default {
                             s.push_str(&format!(" = {}", describe::default_text(d)));
                         }

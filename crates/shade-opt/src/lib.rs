@@ -10,7 +10,7 @@
 
 use shade_diag::{Code, Diagnostic};
 use shade_ir::builder::Builder;
-use shade_ir::{BinaryOp, Constant, Node, NodeId, Op, ParamId, ProjectorId, ShadeTree, TextureId, Type};
+use shade_ir::{BinaryOp, Constant, Node, NodeId, Op, ParamId, ParamInfo, ProjectorId, ShadeTree, TextureId, Type};
 
 /// What the scene fixes.
 #[derive(Clone, Debug, Default)]
@@ -321,6 +321,40 @@ mod tests {
         assert!(stats.nodes_after < stats.nodes_before);
         shade_ir::verify(&zero).expect("verifies");
     }
+}
+
+/// The value of parameter `p` written as `text` (`--set`, a build
+/// script): a literal of its type (`parse_value`), or, for a choice (a
+/// `wrap` parameter, or an `int` with `choices`), the name of a choice.
+pub fn parse_param(text: &str, p: &ParamInfo) -> Result<Constant, String> {
+    let number = p.ty == Type::Int && text.parse::<i32>().is_ok();
+    match choice_value(text, p) {
+        Some(v) if !number => v,
+        _ => parse_value(text, p.ty),
+    }
+}
+
+/// For a choice parameter (a `wrap`, or an `int` with `choices`), the value
+/// that the choice named `name` stands for: the mode, or the choice's
+/// index. `None` for other parameters.
+pub fn choice_value(name: &str, p: &ParamInfo) -> Option<Result<Constant, String>> {
+    if p.meta.choices.is_empty() || !matches!(p.ty, Type::Int | Type::Wrap) {
+        return None;
+    }
+    let k = p.meta.choices.iter().position(|c| c == name);
+    Some(match k {
+        Some(_) if p.ty == Type::Wrap => {
+            shade_ir::Wrap::from_name(name).map(Constant::Wrap).ok_or_else(|| format!("`{name}` is not a wrap mode"))
+        }
+        Some(k) => Ok(Constant::Int(k as i32)),
+        None => {
+            let list = p.meta.choices.iter().map(|c| format!("`{c}`")).collect::<Vec<_>>().join(", ");
+            Err(match shade_diag::did_you_mean(name, p.meta.choices.iter().map(String::as_str)) {
+                Some(best) => format!("`{name}` is not one of {list}: did you mean `{best}`?"),
+                None => format!("`{name}` is not one of {list}"),
+            })
+        }
+    })
 }
 
 /// A literal of type `ty`: `true`/`false`, an integer, a number, or a

@@ -469,11 +469,34 @@ fn load_object(
             }
         }
     }
+    // A nested parameter (`a.scale`, of a surface instantiated inside this
+    // one) may be written quoted (`"a.scale" = 2.0`), as a dotted key
+    // (`a.scale = 2.0`) or as a table (`a = { scale = 2.0 }`): TOML reads
+    // the last two as tables, flattened here to dotted names. The entries
+    // of a table share its span.
+    let mut entries: Vec<(String, std::ops::Range<usize>, std::ops::Range<usize>, &toml::Value)> = Vec::new();
     for (key, value) in &o.params {
-        let name = key.get_ref();
-        if let Some(k) = st.params.iter().position(|p| &p.name == name) {
+        flatten_param(key.get_ref(), key.span(), value.span(), value.get_ref(), &mut entries);
+    }
+    for (name, key_span, value_span, value) in &entries {
+        let name = name.as_str();
+        if let Some(k) = st.params.iter().position(|p| p.name == name) {
             let ty = st.params[k].ty;
-            match convert_param(value.get_ref(), ty) {
+            let by_name = value.as_str().and_then(|name| shade_opt::choice_value(name, &st.params[k]));
+            if let Some(Err(why)) = &by_name {
+                cx.error(
+                    codes::PARAMETER_TYPE,
+                    format!("parameter `{name}` has no choice `{}`", value.as_str().unwrap_or("")),
+                    value_span.clone(),
+                    why.clone(),
+                );
+                continue;
+            }
+            let converted = match by_name {
+                Some(Ok(c)) => Some(c),
+                _ => convert_param(value, ty),
+            };
+            match converted {
                 Some(c) => {
                     if let Some(w) = shade_check::range_warning(&st.params[k], &c) {
                         let decl = match checked.sources.get(st.params[k].span.file) {
@@ -484,20 +507,21 @@ fn load_object(
                             }
                             None => format!("`{name}` is declared in `{}`", o.shader.get_ref()),
                         };
-                        cx.warnings
-                            .push(w.with_primary(cx.span(value.span()), "outside the declared range").with_note(decl));
+                        cx.warnings.push(
+                            w.with_primary(cx.span(value_span.clone()), "outside the declared range").with_note(decl),
+                        );
                     }
                     params[k] = c
                 }
                 None => cx.error(
                     codes::PARAMETER_TYPE,
                     format!("parameter `{name}` has type `{ty}`"),
-                    value.span(),
+                    value_span.clone(),
                     format!("expected {}", describe(ty)),
                 ),
             }
-        } else if let Some(k) = st.textures.iter().position(|t| &t.name == name) {
-            match value.get_ref().as_str() {
+        } else if let Some(k) = st.textures.iter().position(|t| t.name == name) {
+            match value.as_str() {
                 Some(p) => {
                     // The scene's file replaces the default, broken or not.
                     unresolved.retain(|(slot, _)| *slot != k);
@@ -507,7 +531,7 @@ fn load_object(
                             texture_paths[k] = Some(real)
                         }
                         Err(why) => {
-                            cx.error(why.code, format!("cannot use texture `{p}`"), value.span(), why);
+                            cx.error(why.code, format!("cannot use texture `{p}`"), value_span.clone(), why);
                             texture_paths[k] = Some(PathBuf::new());
                         }
                     }
@@ -515,7 +539,7 @@ fn load_object(
                 None => cx.error(
                     codes::PARAMETER_TYPE,
                     format!("`{name}` is a texture"),
-                    value.span(),
+                    value_span.clone(),
                     "expected a file name (a string)",
                 ),
             }
@@ -524,7 +548,7 @@ fn load_object(
             known.extend(st.textures.iter().map(|t| t.name.as_str()));
             let mut d =
                 Diagnostic::error(codes::UNKNOWN_PARAMETER, format!("surface `{}` has no parameter `{name}`", st.name))
-                    .with_primary(cx.span(key.span()), "unknown parameter");
+                    .with_primary(cx.span(key_span.clone()), "unknown parameter");
             if let Some(best) = shade_like_best(name, &known) {
                 d = d.with_help(format!("did you mean `{best}`?"));
             } else if !known.is_empty() {
@@ -665,8 +689,27 @@ fn describe(ty: Type) -> String {
         Type::Float => "a number".into(),
         Type::Int => "an integer".into(),
         Type::Bool => "true or false".into(),
+        Type::Wrap => "a wrap mode: \"repeat\", \"clamp\" or \"mirror\"".into(),
         t if t.is_vector() => format!("an array of {} numbers (or one number for all)", t.width()),
         t => format!("a {t}"),
+    }
+}
+
+/// Appends `value` under `name`, a table's entries as `name.key`.
+fn flatten_param<'v>(
+    name: &str,
+    key_span: std::ops::Range<usize>,
+    value_span: std::ops::Range<usize>,
+    value: &'v toml::Value,
+    out: &mut Vec<(String, std::ops::Range<usize>, std::ops::Range<usize>, &'v toml::Value)>,
+) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                flatten_param(&format!("{name}.{k}"), key_span.clone(), value_span.clone(), v, out);
+            }
+        }
+        v => out.push((name.to_string(), key_span, value_span, v)),
     }
 }
 

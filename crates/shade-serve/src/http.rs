@@ -285,6 +285,7 @@ fn constant(ty: shade_ir::Type, value: &[f64]) -> Option<shade_ir::Constant> {
     Some(match ty {
         Type::Bool => Constant::Bool(first != 0.0),
         Type::Int => Constant::Int(first.round().clamp(i32::MIN as f64, i32::MAX as f64) as i32),
+        Type::Wrap => Constant::Wrap(shade_ir::Wrap::from_code(first.round())),
         _ if value.len() == ty.width() => Constant::from_components(ty, value),
         _ => return None,
     })
@@ -427,6 +428,7 @@ fn try_write_params(shared: &Shared, body: &[u8]) -> Result<Value, String> {
         let item: toml_edit::Value = match c {
             shade_ir::Constant::Bool(v) => v.into(),
             shade_ir::Constant::Int(v) => i64::from(v).into(),
+            shade_ir::Constant::Wrap(w) => w.name().into(),
             shade_ir::Constant::Float(v) => num(v).into(),
             _ => value.iter().map(|x| num(*x)).collect::<toml_edit::Array>().into(),
         };

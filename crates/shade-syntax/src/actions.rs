@@ -396,6 +396,9 @@ fn did_you_mean_type(name: &str) -> Option<TypeName> {
 /// `flaot`): one error saying what to write, and the type it most likely
 /// means (`float` when nothing fits) so that checking goes on.
 pub fn foreign_type_ref(ast: &mut Ast, name: Ident) -> TypeRef {
+    if name.name == "wrap" {
+        return TypeRef { name: TypeName::Wrap, span: name.span };
+    }
     let (ty, why) = foreign_type(&name.name);
     let mut d = Diagnostic::error(crate::UNKNOWN_TYPE, format!("unknown type `{}`", name.name))
         .with_primary(name.span, "not a type of shade");

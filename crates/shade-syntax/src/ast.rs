@@ -72,6 +72,9 @@ pub enum TypeName {
     Color,
     Texture,
     Material,
+    /// `wrap`: a wrap mode. Not a keyword (it is also the name of the
+    /// texture built-ins' parameter); recognised where a type is expected.
+    Wrap,
 }
 
 impl TypeName {
@@ -86,6 +89,7 @@ impl TypeName {
             TypeName::Color => "color",
             TypeName::Texture => "texture",
             TypeName::Material => "material",
+            TypeName::Wrap => "wrap",
         }
     }
 }

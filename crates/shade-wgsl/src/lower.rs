@@ -164,11 +164,12 @@ fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
             let knots = tys.len() - 1;
             Plan::Spline { key: Key::spline(s, knots), name: format!("sh_spline{knots}_{s}"), elem }
         }
-        Op::Sample | Op::SampleNormal if tys.len() != 4 => return unexpanded(),
+        Op::Sample | Op::SampleNormal | Op::SampleData if tys.len() != 4 => return unexpanded(),
         Op::Sample => Plan::Sample { key: Key::plain("sample"), name: "sh_sample".into(), linear: false },
         Op::SampleNormal => {
             Plan::Sample { key: Key::plain("sample_normal"), name: "sh_sample_normal".into(), linear: true }
         }
+        Op::SampleData => Plan::Sample { key: Key::plain("sample_data"), name: "sh_sample_data".into(), linear: true },
         Op::Planar => plain("planar"),
         Op::Cylindrical => plain("cylindrical"),
         Op::Spherical => plain("spherical"),
@@ -200,7 +201,7 @@ struct Needs {
     plans: Vec<Option<Plan>>,
     live: Vec<bool>,
     uses: Vec<u32>,
-    /// Per texture slot: read by `sample`, read by `sample_normal`.
+    /// Per texture slot: read by `sample`, read as data (`sample_normal`, `sample_data`).
     textures: Vec<(bool, bool)>,
     phong: bool,
     project: bool,
@@ -291,6 +292,7 @@ fn param_member(t: Type) -> (&'static str, TypeInner, u32, u32) {
     match t {
         Type::Bool => ("u32", TypeInner::Scalar(naga::Scalar::U32), 4, 4),
         Type::Int => ("i32", TypeInner::Scalar(naga::Scalar::I32), 4, 4),
+        Type::Wrap => ("u32", TypeInner::Scalar(naga::Scalar::U32), 4, 4),
         Type::Vec2 => ("vec2<f32>", v(2), 8, 8),
         Type::Vec3 | Type::Color => ("vec3<f32>", v(3), 16, 12),
         Type::Vec4 => ("vec4<f32>", v(4), 16, 16),
@@ -368,11 +370,7 @@ fn global_member(g: Global) -> u32 {
 }
 
 fn wrap_code(w: Wrap) -> u32 {
-    match w {
-        Wrap::Repeat => 0,
-        Wrap::Clamp => 1,
-        Wrap::Mirror => 2,
-    }
+    w.code()
 }
 
 /// Module-wide handles the surfaces refer to.
@@ -499,13 +497,13 @@ impl Lowerer<'_> {
                 let ptr = self.b.expr(Expression::AccessIndex { base, index: p.0 });
                 let load = self.b.expr(Expression::Load { pointer: ptr });
                 let h = if ty == Type::Bool {
-                    self.b.name(load, format!("{}_bits", tree.params[p.index()].name));
+                    self.b.name(load, format!("{}_bits", shade_ir::field_name(&tree.params[p.index()].name)));
                     let zero = self.literal(Literal::U32(0));
                     self.b.expr(Expression::Binary { op: BinaryOperator::NotEqual, left: load, right: zero })
                 } else {
                     load
                 };
-                self.b.name(h, tree.params[p.index()].name.clone());
+                self.b.name(h, shade_ir::field_name(&tree.params[p.index()].name));
                 h
             }
             Node::Unary(op, a) => {
@@ -641,9 +639,11 @@ impl Lowerer<'_> {
                     Some(Constant::Texture(t)) => t.index(),
                     _ => return Err(self.err(i, "texture operand is not a constant")),
                 };
-                let wrap = match tree.constant(args[2]) {
-                    Some(Constant::Wrap(w)) => *w,
-                    _ => return Err(self.err(i, "wrap operand is not a constant")),
+                // A constant mode, or a `wrap` parameter's uniform (u32).
+                let wrap = match (tree.constant(args[2]), tree.node(args[2])) {
+                    (Some(Constant::Wrap(w)), _) => Some(*w),
+                    (_, Node::Param(_)) => None,
+                    _ => return Err(self.err(i, "wrap operand is neither a constant nor a parameter")),
                 };
                 let (color, data) = self.vars.textures.get(slot).copied().unwrap_or((None, None));
                 let var =
@@ -651,7 +651,10 @@ impl Lowerer<'_> {
                 let tex = self.b.expr(Expression::GlobalVariable(var));
                 let st = self.value(i, args[1])?;
                 let filter = self.value(i, args[3])?;
-                let w = self.literal(Literal::U32(wrap_code(wrap)));
+                let w = match wrap {
+                    Some(w) => self.literal(Literal::U32(wrap_code(w))),
+                    None => self.value(i, args[2])?,
+                };
                 self.b.call(f, vec![tex, st, filter, w])
             }
             Plan::Project { name, .. } => {
@@ -865,7 +868,7 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
             offset = round_up(offset, a);
             align = align.max(a);
             let t = ty(&mut module, inner);
-            members.push(StructMember { name: Some(p.name.clone()), ty: t, binding: None, offset });
+            members.push(StructMember { name: Some(shade_ir::field_name(&p.name)), ty: t, binding: None, offset });
             let default = p.default.components().unwrap_or_default();
             layout.push(ParamLayout { name: p.name.clone(), wgsl_type: wgsl, offset, size, default });
             offset += size;
@@ -1033,7 +1036,7 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
             header.push_str(&format!(
                 "//   {}.{}: {} at byte {} = {}\n",
                 block.map_or("", |b| b.name.as_str()),
-                written_name(&l.name),
+                written_name(&shade_ir::field_name(&l.name)),
                 l.wgsl_type,
                 l.offset,
                 vals.join(", ")

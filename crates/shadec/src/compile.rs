@@ -297,7 +297,7 @@ fn apply_set(
     for (k, tree) in program.surfaces.iter().enumerate().filter(|(_, t)| selected.contains(&t.name)) {
         for (i, p) in tree.params.iter().enumerate().filter(|(_, p)| p.name == name) {
             let article = if p.ty.name().starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
-            let c = parse_value(value, p.ty).map_err(|m| format!("`{name}` is {article} `{}`: {m}", p.ty))?;
+            let c = shade_opt::parse_param(value, p).map_err(|m| format!("`{name}` is {article} `{}`: {m}", p.ty))?;
             if let Some(w) = shade_check::range_warning(p, &c) {
                 let range = w.with_primary(p.span, format!("`--set {set}`: the range is declared here"));
                 if !warnings.contains(&range) {
@@ -363,5 +363,3 @@ pub fn stats_comparison(plain: &shade_wgsl::Output, special: &shade_wgsl::Output
     s.push_str(&format!("module: {} -> {} bytes\n", plain.code.as_bytes().len(), special.code.as_bytes().len()));
     s
 }
-
-pub use shade_opt::parse_value;

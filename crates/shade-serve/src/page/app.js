@@ -574,7 +574,10 @@ function setArguments() {
     for (const p of obj.parameters) {
       const v = p.value.map((x) => +(+x).toPrecision(6));
       if (v.every((x, i) => x === +(+p.default[i]).toPrecision(6))) continue;
-      args.push(`--set ${p.name}=${v.length > 1 ? v.join(',') : v[0]}`);
+      // A choice (a wrap mode, an int with `choices`) is written by name.
+      const choices = (p.meta && p.meta.choices) || [];
+      const text = v.length > 1 ? v.join(',') : (choices[v[0]] ?? v[0]);
+      args.push(`--set ${p.name}=${text}`);
     }
   }
   return args.join(' ');

@@ -103,3 +103,9 @@ fn sh_sample(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> v
 fn sh_sample_normal(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> vec3<f32> {
     return sh_tex_sample(tex, st, fw, wrap).xyz * 2.0 - vec3<f32>(1.0);
 }
+
+//@ sample_data uses texture
+// sample_data(): the rgb of a linear (data) texture, as stored.
+fn sh_sample_data(tex: texture_2d<f32>, st: vec2<f32>, fw: vec2<f32>, wrap: u32) -> vec3<f32> {
+    return sh_tex_sample(tex, st, fw, wrap).xyz;
+}
