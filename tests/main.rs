@@ -45,6 +45,9 @@
 //!   every gallery scene, silhouettes apart; `shadec render --gpu`.
 //! - `serve`: `shadec serve` as a process: its address, a clean stop on
 //!   SIGINT and SIGTERM, bad input refused.
+//! - `frames`: a shot across processes: `--shard K/N` runs against one plain
+//!   `--frames` run byte for byte, `--skip-existing`, a killed render, bad
+//!   shards, a failed frame among good ones.
 //!
 //! Re-bless snapshots with `INSTA_UPDATE=always cargo test` and review the diff.
 
@@ -63,6 +66,7 @@ mod examples;
 mod expand;
 mod extreme;
 mod fold;
+mod frames;
 mod fuzz;
 mod gpu_builtins;
 mod gpu_parity;

@@ -11,6 +11,8 @@ mod bake;
 mod compile;
 mod eval;
 mod info;
+#[cfg(test)]
+mod jobs;
 mod output;
 mod render;
 mod report;
@@ -57,7 +59,7 @@ enum Command {
     /// Render a scene with the reference ray caster (the built-in default
     /// scene when none is given).
     #[command(
-        after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/mesh.toml --gpu -o mesh.png\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png"
+        after_help = "Examples:\n  shadec render -o out.png\n  shadec render examples/scenes/marble.toml -o marble.png --spp 4\n  shadec render examples/scenes/mesh.toml --gpu -o mesh.png\n  shadec render examples/scenes/corona.toml --frames 0..47 --fps 24 -o frame_%04d.png\n  shadec render examples/scenes/corona.toml --frames 0..47 --shard 2/8 --skip-existing -o frame_%04d.png"
     )]
     Render {
         /// The scene file (TOML, see docs/scenes.md).
@@ -85,6 +87,15 @@ enum Command {
         /// Frames per second of --frames (above zero).
         #[arg(long, default_value_t = 24.0, value_parser = render::parse_positive)]
         fps: f64,
+        /// Render only shard K of N of --frames: the frames f with
+        /// f mod N == K (K from 0 to N - 1), so N processes or machines
+        /// share a shot.
+        #[arg(long, value_name = "K/N", value_parser = render::parse_shard, requires = "frames")]
+        shard: Option<render::Shard>,
+        /// Do not render a frame whose output file already exists (say so
+        /// instead); a rerun after a failure renders only what is missing.
+        #[arg(long)]
+        skip_existing: bool,
         /// Directory assets may be read from (default: the scene's directory,
         /// or its `root` key).
         #[arg(long)]
@@ -358,22 +369,37 @@ fn main() -> ExitCode {
     quiet_on_closed_streams();
     let cli = Cli::parse();
     match cli.command {
-        Command::Render { scene, output, spp, size, precision, time, frames, fps, root, quiet, gpu, color } => {
-            render::run(&render::RenderArgs {
-                scene,
-                output,
-                spp,
-                size,
-                f64: precision == Precision::F64,
-                time,
-                frames,
-                fps,
-                root,
-                quiet,
-                gpu,
-                color: use_color(color),
-            })
-        }
+        Command::Render {
+            scene,
+            output,
+            spp,
+            size,
+            precision,
+            time,
+            frames,
+            fps,
+            shard,
+            skip_existing,
+            root,
+            quiet,
+            gpu,
+            color,
+        } => render::run(&render::RenderArgs {
+            scene,
+            output,
+            spp,
+            size,
+            f64: precision == Precision::F64,
+            time,
+            frames,
+            fps,
+            shard: shard.unwrap_or(render::Shard::ALL),
+            skip_existing,
+            root,
+            quiet,
+            gpu,
+            color: use_color(color),
+        }),
         Command::Report {
             scene,
             output,

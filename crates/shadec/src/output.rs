@@ -41,6 +41,27 @@ pub fn check_not_input(output: &Path, inputs: &[PathBuf]) -> Result<(), String> 
     }
 }
 
+/// The most names [`create_temporary`] tries.
+const TEMPORARY_TRIES: u32 = 64;
+
+/// Creates a new hidden temporary file `.NAME.PID.N.tmp` in `dir` (never
+/// an existing one, nor through a link): the first `N` whose name is free,
+/// so that one left behind by a killed process with the same id (a rerun
+/// in a container) does not stand in the way.
+fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(PathBuf, std::fs::File)> {
+    let pid = std::process::id();
+    let mut last = None;
+    for n in 0..TEMPORARY_TRIES {
+        let tmp = dir.join(format!(".{name}.{pid}.{n}.tmp"));
+        match std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(f) => return Ok((tmp, f)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => last = Some(e),
+            Err(e) => return Err(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free temporary file name")))
+}
+
 /// Writes `bytes` to `path` through a temporary file and a rename.
 pub fn write_atomically(path: &Path, bytes: &[u8], inputs: &[PathBuf]) -> Result<(), String> {
     check_not_input(path, inputs)?;
@@ -53,15 +74,14 @@ pub fn write_atomically(path: &Path, bytes: &[u8], inputs: &[PathBuf]) -> Result
     if path.is_dir() {
         return Err(format!("cannot write `{}`: it is a directory", path.display()));
     }
-    let tmp = dir.join(format!(".{}.{}.tmp", name.to_string_lossy(), std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new().write(true).create_new(true).open(&tmp)?;
+    let (tmp, mut f) = create_temporary(&dir, &name.to_string_lossy()).map_err(cannot)?;
+    let written = (|| {
         f.write_all(bytes)?;
         f.sync_all()?;
         drop(f);
         std::fs::rename(&tmp, path)
     })();
-    if let Err(e) = result {
+    if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
         return Err(cannot(e));
     }
@@ -102,6 +122,19 @@ mod tests {
         write_atomically(&p, b"new", &[]).unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "new");
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1);
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_temporary_left_by_a_process_with_the_same_id_is_not_in_the_way() {
+        let d = temp_dir("leftover");
+        let p = d.join("frame_0001.png");
+        let left = d.join(format!(".frame_0001.png.{}.0.tmp", std::process::id()));
+        std::fs::write(&left, "half a frame").unwrap();
+        write_atomically(&p, b"whole", &[]).unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "whole");
+        assert_eq!(std::fs::read_to_string(&left).unwrap(), "half a frame");
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 2);
         let _ = std::fs::remove_dir_all(&d);
     }
 

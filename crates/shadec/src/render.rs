@@ -26,6 +26,10 @@ pub struct RenderArgs {
     pub time: f64,
     pub frames: Option<(u32, u32)>,
     pub fps: f64,
+    /// `--shard K/N`: only the frames of this shard.
+    pub shard: Shard,
+    /// `--skip-existing`: a frame whose file exists is not rendered.
+    pub skip_existing: bool,
     pub root: Option<PathBuf>,
     pub quiet: bool,
     /// Render with shade-gpu (the emitted WGSL) instead of the interpreter.
@@ -51,6 +55,51 @@ pub fn parse_frames(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("`{s}`: the last frame comes before the first"));
     }
     Ok((a, b))
+}
+
+/// `--shard K/N`: shard `index` of `count` renders the frames `f` with
+/// `f mod count == index`, so `count` processes with the indices `0` to
+/// `count - 1` render every frame of a range once between them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    /// Every frame (`0/1`), without `--shard`.
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// The frames of `first..=last` that belong to this shard, in order,
+    /// made one at a time.
+    pub fn frames(self, first: u32, last: u32) -> impl Iterator<Item = u32> {
+        let (index, count) = (u64::from(self.index), u64::from(self.count.max(1)));
+        let first = u64::from(first);
+        // The first frame at or after `first` with `frame mod count == index`.
+        let start = first + (index + count - first % count) % count;
+        (start..=u64::from(last)).step_by(count as usize).filter_map(|f| u32::try_from(f).ok())
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// `--shard K/N`: `N` at least 1 and `K` from 0 to `N - 1`.
+pub fn parse_shard(s: &str) -> Result<Shard, String> {
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}` is not K/N (shard K of N, e.g. 0/4)"))?;
+    let index: u32 = k.trim().parse().map_err(|_| format!("`{k}` is not a shard index (a whole number from 0)"))?;
+    let count: u32 =
+        n.trim().parse().map_err(|_| format!("`{n}` is not a number of shards (a whole number from 1)"))?;
+    if count == 0 {
+        return Err(format!("`{s}`: the number of shards N must be at least 1"));
+    }
+    if index >= count {
+        return Err(format!("`{s}`: the shard index K runs from 0 to N - 1 ({})", count - 1));
+    }
+    Ok(Shard { index, count })
 }
 
 /// The widest frame number a pattern may ask for (`%016d`).
@@ -213,7 +262,7 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
         }
     };
     let (first, last) = args.frames.unwrap_or((0, 0));
-    let frames = (first..=last).map(|f| match &pattern {
+    let frames = args.shard.frames(first, last).map(|f| match &pattern {
         None => (f, args.time, args.output.clone()),
         Some(p) => (f, args.time + f as f64 / args.fps, p.path(f)),
     });
@@ -249,7 +298,16 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
         None => None,
     };
     let show = !args.quiet && std::io::stderr().is_terminal() && gpu.is_none();
+    // Every frame is tried; a failed one is reported and the rest go on.
+    let mut tally = Tally::default();
     for (frame, time, path) in frames {
+        if args.skip_existing && path.exists() {
+            tally.skipped += 1;
+            if !args.quiet {
+                eprintln!("skipped {} (it exists)", path.display());
+            }
+            continue;
+        }
         let opts = RenderOptions { spp: args.spp, size: args.size, f64: args.f64, time, shadows: true, filter: true };
         let total = shade_render::render::tile_count(&scene, &opts);
         let bar = if show {
@@ -265,22 +323,24 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
         };
         let start = std::time::Instant::now();
         let image = match (&gpu, &module) {
-            (Some(g), Some(m)) => match g.render_module(&scene, &opts, m) {
-                Ok(r) => r.image,
-                Err(e) => {
-                    eprintln!("error: {e}");
-                    return ExitCode::from(1);
-                }
-            },
-            _ => render(&scene, &opts, &|n| {
+            (Some(g), Some(m)) => g.render_module(&scene, &opts, m).map(|r| r.image).map_err(|e| e.to_string()),
+            _ => Ok(render(&scene, &opts, &|n| {
                 if let Some(b) = &bar {
                     b.inc(n)
                 }
-            }),
+            })),
         };
         if let Some(b) = bar {
             b.finish_and_clear();
         }
+        let image = match image {
+            Ok(image) => image,
+            Err(e) => {
+                eprintln!("error: frame {frame}: {e}");
+                tally.fail(frame, 1);
+                continue;
+            }
+        };
         let saved = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("hdr")) {
             let img = image::DynamicImage::ImageRgb32F(image.to_rgb32f());
             crate::output::write_image(&path, &img, image::ImageFormat::Hdr, &inputs)
@@ -290,8 +350,10 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
         };
         if let Err(e) = saved {
             eprintln!("error: {e}");
-            return ExitCode::from(2);
+            tally.fail(frame, 2);
+            continue;
         }
+        tally.written += 1;
         if !args.quiet {
             eprintln!(
                 "wrote {} ({}x{}, {} spp, {:.2} s)",
@@ -303,5 +365,54 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             );
         }
     }
-    ExitCode::SUCCESS
+    if args.frames.is_some() && (!args.quiet || !tally.failed.is_empty()) {
+        eprintln!("{}", tally.summary(args.shard, first, last));
+    }
+    match tally.code {
+        0 => ExitCode::SUCCESS,
+        c => ExitCode::from(c),
+    }
+}
+
+/// How the frames of one run went.
+#[derive(Default)]
+struct Tally {
+    written: u64,
+    skipped: u64,
+    /// The first failed frames (at most [`Tally::LISTED`]) ...
+    failed: Vec<u32>,
+    /// ... and how many failed in all.
+    failures: u64,
+    /// The exit status: the highest of the failed frames' (1: the render
+    /// failed, 2: the file could not be written), 0 when none failed.
+    code: u8,
+}
+
+impl Tally {
+    const LISTED: usize = 10;
+
+    fn fail(&mut self, frame: u32, code: u8) {
+        if self.failed.len() < Self::LISTED {
+            self.failed.push(frame);
+        }
+        self.failures += 1;
+        self.code = self.code.max(code);
+    }
+
+    fn summary(&self, shard: Shard, first: u32, last: u32) -> String {
+        let of = if shard == Shard::ALL {
+            format!("frames {first}..{last}")
+        } else {
+            format!("shard {shard} of frames {first}..{last}")
+        };
+        let done = format!("{} written, {} skipped", self.written, self.skipped);
+        if self.failures == 0 {
+            return format!("{of}: {done}");
+        }
+        let mut list: Vec<String> = self.failed.iter().map(u32::to_string).collect();
+        if self.failures > self.failed.len() as u64 {
+            list.push("...".into());
+        }
+        format!("error: {of}: {} failed ({}), {done}", self.failures, list.join(", "))
+    }
 }
