@@ -8,10 +8,10 @@
 #
 # N is the size of the array, 0-(N-1) with no step: the command reads it from
 # SLURM_ARRAY_TASK_COUNT and K from SLURM_ARRAY_TASK_ID. The frames folder
-# must be one every node sees (a shared file system). A task that fails or
-# is cancelled can be submitted again (`sbatch --array=3 ...`): with
-# --skip-existing it renders only the frames still missing, and no frame is
-# ever left half-written under its own name.
+# must be one every node sees (a shared file system). After a task fails or
+# is cancelled, submit the same array again: with --skip-existing each task
+# renders only the frames still missing, and no frame is ever left
+# half-written under its own name.
 #SBATCH --job-name=render-shot
 #SBATCH --array=0-7
 #SBATCH --nodes=1
