@@ -38,7 +38,6 @@
 
 mod generate;
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use shade_check::{Sandbox, SandboxLoader};
@@ -515,22 +514,8 @@ fn resource_span(program: &Program, resource: &shade_wgsl::Resource) -> (Option<
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and
-/// a rename, so a failure leaves the previous file (or none) in place.
+/// a rename (`shade_write`), so a failure leaves the previous file (or none)
+/// in place.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let cannot = |e: std::io::Error| Error::message(format!("error: cannot write `{}`: {e}", path.display()));
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new().write(true).create(true).truncate(true).open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(cannot(e));
-    }
-    Ok(())
+    shade_write::write_atomically(path, bytes, &[]).map_err(|e| Error::message(format!("error: {e}")))
 }
