@@ -187,7 +187,24 @@ fn a_killed_render_leaves_no_truncated_frame() {
         }
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    child.kill().unwrap();
+    // Meanwhile a reader of frames 1 to 3 sees each as it was or whole.
+    // Kill the render as soon as one of its temporary files is seen, in the
+    // middle of writing a frame where the timing allows, or else once frame
+    // 3 is written. What is asserted holds whenever the kill lands.
+    let whole =
+        |bytes: &[u8]| bytes == previous || image::load_from_memory_with_format(bytes, image::ImageFormat::Png).is_ok();
+    loop {
+        let mut done = child.try_wait().unwrap().is_some();
+        for f in 1..=3 {
+            let bytes = std::fs::read(d.join(name(f))).unwrap();
+            assert!(whole(&bytes), "frame {f} was seen truncated ({} bytes)", bytes.len());
+            done |= f == 3 && bytes != previous;
+        }
+        if done || files(&d, ".").iter().any(|n| n.ends_with(".tmp")) {
+            break;
+        }
+    }
+    let _ = child.kill();
     child.wait().unwrap();
     let finals: Vec<String> = (0..frames).map(name).collect();
     let mut rendered = 0;
