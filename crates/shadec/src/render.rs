@@ -416,3 +416,35 @@ impl Tally {
         format!("error: {of}: {} failed ({}), {done}", self.failures, list.join(", "))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_share_a_range_once_between_them() {
+        for (first, last) in [(0, 4), (3, 3), (7, 30), (u32::MAX - 9, u32::MAX)] {
+            for count in 1..=7 {
+                let mut all: Vec<u32> = Vec::new();
+                for index in 0..count {
+                    let frames: Vec<u32> = Shard { index, count }.frames(first, last).collect();
+                    assert!(frames.iter().all(|f| f % count == index), "{index}/{count}: {frames:?}");
+                    all.extend(frames);
+                }
+                all.sort();
+                assert_eq!(all, (first..=last).collect::<Vec<_>>(), "{first}..{last} in {count}");
+            }
+        }
+        assert_eq!(Shard { index: 1, count: 3 }.frames(0, 4).collect::<Vec<_>>(), [1, 4]);
+        assert_eq!(Shard::ALL.frames(2, 4).collect::<Vec<_>>(), [2, 3, 4]);
+    }
+
+    #[test]
+    fn shards_parse_or_say_why_not() {
+        assert_eq!(parse_shard("2/8"), Ok(Shard { index: 2, count: 8 }));
+        assert_eq!(parse_shard("0/1"), Ok(Shard::ALL));
+        for bad in ["8/8", "0/0", "1", "a/2", "1/b", "-1/2", "1/-2", "", "/", "4294967296/2"] {
+            assert!(parse_shard(bad).is_err(), "{bad}");
+        }
+    }
+}
