@@ -184,6 +184,19 @@ fn the_slurm_array_runs_one_shard_per_task() {
     }
 }
 
+/// `text` with every run of blanks and backslash-newlines as one space.
+fn one_line(text: &str) -> String {
+    text.replace("\\\n", " ").split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+#[test]
+fn the_docs_quote_the_slurm_line_as_it_is() {
+    let command = script_command(&read("examples/jobs/render-shot.slurm"));
+    let command = one_line(&command);
+    let command = command.strip_prefix("exec ").unwrap_or(&command);
+    assert!(one_line(&read("docs/scenes.md")).contains(command), "docs/scenes.md does not quote `{command}`");
+}
+
 #[test]
 fn the_kubernetes_indexed_job_runs_one_shard_per_index() {
     let file = "examples/jobs/render-shot.yaml";
