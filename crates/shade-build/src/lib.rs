@@ -440,6 +440,12 @@ impl Build {
         }
 
         // Compile.
+        if self.layout.params != shade_wgsl::ParamBlocks::PerSurface {
+            return Err(fail(Diagnostic::error(
+                BAD_OPTIONS,
+                "the generated helpers bind one uniform block per surface: use `ParamBlocks::PerSurface`",
+            )));
+        }
         let options = shade_wgsl::Options {
             surfaces: Some(selected.clone()),
             target: self.target,

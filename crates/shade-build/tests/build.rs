@@ -154,6 +154,10 @@ fn bad_options_and_values_are_errors() {
     assert!(e.text().contains("no parameter `q`"), "{e}");
     let e = error_of("no_out_dir", GOOD, |b| b.name("a/b"));
     assert!(e.text().contains("not a file name"), "{e}");
+    let packed = shade_build::Layout { params: shade_wgsl::ParamBlocks::Packed, ..Default::default() };
+    let e = error_of("packed", GOOD, |b| b.layout(packed));
+    assert_eq!(e.codes(), ["E0903"]);
+    assert!(e.text().contains("one uniform block per surface"), "{e}");
 }
 
 #[test]

@@ -322,6 +322,9 @@ pub fn build_job(probe: &Probe, pts: &[ShadingPoint<f32>]) -> Result<(Job, usize
                 }
                 ResourceKind::Uniform(bytes)
             }
+            shade_wgsl::Resource::ParamBlocks { .. } => {
+                return Err("the conformance job binds one uniform block per surface".into());
+            }
             shade_wgsl::Resource::Texture { surface, slot, linear, .. } => {
                 let t = tree_index(surface).ok_or("unknown surface")?;
                 let s = &probe.envs[t].textures[*slot];

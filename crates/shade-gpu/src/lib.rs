@@ -86,6 +86,14 @@ fn object_surface_name(k: usize, name: &str) -> String {
     format!("obj{k}_{name}")
 }
 
+/// How the scene's surfaces are compiled: no entry points, and every
+/// object's parameters in one uniform buffer, so that a scene of any number
+/// of objects binds the same few buffers (see [`limits`]).
+pub fn module_options() -> Options {
+    let layout = shade_wgsl::Layout { params: shade_wgsl::ParamBlocks::Packed, ..Default::default() };
+    Options { entry: Entry::None, layout, ..Default::default() }
+}
+
 /// Compiles the scene's surfaces into one module and appends the ray caster.
 pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
     if scene.lights.len() > MAX_LIGHTS {
@@ -109,7 +117,7 @@ pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
         None
     } else {
         Some(
-            shade_wgsl::compile(&program, &Options { entry: Entry::None, ..Default::default() })
+            shade_wgsl::compile(&program, &module_options())
                 .map_err(|e| Error::Compile(format!("cannot compile the scene's surfaces for the GPU: {e}")))?,
         )
     };
@@ -538,6 +546,51 @@ mod tests {
         let out =
             p.bindings.iter().find(|b| b.group == GROUP_RAYCAST && b.binding == plan::OUTPUT_BINDING).expect("output");
         assert!(matches!(out.resource, PlanResource::Output(n) if n == 16 * 16 * 8));
+    }
+
+    /// Every gallery scene binds no more than WebGPU's default limits allow
+    /// a stage (a browser on SwiftShader gives no more), marble_far's
+    /// eleven objects with parameters included: their blocks share one
+    /// uniform buffer.
+    #[test]
+    fn gallery_scenes_fit_webgpu_default_limits() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
+        let mut names: Vec<_> = std::fs::read_dir(&root)
+            .expect("examples/scenes")
+            .map(|e| e.expect("entry").path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        names.sort();
+        assert!(names.len() >= 19, "{names:?}");
+        let mut most_blocks = 0;
+        for path in names {
+            let text = std::fs::read_to_string(&path).expect("scene");
+            // Specialized (`render --gpu`) and with every parameter a
+            // uniform (`serve`).
+            for specialize in [true, false] {
+                let s = shade_render::load::load_scene_with(&path, &text, None, specialize)
+                    .unwrap_or_else(|e| panic!("{}", e.render(false)));
+                let m = scene_module(&s).expect("module");
+                let p = plan::plan(&s, &RenderOptions::default(), &m).expect("plan");
+                let u = p.usage();
+                eprintln!("{} (specialized {specialize}): {u:?}, {} parameter blocks", path.display(), p.params.len());
+                let over = u.over(&plan::WEBGPU_DEFAULT_LIMITS);
+                assert!(over.is_empty(), "{}: {}", path.display(), over.join("; "));
+                let uniforms = p.bindings.iter().filter(|b| matches!(b.resource, PlanResource::Uniform(_))).count();
+                assert_eq!(uniforms as u32, u.uniform_buffers);
+                // sh_scene, sh_projectors, the camera and the one parameter buffer at most.
+                assert!(u.uniform_buffers <= 4, "{}: {u:?}", path.display());
+                most_blocks = most_blocks.max(p.params.len());
+            }
+        }
+        assert!(most_blocks > plan::WEBGPU_DEFAULT_LIMITS.uniform_buffers as usize, "a scene has {most_blocks} blocks");
+    }
+
+    #[test]
+    fn limits_name_what_is_over() {
+        let u = plan::StageLimits { uniform_buffers: 13, ..plan::WEBGPU_DEFAULT_LIMITS };
+        assert_eq!(u.over(&plan::WEBGPU_DEFAULT_LIMITS), vec!["13 uniform buffers, at most 12".to_string()]);
+        assert!(plan::WEBGPU_DEFAULT_LIMITS.over(&plan::WEBGPU_DEFAULT_LIMITS).is_empty());
     }
 
     #[test]

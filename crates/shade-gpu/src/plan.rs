@@ -60,7 +60,8 @@ pub struct PlanBinding {
     pub resource: PlanResource,
 }
 
-/// A uniform block of one object's surface parameters.
+/// One object's surface parameters: a block inside the module's one
+/// parameter buffer ([`shade_wgsl::ParamBlocks::Packed`]).
 #[derive(Clone, Debug)]
 pub struct PlanParams {
     /// The index into `Scene::objects`.
@@ -69,6 +70,9 @@ pub struct PlanParams {
     pub surface: String,
     pub group: u32,
     pub binding: u32,
+    /// Where the block starts in the buffer (its parameters' offsets are
+    /// from here).
+    pub offset: u32,
 }
 
 /// A render of a scene, ready for any WebGPU executor.
@@ -84,7 +88,70 @@ pub struct Plan {
     pub params: Vec<PlanParams>,
 }
 
+/// Bindings per shader stage of a kind (WebGPU's `max*PerShaderStage`
+/// limits), and the largest uniform buffer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StageLimits {
+    pub uniform_buffers: u32,
+    pub storage_buffers: u32,
+    pub sampled_textures: u32,
+    pub samplers: u32,
+    /// Bytes (`maxUniformBufferBindingSize`).
+    pub uniform_buffer_size: u64,
+}
+
+/// WebGPU's default limits: what every adapter gives a device that asks
+/// for nothing more (SwiftShader gives no more for uniform buffers).
+pub const WEBGPU_DEFAULT_LIMITS: StageLimits = StageLimits {
+    uniform_buffers: 12,
+    storage_buffers: 8,
+    sampled_textures: 16,
+    samplers: 16,
+    uniform_buffer_size: 65536,
+};
+
+impl StageLimits {
+    /// What exceeds `limits`, one phrase each ("9 storage buffers, at most 8").
+    pub fn over(&self, limits: &StageLimits) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |n: u64, m: u64, what: &str| {
+            if n > m {
+                out.push(format!("{n} {what}, at most {m}"));
+            }
+        };
+        check(self.uniform_buffers.into(), limits.uniform_buffers.into(), "uniform buffers");
+        check(self.storage_buffers.into(), limits.storage_buffers.into(), "storage buffers");
+        check(self.sampled_textures.into(), limits.sampled_textures.into(), "sampled textures");
+        check(self.samplers.into(), limits.samplers.into(), "samplers");
+        check(self.uniform_buffer_size, limits.uniform_buffer_size, "bytes in a uniform buffer");
+        out
+    }
+}
+
 impl Plan {
+    /// What the render binds in its one (compute) stage. Textures are read
+    /// with `textureLoad`, so there are no samplers.
+    pub fn usage(&self) -> StageLimits {
+        let mut u = StageLimits {
+            uniform_buffers: 0,
+            storage_buffers: 0,
+            sampled_textures: 0,
+            samplers: 0,
+            uniform_buffer_size: 0,
+        };
+        for b in &self.bindings {
+            match &b.resource {
+                PlanResource::Uniform(d) => {
+                    u.uniform_buffers += 1;
+                    u.uniform_buffer_size = u.uniform_buffer_size.max(d.len() as u64);
+                }
+                PlanResource::Storage(_) | PlanResource::Output(_) => u.storage_buffers += 1,
+                PlanResource::Texture(_) => u.sampled_textures += 1,
+            }
+        }
+        u
+    }
+
     /// Workgroups to dispatch for `rows` rows.
     pub fn workgroups(&self, rows: u32) -> (u32, u32, u32) {
         (self.width.div_ceil(WORKGROUP_SIZE.0), rows.div_ceil(WORKGROUP_SIZE.1), 1)
@@ -219,8 +286,38 @@ pub fn plan(scene: &Scene, opts: &RenderOptions, m: &SceneModule) -> Result<Plan
             Resource::Params { surface, size } => {
                 let k =
                     *by_name.get(surface.as_str()).ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
-                params.push(PlanParams { object: k, surface: surface.clone(), group: b.group, binding: b.binding });
+                params.push(PlanParams {
+                    object: k,
+                    surface: surface.clone(),
+                    group: b.group,
+                    binding: b.binding,
+                    offset: 0,
+                });
                 (format!("params_{surface}"), PlanResource::Uniform(params_bytes(scene, m, k, *size)))
+            }
+            Resource::ParamBlocks { blocks, size } => {
+                let mut bytes = vec![0u8; *size as usize];
+                for blk in blocks {
+                    let surface = &blk.surface;
+                    let k = *by_name
+                        .get(surface.as_str())
+                        .ok_or_else(|| Error::Compile(format!("no surface `{surface}`")))?;
+                    let (at, n) = (blk.offset as usize, blk.size as usize);
+                    let block = params_bytes(scene, m, k, blk.size);
+                    bytes
+                        .get_mut(at..at + n)
+                        .zip(block.get(..n))
+                        .ok_or_else(|| Error::Compile(format!("the block of `{surface}` lies outside its buffer")))
+                        .map(|(d, s)| d.copy_from_slice(s))?;
+                    params.push(PlanParams {
+                        object: k,
+                        surface: surface.clone(),
+                        group: b.group,
+                        binding: b.binding,
+                        offset: blk.offset,
+                    });
+                }
+                ("sh_params".to_string(), PlanResource::Uniform(sized(bytes, 16)))
             }
             Resource::Texture { surface, slot, param, linear } => {
                 let k =

@@ -213,6 +213,16 @@ pub struct BindingInfo {
     pub resource: ResourceInfo,
 }
 
+/// A surface's block inside [`ResourceInfo::ParamBlocks`].
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ParamBlockInfo {
+    pub surface: String,
+    /// Its member's name in the WGSL struct.
+    pub member: String,
+    pub offset: u32,
+    pub size: u32,
+}
+
 /// What a binding holds ([`shade_wgsl::Resource`]).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
@@ -225,6 +235,9 @@ pub enum ResourceInfo {
     Projectors { names: Vec<String> },
     /// `var<uniform> params_<surface>: Params_<surface>` of `size` bytes.
     Params { surface: String, size: u32 },
+    /// `var<uniform> sh_params: Params` of `size` bytes: every surface's
+    /// block at its offset (the packed layout).
+    ParamBlocks { blocks: Vec<ParamBlockInfo>, size: u32 },
     /// A texture slot of a surface.
     Texture { surface: String, slot: usize, param: String, color_space: ColorSpace },
     /// Compute entries: `var<storage, read> sh_inputs: array<ShadeInput>`.
@@ -240,6 +253,18 @@ impl From<&shade_wgsl::Binding> for BindingInfo {
             Resource::Lights => ResourceInfo::Lights,
             Resource::Projectors(names) => ResourceInfo::Projectors { names: names.clone() },
             Resource::Params { surface, size } => ResourceInfo::Params { surface: surface.clone(), size: *size },
+            Resource::ParamBlocks { blocks, size } => ResourceInfo::ParamBlocks {
+                blocks: blocks
+                    .iter()
+                    .map(|b| ParamBlockInfo {
+                        surface: b.surface.clone(),
+                        member: b.member.clone(),
+                        offset: b.offset,
+                        size: b.size,
+                    })
+                    .collect(),
+                size: *size,
+            },
             Resource::Texture { surface, slot, param, linear } => ResourceInfo::Texture {
                 surface: surface.clone(),
                 slot: *slot,

@@ -256,7 +256,7 @@ fn plan_json(scene: &Scene, module: &SceneModule, plan: &Plan) -> Value {
                 "surface": tree.name,
                 "function": stats.map(|s| s.function.clone()),
                 "shader": o.shader.display().to_string(),
-                "params": block.map(|b| json!({ "group": b.group, "binding": b.binding })),
+                "params": block.map(|b| json!({ "group": b.group, "binding": b.binding, "offset": b.offset })),
                 "parameters": parameters,
             })
         })
@@ -280,43 +280,17 @@ fn plan_json(scene: &Scene, module: &SceneModule, plan: &Plan) -> Value {
     })
 }
 
-const ALPHABET: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
 /// Standard base64 with padding (what the page's `atob` reads).
 pub(crate) fn base64(bytes: &[u8]) -> String {
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for chunk in bytes.chunks(3) {
-        let b = [chunk[0], *chunk.get(1).unwrap_or(&0), *chunk.get(2).unwrap_or(&0)];
-        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
-        for k in 0..4 {
-            if k <= chunk.len() {
-                out.push(ALPHABET[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
+    use ::base64::Engine;
+    ::base64::engine::general_purpose::STANDARD.encode(bytes)
 }
 
-/// Decodes standard base64 (padding optional); `None` on a stray byte.
+/// Decodes standard base64 with padding (what the page's `btoa` writes);
+/// `None` on a stray byte.
 pub(crate) fn unbase64(text: &str) -> Option<Vec<u8>> {
-    let mut out = Vec::with_capacity(text.len() / 4 * 3);
-    let (mut acc, mut bits) = (0u32, 0u32);
-    for c in text.bytes() {
-        if c == b'=' {
-            break;
-        }
-        let v = ALPHABET.iter().position(|&a| a == c)? as u32;
-        acc = (acc << 6) | v;
-        bits += 6;
-        if bits >= 8 {
-            bits -= 8;
-            out.push((acc >> bits) as u8);
-            acc &= (1 << bits) - 1;
-        }
-    }
-    Some(out)
+    use ::base64::Engine;
+    ::base64::engine::general_purpose::STANDARD.decode(text).ok()
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@
 //! `/api/plan` (the last good plan); `/api/view?yaw=&pitch=&zoom=` (the
 //! buffer writes for a view); `POST /api/reference?...` (the reference
 //! render of a view, compared with the page's image in the body);
+//! `/api/reference/progress` (how far the reference render is, in tiles);
 //! `/files/PATH` (a file the scene reads, inside its asset root). Anything
 //! else is 404.
 
@@ -21,9 +22,9 @@ use std::time::Duration;
 use serde_json::{Value, json};
 use tiny_http::{Header, Request, Response, StatusCode};
 
-use crate::Shared;
 use crate::build::{Built, base64};
 use crate::view::View;
+use crate::{Progress, Shared};
 
 const INDEX_HTML: &str = include_str!("page/index.html");
 const APP_JS: &str = include_str!("page/app.js");
@@ -168,6 +169,7 @@ fn route(shared: &Shared, method: &str, path: &str, query: &str, body: &[u8]) ->
             Some(b) => json_reply(&reference(&b, &View::from_query(query), body, shared)),
             None => not_built(),
         },
+        (_, "/api/reference/progress") if get => json_reply(&progress(&shared.reference())),
         ("POST", "/api/write-params") => json_reply(&write_params(shared, body)),
         (_, p) if get && p.starts_with("/files/") => match file(shared, &p["/files/".len()..]) {
             Some((bytes, ty)) => reply(200, ty, bytes),
@@ -290,6 +292,11 @@ fn constant(ty: shade_ir::Type, value: &[f64]) -> Option<shade_ir::Constant> {
     })
 }
 
+/// How far the reference render is (`render` counts the renders started).
+fn progress(p: &Progress) -> Value {
+    json!({ "render": p.render, "done": p.done, "total": p.total, "running": p.running })
+}
+
 /// The reference renderer's image of a view (PNG, base64) with the page's
 /// parameter values, and, when the request holds the page's image (per
 /// pixel four little-endian f32: linear radiance and the object id,
@@ -325,7 +332,14 @@ fn reference(b: &Built, view: &View, body: &[u8], shared: &Shared) -> Value {
         }
     }
     let start = std::time::Instant::now();
-    let image = shade_render::render(&scene, &b.opts, &|_| {});
+    {
+        let mut p = shared.reference();
+        let render = p.render + 1;
+        *p = Progress { render, done: 0, total: shade_render::render::tile_count(&scene, &b.opts), running: true };
+    }
+    // The hook that drives `shadec render`'s progress bar: one call per tile.
+    let image = shade_render::render(&scene, &b.opts, &|n| shared.reference().done += n);
+    shared.reference().running = false;
     let seconds = start.elapsed().as_secs_f64();
     let ids = shade_gpu::parity::cpu_object_ids(&scene, w, h, b.opts.spp);
     scene.camera = saved;

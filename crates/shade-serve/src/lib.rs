@@ -103,11 +103,27 @@ pub(crate) struct Shared {
     /// host name, never an address).
     pub any_address: Option<u16>,
     pub log: Log,
+    /// The CPU reference render under way, or the last one.
+    pub reference: Mutex<Progress>,
+}
+
+/// How far a CPU reference render is: tiles finished of its total.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Progress {
+    /// Reference renders started since the server started (this one's number).
+    pub render: u64,
+    pub done: u64,
+    pub total: u64,
+    pub running: bool,
 }
 
 impl Shared {
     pub fn lock(&self) -> std::sync::MutexGuard<'_, State> {
         self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub fn reference(&self) -> std::sync::MutexGuard<'_, Progress> {
+        self.reference.lock().unwrap_or_else(|e| e.into_inner())
     }
 }
 
@@ -167,6 +183,7 @@ impl Server {
             hosts,
             any_address: addr.ip().is_unspecified().then_some(addr.port()),
             log,
+            reference: Mutex::new(Progress::default()),
         });
         let http = tiny_http::Server::from_listener(listener, None)
             .map_err(|e| format!("cannot serve on {}:{}: {e}", shared.options.host, addr.port()))?;

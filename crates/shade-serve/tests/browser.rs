@@ -6,7 +6,10 @@
 //! changes the image without a rebuild; orbiting changes it and the
 //! scene's view comes back; the server's CPU reference and its parity
 //! numbers (GPU parity metric, FLIP); without WebGPU the page says so and
-//! shows the server's render; no browser is left behind.
+//! shows the server's render; no browser is left behind. A gallery scene
+//! of fifteen objects (marble_far: more parameter blocks than a stage may
+//! bind uniform buffers) renders and agrees with the GPU renderer, and the
+//! CPU reference's progress goes up to 100%.
 //!
 //! Skips with a message where Chromium or its WebGPU is missing, unless
 //! SHADEC_REQUIRE_GPU is set. SHADEC_SERVE_SCREENSHOTS=DIR writes the
@@ -236,6 +239,131 @@ fn live_preview_in_headless_chromium() {
     #[cfg(target_os = "linux")]
     assert!(!std::path::Path::new(&format!("/proc/{pid}")).exists(), "the browser ({pid}) is gone");
     let _ = pid;
+    server.shutdown();
+}
+
+/// marble_far: fifteen objects with parameters (more than the twelve
+/// uniform buffers a stage gets on SwiftShader), all in one parameter
+/// buffer. The page renders it as the GPU renderer does, a parameter
+/// control writes its object's block, and the CPU reference reports its
+/// progress in tiles up to all of them.
+#[test]
+fn a_scene_of_many_objects_renders_with_reference_progress() {
+    const SIZE: (u32, u32) = (96, 72);
+    const SPP: u32 = 16;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes/marble_far.toml");
+    let path = std::fs::canonicalize(&path).expect("marble_far.toml");
+    let (server, _log) = start(Source::Scene(path.clone()), SIZE, SPP);
+    let Some(mut page) = open(server.url()) else { return };
+    let s = converged(&mut page, 1);
+    if s["webgpu"] != true {
+        if shade_job::gpu_required() {
+            panic!("the page has no WebGPU: {s}");
+        }
+        eprintln!("SKIPPED (the page has no WebGPU here): {s}");
+        return;
+    }
+    let objects = page.evaluate("JSON.stringify(shadePreview.objects())").expect("objects");
+    let objects: Vec<Value> = serde_json::from_str(objects.as_str().expect("a string")).expect("JSON");
+    let blocks: Vec<&Value> = objects.iter().filter(|o| o["params"].is_object()).collect();
+    assert!(blocks.len() > 12, "marble_far has {} objects with parameters", blocks.len());
+    // One buffer: the same binding for every block, at distinct offsets.
+    let offsets: std::collections::BTreeSet<u64> =
+        blocks.iter().map(|o| o["params"]["offset"].as_u64().expect("offset")).collect();
+    assert_eq!(offsets.len(), blocks.len(), "{objects:?}");
+    assert!(blocks.iter().all(|o| o["params"]["binding"] == blocks[0]["params"]["binding"]), "{objects:?}");
+    let (img, ids) = image(&mut page);
+    assert_eq!((img.width, img.height), SIZE);
+    let lit = img.pixels.iter().filter(|p| p.iter().any(|&c| c > 0.02)).count();
+    assert!(lit > img.pixels.len() / 4, "the image is not blank: {lit} lit pixels");
+    let seen: std::collections::BTreeSet<i32> = ids.iter().copied().filter(|&i| i >= 0).collect();
+    assert!(seen.len() > 12, "most objects are seen: {seen:?}");
+    let gpu = match shade_gpu::Gpu::open() {
+        Ok(g) => Some(g),
+        Err(shade_gpu::Error::NoAdapter(m)) if !shade_job::gpu_required() => {
+            eprintln!("SKIPPED (the comparison with wgpu needs an adapter): {m}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    };
+    if let Some(gpu) = gpu {
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let scene = shade_render::load::load_scene_with(&path, &text, None, false)
+            .unwrap_or_else(|e| panic!("{}", e.render(false)));
+        let opts = shade_render::RenderOptions {
+            spp: SPP,
+            size: Some(SIZE),
+            f64: false,
+            time: 0.0,
+            shadows: true,
+            filter: true,
+        };
+        let r = gpu.render(&scene, &opts).expect("wgpu render");
+        let d = shade_gpu::parity::compare(&img, &ids, &r.image, &r.ids);
+        eprintln!("marble_far, page against wgpu: {d:?}");
+        assert!(d.over_share() <= 0.001, "{:.3}% of pixels off by more than 1/255: {d:?}", 100.0 * d.over_share());
+        assert!(d.silhouette as f64 <= 0.01 * img.pixels.len() as f64, "{d:?}");
+    }
+
+    // A parameter of the most visible marble past the first: its block
+    // (not at offset 0) is written, and only that object changes.
+    let marble = |k: i32| {
+        objects.get(k as usize).is_some_and(|o| {
+            o["parameters"].as_array().is_some_and(|p| p.iter().any(|n| n == "stone"))
+                && o["params"]["offset"].as_u64().is_some_and(|x| x > 0)
+        })
+    };
+    let last = (1..objects.len() as i32)
+        .filter(|&k| marble(k))
+        .max_by_key(|&k| ids.iter().filter(|&&i| i == k).count())
+        .expect("a marble with a block past the first");
+    assert!(ids.iter().filter(|&&i| i == last).count() > 20, "object {last} is seen");
+    let set = page.evaluate(&format!("shadePreview.setParam({last}, 'stone', [1.0, 0.0, 0.0])")).expect("setParam");
+    assert_eq!(set, Value::Bool(true));
+    converged(&mut page, 0);
+    let (moved, moved_ids) = image(&mut page);
+    let changed: Vec<i32> = (0..ids.len())
+        .filter(|&i| moved.pixels[i].iter().zip(&img.pixels[i]).any(|(a, b)| (a - b).abs() > 0.01))
+        .map(|i| moved_ids[i])
+        .collect();
+    // (A pixel at its silhouette may have first hit a neighbour.)
+    let own = changed.iter().filter(|&&i| i == last).count();
+    assert!(own > 20, "the parameter changes object {last}: {changed:?}");
+    assert!(own * 10 >= changed.len() * 9, "and little else: {own} of {} changed pixels are its", changed.len());
+
+    // The CPU reference agrees with the page.
+    let v = page.evaluate("shadePreview.reference().then(JSON.stringify)").expect("reference");
+    let v: Value = serde_json::from_str(v.as_str().unwrap()).expect("JSON");
+    let p = &v["parity"];
+    eprintln!("marble_far, page against the CPU reference: {p}");
+    assert!(p["over_share"].as_f64().is_some_and(|x| x <= 0.001), "{p}");
+    drop(page);
+    server.shutdown();
+
+    // At the scene's own size (a render of seconds), the reference's
+    // progress in tiles as the page sees it: monotonic, under way, then
+    // all of them.
+    const FULL: (u32, u32) = (256, 256);
+    let (server, log) = start(Source::Scene(path.clone()), FULL, 4 * SPP);
+    let Some(mut page) = open(server.url()) else { return };
+    wait_until("the page has a plan", || state(&mut page)["generation"].as_u64() >= Some(1));
+    page.evaluate("shadePreview.reference().then((v) => v.width)").expect("reference");
+    eprintln!("{:?}", log.lock().unwrap().iter().filter(|l| l.contains("reference")).collect::<Vec<_>>());
+    let seen = page.evaluate("JSON.stringify(shadePreview.referenceProgress)").expect("progress");
+    let seen: Vec<Value> = serde_json::from_str(seen.as_str().unwrap()).expect("JSON");
+    eprintln!("progress seen: {seen:?}");
+    let tiles = (FULL.0.div_ceil(16) * FULL.1.div_ceil(16)) as u64;
+    let done: Vec<u64> = seen.iter().map(|p| p["done"].as_u64().expect("done")).collect();
+    assert!(seen.iter().all(|p| p["total"] == tiles && p["render"] == seen[0]["render"]), "{seen:?}");
+    assert!(done.windows(2).all(|w| w[0] < w[1]), "monotonic: {done:?}");
+    assert_eq!(done.last(), Some(&tiles), "it reaches every tile: {done:?}");
+    assert!(done[0] < tiles, "a render under way is seen: {done:?}");
+    let text = page.evaluate("document.getElementById('refprogress').textContent").expect("text");
+    assert!(
+        text.as_str().is_some_and(|t| t.starts_with(&format!("CPU reference: 100% ({tiles}/{tiles} tiles)"))),
+        "{text}"
+    );
+    drop(page);
     server.shutdown();
 }
 

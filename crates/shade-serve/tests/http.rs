@@ -39,6 +39,19 @@ fn serves_the_page_the_plan_and_the_scene_files_only() {
     assert_eq!(params[0]["name"], "base");
     assert_eq!(params[0]["meta"]["label"], "Base");
     assert_eq!(params[1]["meta"]["max"], 200.0);
+    // Both objects' blocks in one buffer, at their offsets.
+    let blocks: Vec<&Value> = (0..2).map(|k| &plan["plan"]["objects"][k]["params"]).collect();
+    assert_eq!(blocks[0]["binding"], blocks[1]["binding"], "{blocks:?}");
+    assert_eq!(blocks[0]["offset"], 0);
+    assert!(blocks[1]["offset"].as_u64().is_some_and(|o| o > 0 && o % 16 == 0), "{blocks:?}");
+
+    // The reference render's progress: none yet, then every tile of one render.
+    let progress = || serde_json::from_slice::<Value>(&get(addr, "/api/reference/progress").1).expect("JSON");
+    assert_eq!(progress(), serde_json::json!({ "render": 0, "done": 0, "total": 0, "running": false }));
+    let post = format!("POST /api/reference HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Length: 0\r\n\r\n", addr.port());
+    let (code, body) = request(addr, &post);
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&body));
+    assert_eq!(progress(), serde_json::json!({ "render": 1, "done": 1, "total": 1, "running": false }));
 
     // A file the scene reads, by its path under the root.
     let (code, body) = get(addr, "/files/plastic.shade");

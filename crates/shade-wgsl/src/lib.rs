@@ -167,6 +167,33 @@ pub struct Layout {
     /// constants, entry points): `my_shade_marble`, `my_Params_marble`.
     /// Empty or a WGSL identifier.
     pub prefix: String,
+    /// One uniform block per surface, or all of them in one.
+    pub params: ParamBlocks,
+}
+
+/// Where the surfaces' parameters go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ParamBlocks {
+    /// Each surface's own `var<uniform> params_<surface>: Params_<surface>`
+    /// ([`Resource::Params`]), one binding each.
+    #[default]
+    PerSurface,
+    /// One `var<uniform> sh_params: Params` at the first surface binding,
+    /// a struct with one member per surface with parameters (its
+    /// `Params_<surface>`, at a multiple of 16 bytes), described by
+    /// [`Resource::ParamBlocks`]: a module with many surfaces then binds one
+    /// uniform buffer, not one per surface (WebGPU's
+    /// `maxUniformBuffersPerShaderStage` is 12 by default).
+    Packed,
+}
+
+impl ParamBlocks {
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamBlocks::PerSurface => "per-surface",
+            ParamBlocks::Packed => "packed",
+        }
+    }
 }
 
 impl Default for Layout {
@@ -177,6 +204,7 @@ impl Default for Layout {
             entry_group: GROUP_ENTRY,
             first_surface_binding: 0,
             prefix: String::new(),
+            params: ParamBlocks::PerSurface,
         }
     }
 }
@@ -262,6 +290,10 @@ pub enum Resource {
     Projectors(Vec<String>),
     /// A surface's uniform parameters (`Params_<surface>`), `size` bytes.
     Params { surface: String, size: u32 },
+    /// Every surface's parameters in one uniform block
+    /// ([`ParamBlocks::Packed`]), `size` bytes: each surface's block at its
+    /// offset.
+    ParamBlocks { blocks: Vec<ParamBlock>, size: u32 },
     /// A texture slot of a surface. `linear` is false for a texture read by
     /// `sample` (colour: the host decodes sRGB files to linear on upload) and
     /// true for one read by `sample_normal` (data, uploaded as stored).
@@ -270,6 +302,18 @@ pub enum Resource {
     Inputs,
     /// Compute entry output: `var<storage, read_write> sh_outputs: array<vec4<f32>>`.
     Outputs,
+}
+
+/// A surface's block inside [`Resource::ParamBlocks`]: its
+/// `Params_<surface>` at byte `offset`, `size` bytes (its
+/// [`ParamLayout`] offsets are from there).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParamBlock {
+    pub surface: String,
+    /// The member's name in the WGSL struct.
+    pub member: String,
+    pub offset: u32,
+    pub size: u32,
 }
 
 /// One `@group(g) @binding(b)` of the module.
@@ -309,7 +353,9 @@ pub struct SurfaceStats {
     pub functions: usize,
     /// The bindings the surface reads.
     pub bindings: Vec<Binding>,
-    /// The uniform block's members and size (0 when it has no parameters).
+    /// The uniform block's members and size (0 when it has no parameters);
+    /// with [`ParamBlocks::Packed`] the offsets are from the surface's
+    /// [`ParamBlock::offset`].
     pub params: Vec<ParamLayout>,
     pub params_size: u32,
     /// Bytes of WGSL of a module holding this surface alone.

@@ -12,7 +12,10 @@ use naga::{
 use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp, Wrap};
 
 use crate::library::{self, Key};
-use crate::{Binding, Entry, Error, Footprint, Layout, ParamLayout, Resource, SurfaceStats, internal, written_name};
+use crate::{
+    Binding, Entry, Error, Footprint, Layout, ParamBlock, ParamBlocks, ParamLayout, Resource, SurfaceStats, internal,
+    written_name,
+};
 
 /// Scene-wide resources: `sh_scene` (binding 0), `sh_lights` (1),
 /// `sh_projectors` (2).
@@ -388,7 +391,9 @@ type SlotVars = (Option<Handle<GlobalVariable>>, Option<Handle<GlobalVariable>>)
 
 /// A surface's resources, made before its function.
 struct SurfaceVars {
-    params: Option<Handle<GlobalVariable>>,
+    /// The uniform block's variable and, when the blocks are packed, the
+    /// surface's member of it.
+    params: Option<(Handle<GlobalVariable>, Option<u32>)>,
     /// Per slot: the colour and the linear texture variable.
     textures: Vec<SlotVars>,
 }
@@ -494,8 +499,11 @@ impl Lowerer<'_> {
             Node::Const(c) => return self.constant(i, c),
             Node::Global(g) => self.global(*g),
             Node::Param(p) => {
-                let var = self.vars.params.ok_or_else(|| self.err(i, "a parameter but no uniform block"))?;
-                let base = self.b.expr(Expression::GlobalVariable(var));
+                let (var, member) = self.vars.params.ok_or_else(|| self.err(i, "a parameter but no uniform block"))?;
+                let mut base = self.b.expr(Expression::GlobalVariable(var));
+                if let Some(m) = member {
+                    base = self.b.expr(Expression::AccessIndex { base, index: m });
+                }
                 let ptr = self.b.expr(Expression::AccessIndex { base, index: p.0 });
                 let load = self.b.expr(Expression::Load { pointer: ptr });
                 let h = if ty == Type::Bool {
@@ -765,6 +773,89 @@ fn find_global(module: &Module, name: &str) -> Result<Handle<GlobalVariable>, Er
         .ok_or_else(|| internal(None, format!("the library defines no variable `{name}`")))
 }
 
+/// A surface's uniform block: its members' layout, its struct type
+/// (`Params_<surface>`, none without parameters) and its size.
+fn param_block(module: &mut Module, tree: &ShadeTree) -> (Vec<ParamLayout>, Option<Handle<naga::Type>>, u32) {
+    let mut layout = Vec::new();
+    let mut members = Vec::new();
+    let (mut offset, mut align) = (0u32, 4u32);
+    for p in &tree.params {
+        let (wgsl, inner, a, size) = param_member(p.ty);
+        offset = round_up(offset, a);
+        align = align.max(a);
+        let t = ty(module, inner);
+        members.push(StructMember { name: Some(p.name.clone()), ty: t, binding: None, offset });
+        let default = p.default.components().unwrap_or_default();
+        layout.push(ParamLayout { name: p.name.clone(), wgsl_type: wgsl, offset, size, default });
+        offset += size;
+    }
+    if members.is_empty() {
+        return (layout, None, 0);
+    }
+    let params_size = round_up(offset, align);
+    let st = module.types.insert(
+        naga::Type {
+            name: Some(format!("Params_{}", tree.name)),
+            inner: TypeInner::Struct { members, span: params_size },
+        },
+        Span::UNDEFINED,
+    );
+    (layout, Some(st), params_size)
+}
+
+/// The packed parameter blocks ([`ParamBlocks::Packed`]): every surface's
+/// block made first, then one struct of them at multiples of 16 bytes (the
+/// uniform address space aligns a struct member to 16 and lets nothing
+/// follow it closer than its size rounded up to 16).
+struct Packed {
+    blocks: Vec<Option<(Vec<ParamLayout>, Option<Handle<naga::Type>>, u32)>>,
+    /// Per surface, its member of the struct.
+    member: Vec<Option<u32>>,
+    var: Option<(Handle<GlobalVariable>, Binding)>,
+}
+
+fn packed_blocks(module: &mut Module, trees: &[ShadeTree], binding: u32) -> Packed {
+    let blocks: Vec<_> = trees.iter().map(|t| param_block(module, t)).collect();
+    let mut members = Vec::new();
+    let mut described = Vec::new();
+    let mut member = Vec::new();
+    let mut offset = 0u32;
+    for (tree, (_, st, size)) in trees.iter().zip(&blocks) {
+        let Some(st) = st else {
+            member.push(None);
+            continue;
+        };
+        offset = round_up(offset, 16);
+        member.push(Some(members.len() as u32));
+        members.push(StructMember { name: Some(tree.name.clone()), ty: *st, binding: None, offset });
+        described.push(ParamBlock {
+            surface: tree.name.clone(),
+            member: written_name(&tree.name),
+            offset,
+            size: *size,
+        });
+        offset += round_up(*size, 16);
+    }
+    let var = if members.is_empty() {
+        None
+    } else {
+        let size = round_up(offset, 16);
+        let st = module.types.insert(
+            naga::Type { name: Some("Params".into()), inner: TypeInner::Struct { members, span: size } },
+            Span::UNDEFINED,
+        );
+        let v = global_var(module, "sh_params".into(), AddressSpace::Uniform, GROUP_SURFACE, binding, st);
+        let b = Binding {
+            group: GROUP_SURFACE,
+            binding,
+            name: "sh_params".into(),
+            resource: Resource::ParamBlocks { blocks: described, size },
+        };
+        Some((v, b))
+    };
+    Packed { blocks: blocks.into_iter().map(Some).collect(), member, var }
+}
+
 /// Builds the module for the expanded, verified `trees`.
 pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &Layout) -> Result<Built, Error> {
     let all_needs: Vec<Needs> = trees.iter().map(needs).collect::<Result<_, _>>()?;
@@ -844,8 +935,19 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
 
     let mut stats = Vec::new();
     let mut next_binding = 0u32;
+    let mut packed = match layout.params {
+        ParamBlocks::PerSurface => None,
+        ParamBlocks::Packed => {
+            let p = packed_blocks(&mut module, trees, next_binding);
+            if let Some((_, b)) = &p.var {
+                bindings.push(b.clone());
+                next_binding += 1;
+            }
+            Some(p)
+        }
+    };
     let mut taken_names: BTreeSet<String> = BTreeSet::new();
-    for (tree, n) in trees.iter().zip(&all_needs) {
+    for (k, (tree, n)) in trees.iter().zip(&all_needs).enumerate() {
         let mut surface_bindings: Vec<Binding> = Vec::new();
         if n.phong || entry == Entry::Fragment {
             surface_bindings.push(bindings[0].clone());
@@ -856,43 +958,36 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
         if let Some(b) = bindings.iter().find(|b| n.project && matches!(b.resource, Resource::Projectors(_))) {
             surface_bindings.push(b.clone());
         }
-        // The uniform block.
-        let mut layout = Vec::new();
-        let mut members = Vec::new();
-        let (mut offset, mut align) = (0u32, 4u32);
-        for p in &tree.params {
-            let (wgsl, inner, a, size) = param_member(p.ty);
-            offset = round_up(offset, a);
-            align = align.max(a);
-            let t = ty(&mut module, inner);
-            members.push(StructMember { name: Some(p.name.clone()), ty: t, binding: None, offset });
-            let default = p.default.components().unwrap_or_default();
-            layout.push(ParamLayout { name: p.name.clone(), wgsl_type: wgsl, offset, size, default });
-            offset += size;
-        }
-        let params_size = if members.is_empty() { 0 } else { round_up(offset, align) };
-        let params = if members.is_empty() {
-            None
-        } else {
-            let st = module.types.insert(
-                naga::Type {
-                    name: Some(format!("Params_{}", tree.name)),
-                    inner: TypeInner::Struct { members, span: params_size },
-                },
-                Span::UNDEFINED,
-            );
-            let name = format!("params_{}", tree.name);
-            let b = Binding {
-                group: GROUP_SURFACE,
-                binding: next_binding,
-                name: written_name(&name),
-                resource: Resource::Params { surface: tree.name.clone(), size: params_size },
-            };
-            bindings.push(b.clone());
-            surface_bindings.push(b);
-            let v = global_var(&mut module, name, AddressSpace::Uniform, GROUP_SURFACE, next_binding, st);
-            next_binding += 1;
-            Some(v)
+        // The uniform block (its own, or its member of the packed one).
+        let (layout, params_ty, params_size) = match &mut packed {
+            Some(p) => p
+                .blocks
+                .get_mut(k)
+                .and_then(Option::take)
+                .ok_or_else(|| internal(Some(&tree.name), "its block was taken twice"))?,
+            None => param_block(&mut module, tree),
+        };
+        let params = match (params_ty, &packed) {
+            (None, _) => None,
+            (Some(_), Some(p)) => {
+                let (v, b) = p.var.as_ref().ok_or_else(|| internal(Some(&tree.name), "no packed uniform block"))?;
+                surface_bindings.push(b.clone());
+                Some((*v, p.member.get(k).copied().flatten()))
+            }
+            (Some(st), None) => {
+                let name = format!("params_{}", tree.name);
+                let b = Binding {
+                    group: GROUP_SURFACE,
+                    binding: next_binding,
+                    name: written_name(&name),
+                    resource: Resource::Params { surface: tree.name.clone(), size: params_size },
+                };
+                bindings.push(b.clone());
+                surface_bindings.push(b);
+                let v = global_var(&mut module, name, AddressSpace::Uniform, GROUP_SURFACE, next_binding, st);
+                next_binding += 1;
+                Some((v, None))
+            }
         };
         // Textures, per slot and colour space.
         let tex_ty = ty(
@@ -1027,15 +1122,22 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
     let mut header = String::from("// Generated by shadec; interface: docs/wgsl-interface.md.\n");
     for s in &stats {
         header.push_str(&format!("// surface {} -> {}\n", s.name, s.function));
-        let block = s.bindings.iter().find(|b| matches!(b.resource, Resource::Params { .. }));
+        // The block's name and where it starts in its buffer.
+        let block = s.bindings.iter().find_map(|b| match &b.resource {
+            Resource::Params { .. } => Some((b.name.clone(), 0)),
+            Resource::ParamBlocks { blocks, .. } => {
+                blocks.iter().find(|p| p.surface == s.name).map(|p| (format!("{}.{}", b.name, p.member), p.offset))
+            }
+            _ => None,
+        });
         for l in &s.params {
             let vals: Vec<String> = l.default.iter().map(|x| format!("{}", *x as f32)).collect();
             header.push_str(&format!(
                 "//   {}.{}: {} at byte {} = {}\n",
-                block.map_or("", |b| b.name.as_str()),
+                block.as_ref().map_or("", |b| b.0.as_str()),
                 written_name(&l.name),
                 l.wgsl_type,
-                l.offset,
+                block.as_ref().map_or(0, |b| b.1) + l.offset,
                 vals.join(", ")
             ));
         }
@@ -1133,6 +1235,10 @@ fn describe(r: &Resource) -> String {
         Resource::Projectors(names) => format!("array<mat4x4<f32>, {}> (uniform): {}", names.len(), names.join(", ")),
         Resource::Params { surface, size } => {
             format!("{} (uniform, {size} bytes)", written_name(&format!("Params_{surface}")))
+        }
+        Resource::ParamBlocks { blocks, size } => {
+            let at: Vec<String> = blocks.iter().map(|b| format!("{} at {}", b.member, b.offset)).collect();
+            format!("Params (uniform, {size} bytes): {}", at.join(", "))
         }
         Resource::Texture { param, linear, .. } => {
             format!("texture_2d<f32> `{param}`, {}", if *linear { "linear data" } else { "colour, sRGB decoded" })

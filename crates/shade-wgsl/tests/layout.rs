@@ -197,3 +197,80 @@ fn every_example_composes_with_naga_oil() {
         assert_eq!(module.entry_points.len(), 1);
     }
 }
+
+/// Every example surface in one program, renamed apart.
+fn every_surface() -> Program {
+    let mut surfaces = Vec::new();
+    for path in examples() {
+        for mut t in program(&path).surfaces {
+            t.name = format!("s{}_{}", surfaces.len(), t.name);
+            surfaces.push(t);
+        }
+    }
+    Program { surfaces }
+}
+
+#[test]
+fn packed_parameters_are_one_uniform_block() {
+    let p = every_surface();
+    let layout = Layout { params: shade_wgsl::ParamBlocks::Packed, first_surface_binding: 2, ..Default::default() };
+    for entry in [Entry::None, Entry::Fragment, Entry::Compute] {
+        let plain = compile(&p, &Options { entry, ..Default::default() }).expect("compiles");
+        let packed = compile(&p, &Options { entry, layout: layout.clone(), ..Default::default() }).expect("compiles");
+        let text = packed.code.text().expect("wgsl");
+        let module = validate(text);
+        let per_surface = plain.bindings.iter().filter(|b| matches!(b.resource, Resource::Params { .. })).count();
+        assert!(per_surface > 12, "the examples have {per_surface} surfaces with parameters");
+        let uniforms: Vec<_> = packed
+            .bindings
+            .iter()
+            .filter(|b| matches!(b.resource, Resource::Params { .. } | Resource::ParamBlocks { .. }))
+            .collect();
+        assert_eq!(uniforms.len(), 1, "{uniforms:?}");
+        let b = uniforms[0];
+        assert_eq!((b.group, b.binding, b.name.as_str()), (shade_wgsl::GROUP_SURFACE, 2, "sh_params"));
+        let Resource::ParamBlocks { blocks, size } = &b.resource else { panic!("{b:?}") };
+        assert_eq!(blocks.len(), per_surface);
+        // The blocks are in order, 16-aligned, apart, and inside the buffer.
+        let mut end = 0;
+        for blk in blocks {
+            assert_eq!(blk.offset % 16, 0, "{blk:?}");
+            assert!(blk.offset >= end, "{blk:?} overlaps the block before");
+            end = blk.offset + blk.size;
+        }
+        assert!(end <= *size && size % 16 == 0);
+        // naga lays the struct out at the same offsets.
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).expect("layout");
+        let (h, t) = module.types.iter().find(|(_, t)| t.name.as_deref() == Some("Params")).expect("Params");
+        assert_eq!(layouter[h].size, *size);
+        let naga::TypeInner::Struct { members, .. } = &t.inner else { panic!("not a struct") };
+        let offsets: Vec<u32> = members.iter().map(|m| m.offset).collect();
+        assert_eq!(offsets, blocks.iter().map(|b| b.offset).collect::<Vec<_>>());
+        // Each surface keeps its block's layout, reads the one binding, and
+        // the textures follow it.
+        for (a, s) in plain.surfaces.iter().zip(&packed.surfaces) {
+            assert_eq!(a.params, s.params, "{}", s.name);
+            assert_eq!(a.params_size, s.params_size, "{}", s.name);
+            let reads = s.bindings.iter().any(|x| x.name == "sh_params");
+            assert_eq!(reads, !s.params.is_empty(), "{}", s.name);
+        }
+        let textures = |o: &shade_wgsl::Output| {
+            o.bindings.iter().filter(|b| matches!(b.resource, Resource::Texture { .. })).count()
+        };
+        assert_eq!(textures(&packed), textures(&plain));
+        assert!(packed.bindings.iter().all(|x| x.group != shade_wgsl::GROUP_SURFACE || x.binding >= 2));
+        assert!(text.contains(&format!("//   sh_params.{}.", blocks[1].member)), "the header names the member");
+    }
+}
+
+#[test]
+fn packed_parameters_take_the_prefix() {
+    let layout = Layout { params: shade_wgsl::ParamBlocks::Packed, prefix: "app_".into(), ..Default::default() };
+    let out = compile(&marble(), &Options { layout, ..Default::default() }).expect("compiles");
+    let text = out.code.text().expect("wgsl");
+    validate(text);
+    assert!(text.contains("var<uniform> app_sh_params: app_Params;"), "{text:.2000}");
+    let b = out.bindings.iter().find(|b| matches!(b.resource, Resource::ParamBlocks { .. })).expect("packed");
+    assert_eq!((b.name.as_str(), b.group, b.binding), ("app_sh_params", shade_wgsl::GROUP_SURFACE, 0));
+}

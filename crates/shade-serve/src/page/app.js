@@ -2,8 +2,8 @@
 // (/api/plan: WGSL, every binding's bytes, the camera uniform's layout).
 // It uploads the buffers, casts one stratum of every pixel a frame, adds
 // the strata up and shows the running mean; orbit and zoom ask the server
-// for the camera bytes (/api/view); parameter controls write the uniform
-// blocks here, without a rebuild. Server-Sent Events (/api/events) say
+// for the camera bytes (/api/view); parameter controls write the parameter
+// buffer here, without a rebuild. Server-Sent Events (/api/events) say
 // when a new build (or its diagnostics) is there.
 'use strict';
 
@@ -24,6 +24,7 @@ const preview = {
   view: { yaw: 0, pitch: 0, zoom: 1 },
   viewRequests: 0,
   viewApplied: 0,
+  referenceProgress: [], // the last CPU reference's progress as seen: {render, done, total, running}
 };
 window.shadePreview = preview;
 // Errors the page met (uncaught, or reported by the device), last 20.
@@ -131,8 +132,9 @@ async function init() {
   preview.adapter = [info.vendor, info.architecture, info.device, info.description].filter((x) => x).join(' ') ||
     'WebGPU adapter';
   const l = adapter.limits;
-  // A scene binds a uniform block per object and eight storage buffers,
-  // textures per slot: ask for what the adapter has (as wgpu's side does).
+  // A scene binds at most four uniform buffers (every object's parameters
+  // share one) and eight storage buffers, WebGPU's defaults, and a texture
+  // per slot: ask for what the adapter has (as wgpu's side does).
   const requiredLimits = {};
   for (const name of ['maxUniformBuffersPerShaderStage', 'maxStorageBuffersPerShaderStage',
     'maxSampledTexturesPerShaderStage', 'maxBindingsPerBindGroup', 'maxStorageBufferBindingSize',
@@ -481,14 +483,15 @@ function installOrbit() {
   $('resetbtn').onclick = () => { preview.view = { yaw: 0, pitch: 0, zoom: 1 }; viewChanged(); };
 }
 
-// ---- Parameter controls: written into the uniform blocks, no rebuild. ----
+// ---- Parameter controls: written into the parameter buffer, no rebuild. ----
+// Every object's block lies in one uniform buffer, at `obj.params.offset`.
 
 function writeParam(r, obj, p, value) {
   const b = r.buffers.get(key(obj.params.group, obj.params.binding));
   if (!b) return false;
   const dv = new DataView(b.data.buffer, b.data.byteOffset, b.data.byteLength);
   value.forEach((x, i) => {
-    const at = p.offset + 4 * i;
+    const at = obj.params.offset + p.offset + 4 * i;
     if (at + 4 > b.data.length) return;
     if (p.wgsl_type === 'i32') dv.setInt32(at, Math.round(x), true);
     else if (p.wgsl_type === 'u32') dv.setUint32(at, Math.max(0, Math.round(x)), true);
@@ -497,6 +500,10 @@ function writeParam(r, obj, p, value) {
   device.queue.writeBuffer(b.buf, 0, b.data);
   return true;
 }
+
+// The plan's objects: surface, parameter block (group, binding, offset) and parameter names.
+preview.objects = () => (R ? R.plan.objects.map((o) => ({ index: o.index, surface: o.surface, params: o.params,
+  parameters: o.parameters.map((p) => p.name) })) : []);
 
 // Sets parameter `name` of object `object` (for tools and tests); true if it exists.
 preview.setParam = (object, name, value) => {
@@ -675,17 +682,50 @@ preview.reference = async () => {
     for (const o of R.plan.objects) for (const p of o.parameters) params.push({ object: o.index, name: p.name, value: p.value });
   }
   const body = JSON.stringify({ image: img ? img.data : null, params });
-  const r = await fetch('/api/reference?' + viewQuery(), { method: 'POST', body });
-  return r.json();
+  // The server's progress, polled while it renders: this render's tiles
+  // done of its total (`preview.referenceProgress` keeps what was seen).
+  const before = (await referenceProgress()) || { render: 0 };
+  const seen = [];
+  preview.referenceProgress = seen;
+  const t0 = performance.now();
+  const show = (p) => {
+    if (!p || p.render <= before.render || !p.total) return;
+    const last = seen[seen.length - 1];
+    if (!last || last.render !== p.render || last.done !== p.done) seen.push(p);
+    const pct = Math.floor((100 * p.done) / p.total);
+    $('refprogress').textContent = `CPU reference: ${pct}% (${p.done}/${p.total} tiles), ` +
+      `${((performance.now() - t0) / 1000).toFixed(1)} s`;
+  };
+  let polling = true;
+  const poll = (async () => {
+    while (polling) {
+      show(await referenceProgress());
+      await new Promise((res) => setTimeout(res, 50));
+    }
+  })();
+  try {
+    const r = await fetch('/api/reference?' + viewQuery(), { method: 'POST', body });
+    return await r.json();
+  } finally {
+    polling = false;
+    await poll;
+    show(await referenceProgress());
+  }
 };
+
+async function referenceProgress() {
+  try {
+    const r = await fetch('/api/reference/progress');
+    return r.ok ? await r.json() : null;
+  } catch (e) {
+    return null;
+  }
+}
 
 $('refbtn').onclick = async () => {
   const btn = $('refbtn');
   btn.disabled = true;
-  const t0 = performance.now();
-  const tick = setInterval(() => {
-    btn.textContent = `rendering on the CPU… ${((performance.now() - t0) / 1000).toFixed(1)} s`;
-  }, 100);
+  btn.textContent = 'rendering on the CPU…';
   try {
     const v = await preview.reference();
     $('reference').hidden = false;
@@ -700,7 +740,6 @@ $('refbtn').onclick = async () => {
         `(compared at ${preview.samples}/${preview.total} samples)`
       : `CPU reference, ${v.seconds.toFixed(2)} s`;
   } finally {
-    clearInterval(tick);
     btn.textContent = 'CPU reference';
     btn.disabled = false;
   }
