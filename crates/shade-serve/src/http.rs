@@ -314,6 +314,7 @@ fn reference(b: &Built, view: &View, body: &[u8], shared: &Shared) -> Value {
     };
     let cam = view.camera(&b.camera, b.pivot);
     let (w, h) = (b.plan.width, b.plan.height);
+    let _one = shared.rendering.lock().unwrap_or_else(|e| e.into_inner());
     let Ok(mut scene) = b.scene.lock() else { return json!({ "error": "the scene is unavailable" }) };
     let saved = scene.camera;
     let saved_params: Vec<Vec<shade_ir::Constant>> = scene.objects.iter().map(|o| o.params.clone()).collect();

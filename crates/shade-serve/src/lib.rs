@@ -105,6 +105,9 @@ pub(crate) struct Shared {
     pub log: Log,
     /// The CPU reference render under way, or the last one.
     pub reference: Mutex<Progress>,
+    /// Held while a reference render runs: one at a time (of any build),
+    /// so `reference` follows one render.
+    pub rendering: Mutex<()>,
 }
 
 /// How far a CPU reference render is: tiles finished of its total.
@@ -184,6 +187,7 @@ impl Server {
             any_address: addr.ip().is_unspecified().then_some(addr.port()),
             log,
             reference: Mutex::new(Progress::default()),
+            rendering: Mutex::new(()),
         });
         let http = tiny_http::Server::from_listener(listener, None)
             .map_err(|e| format!("cannot serve on {}:{}: {e}", shared.options.host, addr.port()))?;
