@@ -775,7 +775,9 @@ fn find_global(module: &Module, name: &str) -> Result<Handle<GlobalVariable>, Er
 
 /// A surface's uniform block: its members' layout, its struct type
 /// (`Params_<surface>`, none without parameters) and its size.
-fn param_block(module: &mut Module, tree: &ShadeTree) -> (Vec<ParamLayout>, Option<Handle<naga::Type>>, u32) {
+type SurfaceBlock = (Vec<ParamLayout>, Option<Handle<naga::Type>>, u32);
+
+fn param_block(module: &mut Module, tree: &ShadeTree) -> SurfaceBlock {
     let mut layout = Vec::new();
     let mut members = Vec::new();
     let (mut offset, mut align) = (0u32, 4u32);
@@ -808,7 +810,7 @@ fn param_block(module: &mut Module, tree: &ShadeTree) -> (Vec<ParamLayout>, Opti
 /// uniform address space aligns a struct member to 16 and lets nothing
 /// follow it closer than its size rounded up to 16).
 struct Packed {
-    blocks: Vec<Option<(Vec<ParamLayout>, Option<Handle<naga::Type>>, u32)>>,
+    blocks: Vec<Option<SurfaceBlock>>,
     /// Per surface, its member of the struct.
     member: Vec<Option<u32>>,
     var: Option<(Handle<GlobalVariable>, Binding)>,
