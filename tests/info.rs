@@ -141,3 +141,33 @@ fn bad_input_is_a_diagnostic_and_an_exit_status() {
     let (code, _, err) = shadec(&["info", "examples/shaders/library.shade"]);
     assert_eq!(code, 0, "{err}");
 }
+
+/// A module with every surface's parameters in one block
+/// (`ParamBlocks::Packed`, as the GPU renderer compiles scenes) is
+/// described as the schema says, and reads back unchanged.
+#[test]
+fn packed_parameter_blocks_match_the_schema() {
+    let validator = schema();
+    let path = root().join("examples/shaders/bricks.shade");
+    let text = std::fs::read_to_string(&path).expect("bricks.shade");
+    let checked = shade_check::check_source("bricks.shade", &path, text, &mut shade_check::FsLoader);
+    assert!(!checked.has_errors());
+    let layout = shade_wgsl::Layout { params: shade_wgsl::ParamBlocks::Packed, ..Default::default() };
+    let output =
+        shade_wgsl::compile(&checked.program, &shade_wgsl::Options { layout, ..Default::default() }).expect("compiles");
+    let info = shade_info::describe(&checked.program, &output, &checked.sources).expect("describes");
+    let value = serde_json::to_value(&info).expect("serializes");
+    let errors: Vec<String> =
+        validator.iter_errors(&value).map(|e| format!("{} at {}", e, e.instance_path())).collect();
+    assert!(errors.is_empty(), "does not match docs/info.schema.json:\n{}", errors.join("\n"));
+    let blocks = value["bindings"]
+        .as_array()
+        .expect("bindings")
+        .iter()
+        .find(|b| b["resource"]["kind"] == "param_blocks")
+        .unwrap_or_else(|| panic!("no packed block: {value}"));
+    assert_eq!(blocks["name"], "sh_params");
+    assert!(blocks["resource"]["blocks"].as_array().is_some_and(|b| !b.is_empty()), "{blocks}");
+    let back: shade_info::Info = serde_json::from_value(value.clone()).expect("reads back");
+    assert_eq!(serde_json::to_value(&back).expect("serializes"), value);
+}
