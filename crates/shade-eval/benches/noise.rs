@@ -6,6 +6,12 @@
 //! - `fastnoise-lite` 1.1: `NoiseType::Perlin` (f32), with `FractalType::FBm`
 //!   for the fractal.
 //!
+//! Our kernels run three ways: one call per point (`shadec f32`, the
+//! scalar functions), batched on the instruction set the CPU dispatch
+//! picks (`shadec f32 batch`, `kernels::noise_simd`, as the interpreter
+//! calls it), and batched with the dispatch forced to the portable build
+//! (`shadec f32 batch scalar`).
+//!
 //! Run: `cargo bench -p shade-eval --bench noise`. Each iteration evaluates
 //! all 4096 points, so the time per point is the reported time / 4096
 //! (criterion also prints it as a throughput in elements per second).
@@ -16,6 +22,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use fastnoise_lite::{FastNoiseLite, FractalType, NoiseType};
 use noise::{Fbm, MultiFractal, NoiseFn, Perlin};
 use shade_eval::kernels::noise::{fbm3, noise3};
+use shade_eval::kernels::noise_simd::{self, Fractal, Isa};
 
 const POINTS: usize = 4096;
 
@@ -32,7 +39,38 @@ fn points() -> Vec<[f64; 3]> {
     (0..POINTS).map(|_| [next(), next(), next()]).collect()
 }
 
+/// The points as three coordinate columns (the interpreter's layout).
+fn columns<R: Copy>(p: &[[R; 3]]) -> [Vec<R>; 3] {
+    std::array::from_fn(|c| p.iter().map(|q| q[c]).collect())
+}
+
+fn batch_noise<R: shade_eval::kernels::Real>(isa: Isa, cols: &[Vec<R>; 3], out: &mut [R]) -> R {
+    let p = [cols[0].as_slice(), cols[1].as_slice(), cols[2].as_slice()];
+    match noise_simd::noise_with(isa, &p, out) {
+        Ok(()) => out.iter().fold(R::ZERO, |s, &v| s + v),
+        Err(_) => R::ZERO,
+    }
+}
+
+fn batch_fbm<R: shade_eval::kernels::Real>(isa: Isa, cols: &[Vec<R>; 3], footprint: Option<R>, out: &mut [R]) -> R {
+    let p = [cols[0].as_slice(), cols[1].as_slice(), cols[2].as_slice()];
+    let (octaves, lacunarity, gain) = ([R::from_f64(6.0)], [R::TWO], [R::HALF]);
+    let fp = footprint.map(|f| [f]);
+    let f = Fractal {
+        octaves: &octaves,
+        lacunarity: &lacunarity,
+        gain: &gain,
+        footprint: fp.as_ref().map(|f| &f[..]),
+        turbulent: false,
+    };
+    match noise_simd::fractal_with(isa, &p, &f, out) {
+        Ok(()) => out.iter().fold(R::ZERO, |s, &v| s + v),
+        Err(_) => R::ZERO,
+    }
+}
+
 fn bench_noise3(c: &mut Criterion) {
+    eprintln!("noise batches dispatch to {}", Isa::detect().name());
     let p64 = points();
     let p32: Vec<[f32; 3]> = p64.iter().map(|p| p.map(|v| v as f32)).collect();
     let perlin = Perlin::new(0);
@@ -48,6 +86,12 @@ fn bench_noise3(c: &mut Criterion) {
     g.bench_function("shadec f64", |b| {
         b.iter(|| black_box(&p64).iter().map(|&[x, y, z]| noise3(x, y, z)).sum::<f64>())
     });
+    let (c32, c64) = (columns(&p32), columns(&p64));
+    let (mut o32, mut o64) = (vec![0f32; POINTS], vec![0f64; POINTS]);
+    for (name, isa) in [("batch", Isa::detect()), ("batch scalar", Isa::Scalar)] {
+        g.bench_function(format!("shadec f32 {name}"), |b| b.iter(|| batch_noise(isa, black_box(&c32), &mut o32)));
+        g.bench_function(format!("shadec f64 {name}"), |b| b.iter(|| batch_noise(isa, black_box(&c64), &mut o64)));
+    }
     g.bench_function("noise-rs Perlin f64", |b| b.iter(|| black_box(&p64).iter().map(|&p| perlin.get(p)).sum::<f64>()));
     g.bench_function("fastnoise-lite Perlin f32", |b| {
         b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fnl.get_noise_3d(x, y, z)).sum::<f32>())
@@ -78,6 +122,15 @@ fn bench_fbm(c: &mut Criterion) {
     g.bench_function("shadec f32 with footprint", |b| {
         b.iter(|| black_box(&p32).iter().map(|&[x, y, z]| fbm3(x, y, z, 6, 2.0, 0.5, Some(1e-6))).sum::<f32>())
     });
+    let (c32, c64) = (columns(&p32), columns(&p64));
+    let (mut o32, mut o64) = (vec![0f32; POINTS], vec![0f64; POINTS]);
+    for (name, isa) in [("batch", Isa::detect()), ("batch scalar", Isa::Scalar)] {
+        g.bench_function(format!("shadec f32 {name}"), |b| b.iter(|| batch_fbm(isa, black_box(&c32), None, &mut o32)));
+        g.bench_function(format!("shadec f64 {name}"), |b| b.iter(|| batch_fbm(isa, black_box(&c64), None, &mut o64)));
+        g.bench_function(format!("shadec f32 {name} with footprint"), |b| {
+            b.iter(|| batch_fbm(isa, black_box(&c32), Some(1e-6), &mut o32))
+        });
+    }
     g.bench_function("noise-rs Fbm<Perlin> f64", |b| {
         b.iter(|| black_box(&p64).iter().map(|&p| fbm.get(p)).sum::<f64>())
     });

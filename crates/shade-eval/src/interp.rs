@@ -16,7 +16,7 @@ use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp};
 use crate::kernels::mapping::{self, Mat4};
 use crate::kernels::texture::{self, Texture};
 use crate::kernels::vec::{V2, V3, V4};
-use crate::kernels::{Real, noise, pattern, shading};
+use crate::kernels::{Real, noise, noise_simd, pattern, shading};
 
 /// Inputs of a batch of shading points, one array per global.
 #[derive(Clone, Debug, Default)]
@@ -720,6 +720,58 @@ fn eval_node<R: Real>(
     }
 }
 
+/// The components `0..dim` of a varying operand, one slice each (unused
+/// entries repeat the last), or `None` for a uniform or short column.
+fn component_slices<R: Real>(c: &Col<R>, dim: usize, len: usize) -> Option<[&[R]; 4]> {
+    if c.uniform || !(1..=4).contains(&dim) || c.width < dim || c.data.len() < dim * len {
+        return None;
+    }
+    Some(std::array::from_fn(|k| &c.data[k.min(dim - 1) * len..(k.min(dim - 1) + 1) * len]))
+}
+
+/// A scalar operand as a slice: one value when uniform, else one per point.
+fn scalar_slice<R: Real>(c: &Col<R>, len: usize) -> Option<&[R]> {
+    c.data.get(..if c.uniform { 1 } else { len })
+}
+
+/// `noise(p)` over a varying `p` by the batched kernels (the same bits as
+/// the per-point functions); false when `p` is uniform (one point: the
+/// per-point path) or the shapes do not fit.
+fn batched_noise<R: Real>(out: &mut Col<R>, p: &Col<R>, dim: usize, len: usize) -> bool {
+    let Some(p) = component_slices(p, dim, len) else {
+        return false;
+    };
+    set_len(out, 1, false, len);
+    noise_simd::noise(&p[..dim], &mut out.data).is_ok()
+}
+
+/// `fbm` / `turbulence` over a varying point by the batched kernels (the
+/// same bits as the per-point functions); false when the point is uniform
+/// or the shapes do not fit.
+fn batched_fractal<R: Real>(out: &mut Col<R>, a: &[&Col<R>], dim: usize, turbulent: bool, len: usize) -> bool {
+    if !(dim == 3 || dim == 4) || a.len() < 4 {
+        return false;
+    }
+    let Some(p) = component_slices(a[0], dim, len) else {
+        return false;
+    };
+    let (Some(octaves), Some(lacunarity), Some(gain)) =
+        (scalar_slice(a[1], len), scalar_slice(a[2], len), scalar_slice(a[3], len))
+    else {
+        return false;
+    };
+    let footprint = match a.get(4) {
+        Some(c) => match scalar_slice(c, len) {
+            Some(s) => Some(s),
+            None => return false,
+        },
+        None => None,
+    };
+    let f = noise_simd::Fractal { octaves, lacunarity, gain, footprint, turbulent };
+    set_len(out, 1, false, len);
+    noise_simd::fractal(&p[..dim], &f, &mut out.data).is_ok()
+}
+
 fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
     let to_i = |v: R| v.to_f64().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
     R::from_f64(f(to_i(x), to_i(y)) as f64)
@@ -827,6 +879,14 @@ fn call<R: Real>(
         Op::Noise | Op::UNoise => {
             let dim = arg_ty[0].width();
             let signed = op == Op::Noise;
+            if batched_noise(out, a[0], dim, len) {
+                if !signed {
+                    for v in out.data.iter_mut() {
+                        *v = R::HALF + R::HALF * *v;
+                    }
+                }
+                return;
+            }
             pointwise(out, 1, a, len, |i, n| {
                 let p = a[0].comps(i, n);
                 let v = match dim {
@@ -845,6 +905,9 @@ fn call<R: Real>(
         }),
         Op::Fbm | Op::Turbulence => {
             let dim = arg_ty[0].width();
+            if batched_fractal(out, a, dim, op == Op::Turbulence, len) {
+                return;
+            }
             pointwise(out, 1, a, len, |i, n| {
                 let p = a[0].comps(i, n);
                 let oct = a[1].get(0, i, n).to_f64().clamp(0.0, 64.0) as i32;

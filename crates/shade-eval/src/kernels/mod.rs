@@ -6,6 +6,7 @@ pub use shade_math::Real;
 
 pub mod mapping;
 pub mod noise;
+pub mod noise_simd;
 pub mod pattern;
 pub mod shading;
 pub mod texture;

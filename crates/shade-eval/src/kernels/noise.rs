@@ -56,7 +56,7 @@ pub const PERMUTATION: [u8; 256] = [
 /// The permutation repeated twice (`P[i] = PERMUTATION[i & 255]`, as in the
 /// Java reference), so that `P[P[x] + y + 1]` never wraps. Every index used
 /// is below 512; the lookups mask with 511 so that no bounds check remains.
-static P: [u8; 512] = {
+pub(super) static P: [u8; 512] = {
     let mut p = [0u8; 512];
     let mut i = 0;
     while i < 512 {
@@ -148,18 +148,18 @@ fn lattice<R: Real>(x: R) -> (usize, R) {
 /// Perlin's quintic fade `6t^5 - 15t^4 + 10t^3`, in the Java reference's
 /// evaluation order.
 #[inline(always)]
-fn fade<R: Real>(t: R) -> R {
+pub(super) fn fade<R: Real>(t: R) -> R {
     t * t * t * (t * (t * R::from_f64(6.0) - R::from_f64(15.0)) + R::from_f64(10.0))
 }
 
 #[inline(always)]
-fn lerp<R: Real>(t: R, a: R, b: R) -> R {
+pub(super) fn lerp<R: Real>(t: R, a: R, b: R) -> R {
     a + t * (b - a)
 }
 
 /// `smoothstep(e0, e1, x)` with the usual cubic `3t^2 - 2t^3`.
 #[inline(always)]
-fn smoothstep<R: Real>(e0: R, e1: R, x: R) -> R {
+pub(super) fn smoothstep<R: Real>(e0: R, e1: R, x: R) -> R {
     let t = ((x - e0) / (e1 - e0)).clamp(R::ZERO, R::ONE);
     t * t * (R::from_f64(3.0) - R::TWO * t)
 }
@@ -169,16 +169,16 @@ fn smoothstep<R: Real>(e0: R, e1: R, x: R) -> R {
 /// for 3-D), so a gradient is three loads and a dot product, with no
 /// unpredictable branch. A dot product with entries in {-1, 0, 1} rounds
 /// exactly like Java's `±u ± v`.
-struct Gradients<T> {
+pub(super) struct Gradients<T> {
     /// 1-D: `±(1 + (h & 7))`, negative when `h & 8`.
-    g1: [T; 16],
+    pub(super) g1: [T; 16],
     /// 2-D: (±1, ±1), (±1, 0), (0, ±1).
-    g2: [[T; 2]; 8],
+    pub(super) g2: [[T; 2]; 8],
     /// 3-D: Perlin's 12 edge gradients of the cube, 4 repeated.
-    g3: [[T; 4]; 16],
+    pub(super) g3: [[T; 4]; 16],
     /// 4-D: the 32 edge gradients of the 4-cube; `h >> 3` is the zero
     /// coordinate, bits 0..2 the signs of the other three, in order.
-    g4: [[T; 4]; 32],
+    pub(super) g4: [[T; 4]; 32],
 }
 
 const fn sign(negative: bool) -> f64 {
@@ -231,8 +231,8 @@ macro_rules! gradients {
     }};
 }
 
-static GRADIENTS_F32: Gradients<f32> = gradients!(f32);
-static GRADIENTS_F64: Gradients<f64> = gradients!(f64);
+pub(super) static GRADIENTS_F32: Gradients<f32> = gradients!(f32);
+pub(super) static GRADIENTS_F64: Gradients<f64> = gradients!(f64);
 
 /// The table in R's own precision, when R is f32 or f64 (always, in this
 /// crate). The type test is resolved at compile time.
