@@ -88,7 +88,7 @@ fn bench_noise3(c: &mut Criterion) {
     });
     let (c32, c64) = (columns(&p32), columns(&p64));
     let (mut o32, mut o64) = (vec![0f32; POINTS], vec![0f64; POINTS]);
-    for (name, isa) in [("batch", Isa::detect()), ("batch scalar", Isa::Scalar)] {
+    for (name, isa) in [("batch", Isa::detect()), ("batch avx2", Isa::Avx2), ("batch scalar", Isa::Scalar)] {
         g.bench_function(format!("shadec f32 {name}"), |b| b.iter(|| batch_noise(isa, black_box(&c32), &mut o32)));
         g.bench_function(format!("shadec f64 {name}"), |b| b.iter(|| batch_noise(isa, black_box(&c64), &mut o64)));
     }

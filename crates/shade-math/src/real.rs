@@ -43,10 +43,6 @@ pub trait Real:
     fn from_f64(x: f64) -> Self;
     fn to_f64(self) -> f64;
     fn from_i32(x: i32) -> Self;
-    /// `self as i32`: truncation toward zero, saturating at the ends of
-    /// the i32 range, NaN to 0 (one vector instruction plus fix-ups,
-    /// where a detour through f64 would not vectorise).
-    fn to_i32(self) -> i32;
     fn floor(self) -> Self;
     fn ceil(self) -> Self;
     fn round(self) -> Self;
@@ -108,10 +104,6 @@ macro_rules! impl_real {
             #[inline(always)]
             fn from_i32(x: i32) -> Self {
                 x as $t
-            }
-            #[inline(always)]
-            fn to_i32(self) -> i32 {
-                self as i32
             }
             #[inline(always)]
             fn floor(self) -> Self {

@@ -17,7 +17,8 @@
 //! against the scalar functions on every instruction set the CPU has.
 //!
 //! # Dispatch
-//! [`Isa::detect`] picks AVX-512 (F, BW, CD, DQ, VL), else AVX2 with FMA,
+//! [`Isa::detect`] picks AVX-512 (F, BW, CD, DQ, VL, on a CPU with Ice
+//! Lake's AVX-512 extensions), else AVX2 with FMA,
 //! else the portable build of the same code (SSE2 on x86-64). The kernels
 //! are compiled once per target by `multiversion`; the table lookups become
 //! gathers where the target has them.
@@ -34,7 +35,8 @@ pub enum Isa {
     Scalar,
     /// AVX2 and FMA (8 f32 or 4 f64 lanes).
     Avx2,
-    /// AVX-512 F, BW, CD, DQ and VL (16 f32 or 8 f64 lanes).
+    /// AVX-512 F, BW, CD, DQ and VL, on a CPU with Ice Lake's AVX-512 set
+    /// (16 f32 or 8 f64 lanes).
     Avx512,
 }
 
@@ -55,6 +57,19 @@ impl Isa {
                     && std::arch::is_x86_feature_detected!("avx512cd")
                     && std::arch::is_x86_feature_detected!("avx512dq")
                     && std::arch::is_x86_feature_detected!("avx512vl")
+                    // What `multiversion` also requires of an AVX-512
+                    // clone (the Ice Lake set, where AVX-512 no longer
+                    // lowers the clock much); without them it would run
+                    // the portable clone.
+                    && std::arch::is_x86_feature_detected!("avx512bitalg")
+                    && std::arch::is_x86_feature_detected!("avx512ifma")
+                    && std::arch::is_x86_feature_detected!("avx512vbmi")
+                    && std::arch::is_x86_feature_detected!("avx512vbmi2")
+                    && std::arch::is_x86_feature_detected!("avx512vnni")
+                    && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+                    && std::arch::is_x86_feature_detected!("gfni")
+                    && std::arch::is_x86_feature_detected!("vaes")
+                    && std::arch::is_x86_feature_detected!("vpclmulqdq")
             }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
@@ -98,10 +113,28 @@ impl std::fmt::Display for BatchError {
 
 impl std::error::Error for BatchError {}
 
-/// A value known to be an integer in `0..=255`, as an index.
+/// A value known to be an integer in `0..=255`, as an index: added to
+/// 2^52 in f64 (exact), the integer is the low bits of the sum. Unlike
+/// `as i32`, whose saturation the compiler does one lane at a time, this
+/// is three vector instructions.
 #[inline(always)]
 fn to_index<R: Real>(x: R) -> i32 {
-    x.to_i32()
+    ((x.to_f64() + 4503599627370496.0).to_bits() & 255) as i32
+}
+
+/// `x.clamp(-1, 1)` for a non-NaN `x` (the noise sums never are NaN): the
+/// same value, signed zeros included, with two compares and selects
+/// instead of `max` and `min`'s NaN handling.
+#[inline(always)]
+fn clamp_unit<R: Real>(x: R) -> R {
+    let one = R::ONE;
+    if x < -one {
+        -one
+    } else if x > one {
+        one
+    } else {
+        x
+    }
 }
 
 /// Perlin's doubled table, widened to 32 bits for gathers.
@@ -202,7 +235,7 @@ fn noise1_point<R: Real>(x: R) -> R {
     let (xi, x) = cell(x);
     let one = R::ONE;
     let n = lerp(fade(x), grad1(perm(xi), x), grad1(perm(xi + 1), x - one));
-    let n = (n * R::from_f64(super::noise::NOISE1_SCALE)).clamp(-one, one);
+    let n = clamp_unit(n * R::from_f64(super::noise::NOISE1_SCALE));
     if ok { n } else { R::ZERO }
 }
 
@@ -220,7 +253,7 @@ fn noise2_point<R: Real>(x: R, y: R) -> R {
         lerp(u, grad2(perm(a), x, y), grad2(perm(b), x - one, y)),
         lerp(u, grad2(perm(a + 1), x, y - one), grad2(perm(b + 1), x - one, y - one)),
     );
-    let n = (n * R::from_f64(super::noise::NOISE2_SCALE)).clamp(-one, one);
+    let n = clamp_unit(n * R::from_f64(super::noise::NOISE2_SCALE));
     if ok { n } else { R::ZERO }
 }
 
@@ -252,7 +285,7 @@ fn noise3_point<R: Real>(x: R, y: R, z: R) -> R {
             lerp(u, grad3(perm(ab + 1), x, y1, z1), grad3(perm(bb + 1), x1, y1, z1)),
         ),
     );
-    let n = n.clamp(-one, one);
+    let n = clamp_unit(n);
     if ok { n } else { R::ZERO }
 }
 
@@ -292,7 +325,7 @@ fn noise4_point<R: Real>(x: R, y: R, z: R, w: R) -> R {
         )
     };
     let n = lerp(fw, slice(0, w), slice(1, w1));
-    let n = (n * R::from_f64(super::noise::NOISE4_SCALE)).clamp(-one, one);
+    let n = clamp_unit(n * R::from_f64(super::noise::NOISE4_SCALE));
     if ok { n } else { R::ZERO }
 }
 
@@ -396,19 +429,19 @@ fn fractal_chunk<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, base
     let mut scaled = [[zero; CHUNK]; D];
     let mut value = [zero; CHUNK];
     for octave in 0..top {
+        // Branch-free, so that the loops over the chunk vectorise.
         let mut any_live = false;
         let mut any_noise = false;
         for j in 0..m {
-            kind[j] = 0;
-            if !live[j] {
-                continue;
-            }
             let a = amplitude[j].abs();
-            let k = if octave >= max[j] || !(a >= R::MIN_POSITIVE && a <= R::MAX) {
+            let stop = !live[j] || octave >= max[j] || !(a >= R::MIN_POSITIVE && a <= R::MAX);
+            let full_octave = octave < full[j];
+            let faded = octave == full[j] && fade_last[j] > zero;
+            let k: u8 = if stop {
                 0
-            } else if octave < full[j] {
+            } else if full_octave {
                 1
-            } else if octave == full[j] && fade_last[j] > zero {
+            } else if faded {
                 2
             } else if f.turbulent {
                 3
@@ -416,7 +449,7 @@ fn fractal_chunk<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, base
                 0
             };
             live[j] = k != 0;
-            any_live |= live[j];
+            any_live |= k != 0;
             any_noise |= k == 1 || k == 2;
             kind[j] = k;
         }
@@ -433,28 +466,22 @@ fn fractal_chunk<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, base
             noise_slices::<R, D>(std::array::from_fn(|c| &scaled[c][..m]), &mut value[..m]);
         }
         for j in 0..m {
-            let v = value[j];
-            let term = match kind[j] {
-                0 => continue,
-                1 => {
-                    if f.turbulent {
-                        v.abs()
-                    } else {
-                        v
-                    }
-                }
-                2 => {
-                    if f.turbulent {
-                        lerp(fade_last[j], mean, v.abs())
-                    } else {
-                        fade_last[j] * v
-                    }
-                }
-                _ => mean,
+            let (k, v) = (kind[j], value[j]);
+            let shaped = if f.turbulent { v.abs() } else { v };
+            let partial = if f.turbulent { lerp(fade_last[j], mean, shaped) } else { fade_last[j] * shaped };
+            let term = if k == 1 {
+                shaped
+            } else if k == 2 {
+                partial
+            } else {
+                mean
             };
-            sum[j] += amplitude[j] * term;
-            frequency[j] *= lac[j];
-            amplitude[j] *= gain[j];
+            let added = sum[j] + amplitude[j] * term;
+            let (next_f, next_a) = (frequency[j] * lac[j], amplitude[j] * gain[j]);
+            let on = k != 0;
+            sum[j] = if on { added } else { sum[j] };
+            frequency[j] = if on { next_f } else { frequency[j] };
+            amplitude[j] = if on { next_a } else { amplitude[j] };
         }
     }
     for j in 0..m {
