@@ -137,20 +137,26 @@ fn clamp_unit<R: Real>(x: R) -> R {
     }
 }
 
-/// Perlin's doubled table, widened to 32 bits for gathers.
-static P32: [i32; 512] = {
+/// Perlin's doubled table in pairs: entry `i` holds `P[i]` in its low 16
+/// bits and `P[(i + 1) & 511]` in its high 16, so that one 32-bit gather
+/// fetches both of the lookups `perm(i)` and `perm(i + 1)` that the noise
+/// makes at every level of the hash (half the gathers).
+static PAIRS: [i32; 512] = {
     let mut p = [0i32; 512];
     let mut i = 0;
     while i < 512 {
-        p[i] = P[i] as i32;
+        p[i] = P[i] as i32 | (P[(i + 1) & 511] as i32) << 16;
         i += 1;
     }
     p
 };
 
+/// `(perm(i), perm(i + 1))` of the scalar code (`P[i & 511]`,
+/// `P[(i + 1) & 511]`).
 #[inline(always)]
-fn perm(i: i32) -> i32 {
-    P32[(i & 511) as usize]
+fn perm2(i: i32) -> (i32, i32) {
+    let v = PAIRS[(i & 511) as usize];
+    (v & 0xffff, v >> 16)
 }
 
 /// Cell index (0..=255) and fraction, the values of the scalar `lattice`
@@ -234,7 +240,8 @@ fn noise1_point<R: Real>(x: R) -> R {
     let (ok, [x]) = finite_or_origin([x]);
     let (xi, x) = cell(x);
     let one = R::ONE;
-    let n = lerp(fade(x), grad1(perm(xi), x), grad1(perm(xi + 1), x - one));
+    let (h0, h1) = perm2(xi);
+    let n = lerp(fade(x), grad1(h0, x), grad1(h1, x - one));
     let n = clamp_unit(n * R::from_f64(super::noise::NOISE1_SCALE));
     if ok { n } else { R::ZERO }
 }
@@ -246,12 +253,14 @@ fn noise2_point<R: Real>(x: R, y: R) -> R {
     let (yi, y) = cell(y);
     let one = R::ONE;
     let (u, v) = (fade(x), fade(y));
-    let a = perm(xi) + yi;
-    let b = perm(xi + 1) + yi;
+    let (pa, pb) = perm2(xi);
+    let (a, b) = (pa + yi, pb + yi);
+    let (ha0, ha1) = perm2(a);
+    let (hb0, hb1) = perm2(b);
     let n = lerp(
         v,
-        lerp(u, grad2(perm(a), x, y), grad2(perm(b), x - one, y)),
-        lerp(u, grad2(perm(a + 1), x, y - one), grad2(perm(b + 1), x - one, y - one)),
+        lerp(u, grad2(ha0, x, y), grad2(hb0, x - one, y)),
+        lerp(u, grad2(ha1, x, y - one), grad2(hb1, x - one, y - one)),
     );
     let n = clamp_unit(n * R::from_f64(super::noise::NOISE2_SCALE));
     if ok { n } else { R::ZERO }
@@ -265,24 +274,27 @@ fn noise3_point<R: Real>(x: R, y: R, z: R) -> R {
     let (zi, z) = cell(z);
     let one = R::ONE;
     let (u, v, w) = (fade(x), fade(y), fade(z));
-    let a = perm(xi) + yi;
-    let aa = perm(a) + zi;
-    let ab = perm(a + 1) + zi;
-    let b = perm(xi + 1) + yi;
-    let ba = perm(b) + zi;
-    let bb = perm(b + 1) + zi;
+    let (pa, pb) = perm2(xi);
+    let (a, b) = (pa + yi, pb + yi);
+    let (pa0, pa1) = perm2(a);
+    let (pb0, pb1) = perm2(b);
+    let (aa, ab, ba, bb) = (pa0 + zi, pa1 + zi, pb0 + zi, pb1 + zi);
+    let (haa0, haa1) = perm2(aa);
+    let (hab0, hab1) = perm2(ab);
+    let (hba0, hba1) = perm2(ba);
+    let (hbb0, hbb1) = perm2(bb);
     let (x1, y1, z1) = (x - one, y - one, z - one);
     let n = lerp(
         w,
         lerp(
             v,
-            lerp(u, grad3(perm(aa), x, y, z), grad3(perm(ba), x1, y, z)),
-            lerp(u, grad3(perm(ab), x, y1, z), grad3(perm(bb), x1, y1, z)),
+            lerp(u, grad3(haa0, x, y, z), grad3(hba0, x1, y, z)),
+            lerp(u, grad3(hab0, x, y1, z), grad3(hbb0, x1, y1, z)),
         ),
         lerp(
             v,
-            lerp(u, grad3(perm(aa + 1), x, y, z1), grad3(perm(ba + 1), x1, y, z1)),
-            lerp(u, grad3(perm(ab + 1), x, y1, z1), grad3(perm(bb + 1), x1, y1, z1)),
+            lerp(u, grad3(haa1, x, y, z1), grad3(hba1, x1, y, z1)),
+            lerp(u, grad3(hab1, x, y1, z1), grad3(hbb1, x1, y1, z1)),
         ),
     );
     let n = clamp_unit(n);
@@ -299,32 +311,36 @@ fn noise4_point<R: Real>(x: R, y: R, z: R, w: R) -> R {
     let one = R::ONE;
     let (fx, fy, fz, fw) = (fade(x), fade(y), fade(z), fade(w));
     let (x1, y1, z1, w1) = (x - one, y - one, z - one, w - one);
-    let a = perm(xi) + yi;
-    let b = perm(xi + 1) + yi;
-    let aa = perm(a) + zi;
-    let ab = perm(a + 1) + zi;
-    let ba = perm(b) + zi;
-    let bb = perm(b + 1) + zi;
-    let (aaa, aab) = (perm(aa) + wi, perm(aa + 1) + wi);
-    let (aba, abb) = (perm(ab) + wi, perm(ab + 1) + wi);
-    let (baa, bab) = (perm(ba) + wi, perm(ba + 1) + wi);
-    let (bba, bbb) = (perm(bb) + wi, perm(bb + 1) + wi);
-    let slice = |dw: i32, w: R| {
+    let (pa, pb) = perm2(xi);
+    let (a, b) = (pa + yi, pb + yi);
+    let (pa0, pa1) = perm2(a);
+    let (pb0, pb1) = perm2(b);
+    let (aa, ab, ba, bb) = (pa0 + zi, pa1 + zi, pb0 + zi, pb1 + zi);
+    // Corner hash base for (dx, dy, dz): dw = 0 or 1 is the pair's half.
+    let (paa0, paa1) = perm2(aa);
+    let (pab0, pab1) = perm2(ab);
+    let (pba0, pba1) = perm2(ba);
+    let (pbb0, pbb1) = perm2(bb);
+    let h = |base: i32| perm2(base + wi);
+    let (aaa, aab, aba, abb) = (h(paa0), h(paa1), h(pab0), h(pab1));
+    let (baa, bab, bba, bbb) = (h(pba0), h(pba1), h(pbb0), h(pbb1));
+    let pick = |p: (i32, i32), dw: bool| if dw { p.1 } else { p.0 };
+    let slice = |dw: bool, w: R| {
         lerp(
             fz,
             lerp(
                 fy,
-                lerp(fx, grad4(perm(aaa + dw), x, y, z, w), grad4(perm(baa + dw), x1, y, z, w)),
-                lerp(fx, grad4(perm(aba + dw), x, y1, z, w), grad4(perm(bba + dw), x1, y1, z, w)),
+                lerp(fx, grad4(pick(aaa, dw), x, y, z, w), grad4(pick(baa, dw), x1, y, z, w)),
+                lerp(fx, grad4(pick(aba, dw), x, y1, z, w), grad4(pick(bba, dw), x1, y1, z, w)),
             ),
             lerp(
                 fy,
-                lerp(fx, grad4(perm(aab + dw), x, y, z1, w), grad4(perm(bab + dw), x1, y, z1, w)),
-                lerp(fx, grad4(perm(abb + dw), x, y1, z1, w), grad4(perm(bbb + dw), x1, y1, z1, w)),
+                lerp(fx, grad4(pick(aab, dw), x, y, z1, w), grad4(pick(bab, dw), x1, y, z1, w)),
+                lerp(fx, grad4(pick(abb, dw), x, y1, z1, w), grad4(pick(bbb, dw), x1, y1, z1, w)),
             ),
         )
     };
-    let n = lerp(fw, slice(0, w), slice(1, w1));
+    let n = lerp(fw, slice(false, w), slice(true, w1));
     let n = clamp_unit(n * R::from_f64(super::noise::NOISE4_SCALE));
     if ok { n } else { R::ZERO }
 }
