@@ -9,8 +9,8 @@
 //! Our kernels run three ways: one call per point (`shadec f32`, the
 //! scalar functions), batched on the instruction set the CPU dispatch
 //! picks (`shadec f32 batch`, `kernels::noise_simd`, as the interpreter
-//! calls it), and batched with the dispatch forced to the portable build
-//! (`shadec f32 batch scalar`).
+//! calls it), and batched with the dispatch forced to AVX2 (`batch avx2`)
+//! or to the scalar path (`batch scalar`, what a CPU without AVX2 runs).
 //!
 //! Run: `cargo bench -p shade-eval --bench noise`. Each iteration evaluates
 //! all 4096 points, so the time per point is the reported time / 4096

@@ -18,10 +18,12 @@
 //!
 //! # Dispatch
 //! [`Isa::detect`] picks AVX-512 (F, BW, CD, DQ, VL, on a CPU with Ice
-//! Lake's AVX-512 extensions), else AVX2 with FMA,
-//! else the portable build of the same code (SSE2 on x86-64). The kernels
-//! are compiled once per target by `multiversion`; the table lookups become
-//! gathers where the target has them.
+//! Lake's AVX-512 extensions), else AVX2 with FMA, else the per-point
+//! scalar functions. The batched kernels are compiled once per target by
+//! `multiversion` from the plain code below and vectorised by the
+//! compiler: with AVX-512 the table lookups become gathers, with AVX2 (whose
+//! gathers the compiler's cost model avoids) the arithmetic is vectorised
+//! and the lookups stay scalar loads.
 
 use multiversion::multiversion;
 
@@ -31,7 +33,9 @@ use super::noise::{MAX_OCTAVES, P, TURBULENCE_MEAN, fade, fbm_octave_count, lerp
 /// The instruction set a batch runs with.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Isa {
-    /// The portable build (no target features beyond the compiler's default).
+    /// No vector unit to speak of: the per-point functions of
+    /// [`super::noise`] in a loop (on x86-64 without SSE4.1, `floor` is a
+    /// library call, which the batched code would make per coordinate).
     Scalar,
     /// AVX2 and FMA (8 f32 or 4 f64 lanes).
     Avx2,
@@ -94,7 +98,8 @@ impl Isa {
 /// Why a batch was not evaluated.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum BatchError {
-    /// The number of coordinate slices is not 1 to 4.
+    /// The number of coordinate slices is not 1 to 4 (3 or 4 for the
+    /// fractal sums).
     Dimension(usize),
     /// A slice's length is neither the output's nor 1 (a uniform value).
     Length { what: &'static str, len: usize, expected: usize },
@@ -103,7 +108,7 @@ pub enum BatchError {
 impl std::fmt::Display for BatchError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            BatchError::Dimension(d) => write!(f, "noise takes 1 to 4 coordinates, not {d}"),
+            BatchError::Dimension(d) => write!(f, "noise takes 1 to 4 coordinates (fbm 3 or 4), not {d}"),
             BatchError::Length { what, len, expected } => {
                 write!(f, "{what} has {len} values for {expected} points (expected {expected} or 1)")
             }
@@ -517,15 +522,40 @@ fn fractal_slices<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, out
     }
 }
 
+/// The scalar path: the per-point functions, one point at a time.
+fn noise_points<R: Real, const D: usize>(p: [&[R]; D], out: &mut [R]) {
+    let c = |k: usize, i: usize| p[k.min(D - 1)][i];
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = match D {
+            1 => super::noise::noise1(c(0, i)),
+            2 => super::noise::noise2(c(0, i), c(1, i)),
+            3 => super::noise::noise3(c(0, i), c(1, i), c(2, i)),
+            _ => super::noise::noise4(c(0, i), c(1, i), c(2, i), c(3, i)),
+        };
+    }
+}
+
+/// The scalar path of the fractal sums (3-D or 4-D).
+fn fractal_points<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, out: &mut [R]) {
+    use super::noise::{fbm3, fbm4, turbulence3, turbulence4};
+    let c = |k: usize, i: usize| p[k.min(D - 1)][i];
+    for (i, o) in out.iter_mut().enumerate() {
+        let oct = octaves_of(at(f.octaves, i));
+        let (lac, gain, fp) = (at(f.lacunarity, i), at(f.gain, i), f.footprint.map(|s| at(s, i)));
+        let (x, y, z) = (c(0, i), c(1, i), c(2, i));
+        *o = match (D, f.turbulent) {
+            (3, false) => fbm3(x, y, z, oct, lac, gain, fp),
+            (3, true) => turbulence3(x, y, z, oct, lac, gain, fp),
+            (_, false) => fbm4(x, y, z, c(3, i), oct, lac, gain, fp),
+            (_, true) => turbulence4(x, y, z, c(3, i), oct, lac, gain, fp),
+        };
+    }
+}
+
 macro_rules! versions {
     ($name:ident, $body:ident, ($($arg:ident: $ty:ty),*)) => {
         mod $name {
             use super::*;
-
-            #[inline(always)]
-            pub(super) fn scalar<R: Real, const D: usize>($($arg: $ty),*) {
-                $body::<R, D>($($arg),*)
-            }
 
             #[multiversion(targets("x86_64+avx2+fma"))]
             pub(super) fn avx2<R: Real, const D: usize>($($arg: $ty),*) {
@@ -580,7 +610,7 @@ pub fn noise_with<R: Real>(isa: Isa, p: &[&[R]], out: &mut [R]) -> Result<(), Ba
         ($d:literal) => {{
             let q: [&[R]; $d] = std::array::from_fn(|c| p[c]);
             match usable(isa) {
-                Isa::Scalar => noise_impl::scalar::<R, $d>(q, out),
+                Isa::Scalar => noise_points::<R, $d>(q, out),
                 Isa::Avx2 => noise_impl::avx2::<R, $d>(q, out),
                 Isa::Avx512 => noise_impl::avx512::<R, $d>(q, out),
             }
@@ -600,14 +630,16 @@ pub fn noise<R: Real>(p: &[&[R]], out: &mut [R]) -> Result<(), BatchError> {
     noise_with(Isa::detect(), p, out)
 }
 
-/// fBm or turbulence over noise of dimension `p.len()` (3 or 4; 1 and 2
-/// work the same way), with `isa` (or the best instruction set below it
+/// fBm or turbulence over noise of dimension `p.len()` (3 or 4), with `isa` (or the best instruction set below it
 /// that the CPU has). Bit for bit the values of
 /// [`super::noise::fbm3`], [`super::noise::turbulence3`],
 /// [`super::noise::fbm4`] and [`super::noise::turbulence4`] with the
 /// octave count [`octaves_of`] of each point's `octaves`.
 pub fn fractal_with<R: Real>(isa: Isa, p: &[&[R]], f: &Fractal<'_, R>, out: &mut [R]) -> Result<(), BatchError> {
     let n = out.len();
+    if !(p.len() == 3 || p.len() == 4) {
+        return Err(BatchError::Dimension(p.len()));
+    }
     check_lengths(p, n)?;
     check_param("octaves", f.octaves, n)?;
     check_param("lacunarity", f.lacunarity, n)?;
@@ -619,15 +651,13 @@ pub fn fractal_with<R: Real>(isa: Isa, p: &[&[R]], f: &Fractal<'_, R>, out: &mut
         ($d:literal) => {{
             let q: [&[R]; $d] = std::array::from_fn(|c| p[c]);
             match usable(isa) {
-                Isa::Scalar => fractal_impl::scalar::<R, $d>(q, f, out),
+                Isa::Scalar => fractal_points::<R, $d>(q, f, out),
                 Isa::Avx2 => fractal_impl::avx2::<R, $d>(q, f, out),
                 Isa::Avx512 => fractal_impl::avx512::<R, $d>(q, f, out),
             }
         }};
     }
     match p.len() {
-        1 => go!(1),
-        2 => go!(2),
         3 => go!(3),
         _ => go!(4),
     }
@@ -935,6 +965,8 @@ mod tests {
         assert!(matches!(fractal(&[&x, &x, &x], &f, &mut out), Err(BatchError::Length { what: "octaves", .. })));
         let f = Fractal { octaves: &x[..1], lacunarity: &x, gain: &x[..1], footprint: Some(&x[..3]), turbulent: true };
         assert!(matches!(fractal(&[&x, &x, &x], &f, &mut out), Err(BatchError::Length { what: "footprint", .. })));
+        let f = Fractal { octaves: &x, lacunarity: &x, gain: &x, footprint: None, turbulent: false };
+        assert_eq!(fractal(&[&x[..], &x[..]], &f, &mut out), Err(BatchError::Dimension(2)));
         assert!(BatchError::Dimension(5).to_string().contains("1 to 4"));
     }
 
