@@ -3,9 +3,10 @@
 //!
 //! # Same bits as the scalar kernels
 //! Each point goes through the operations of the scalar function, in its
-//! order and with its rounding: the same fade, lerp and clamp functions
-//! (shared with [`super::noise`]), gradients that are the same ±1 / 0
-//! factors multiplied and added in the same order, and Perlin's table.
+//! order and with its rounding: the same fade and lerp functions (shared
+//! with [`super::noise`]), a clamp by selects that gives `clamp`'s value
+//! for every non-NaN input, gradients that are the same ±1 / 0 factors
+//! multiplied and added in the same order, and Perlin's table.
 //! Only the control flow differs: the lattice cell is `floor(x)` (a vector
 //! instruction) instead of a truncation to i64, the cell's table index is
 //! `xi - 256 floor(xi / 256)` (exact, the formula the scalar code is tested
