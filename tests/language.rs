@@ -454,3 +454,24 @@ fn periodic_mappings_have_small_footprints_on_the_seam() {
         }
     }
 }
+
+/// The instance name of a declaration belongs to its own call, built-in or
+/// not: in `material a = mix(marble(), ...)` the marble is named after the
+/// surface, not `a`; a wrap parameter without a default is `repeat`.
+#[test]
+fn instance_names_and_wrap_defaults() {
+    let marble = std::fs::read_to_string(root().join("examples/shaders/marble.shade")).expect("marble");
+    let dir = root().join("target/tmp/instance-names");
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(dir.join("marble.shade"), &marble).expect("write");
+    let text = "import \"marble.shade\";\nsurface s(wrap edge) {\n    material a = mix(marble(scale: 3.0), emission(color(0.0)), 0.5);\n    material b = marble(gain: 1.0);\n    return b + a;\n}\n";
+    let mut loader = shade_check::FsLoader;
+    let checked = shade_check::check_source("s.shade", &dir.join("s.shade"), text.to_string(), &mut loader);
+    assert!(!checked.has_errors(), "{}", rendered(&checked));
+    let tree = &checked.program.surfaces.iter().find(|t| t.name == "s").expect("s");
+    let names: Vec<&str> = tree.params.iter().map(|p| p.name.as_str()).collect();
+    assert!(names.contains(&"marble.scale") && names.contains(&"b.gain"), "{names:?}");
+    assert!(!names.iter().any(|n| n.starts_with("a.")), "{names:?}");
+    let edge = tree.params.iter().find(|p| p.name == "edge").expect("edge");
+    assert_eq!(edge.default, Constant::Wrap(shade_ir::Wrap::Repeat));
+}

@@ -249,6 +249,7 @@ fn zero_of(ty: Type) -> Constant {
         Type::Bool => Constant::Bool(false),
         Type::Int => Constant::Int(0),
         Type::Float => Constant::Float(0.0),
+        Type::Wrap => Constant::Wrap(shade_ir::Wrap::Repeat),
         t => Constant::from_components(t, &[0.0; 4]),
     }
 }

@@ -14,14 +14,14 @@ impl<'m> Checker<'m> {
 
     pub(super) fn call(&mut self, callee: &ast::Ident, args: &[ast::Arg], span: Span) -> V {
         let name = callee.name.as_str();
+        // The instance name of `material a = f(...)` belongs to this call,
+        // whatever it calls, never to calls in its arguments.
+        let instance = self.pending_instance.take();
         if let Some(ty) = constructor_type(name) {
             let vals = self.eval_args(args);
             return self.construct(ty, callee, &vals, span);
         }
         if let Some(items) = self.visible(name) {
-            // The instance name belongs to this call, not to calls in its
-            // arguments.
-            let instance = self.pending_instance.take();
             let vals = self.eval_args(args);
             if items.len() > 1 {
                 let mut d = Diagnostic::error(
@@ -348,19 +348,7 @@ impl<'m> Checker<'m> {
     ) -> V {
         let ty = type_of(p.ty.name);
         let done = self.bool_const(false, p.span);
-        let mut frame = Frame {
-            module: item.0,
-            vars: Vec::new(),
-            scopes: Scopes::new(),
-            done,
-            ret: None,
-            ret_ty: ty,
-            report,
-            skip: done,
-            broken: done,
-            loops: 0,
-            lost: false,
-        };
+        let mut frame = Frame::new(item.0, done, ty, report);
         for (q, (v, t)) in earlier.iter().zip(bound) {
             frame.scopes.declare(&q.name.name, frame.vars.len());
             frame.vars.push(Var {

@@ -91,6 +91,26 @@ struct Frame {
     lost: bool,
 }
 
+impl Frame {
+    /// The frame of a body (or a default) of module `module` returning
+    /// `ret_ty`, with no variables yet; `done` is the constant `false`.
+    fn new(module: usize, done: NodeId, ret_ty: Type, report: bool) -> Frame {
+        Frame {
+            module,
+            vars: Vec::new(),
+            scopes: Scopes::new(),
+            done,
+            ret: None,
+            ret_ty,
+            report,
+            skip: done,
+            broken: done,
+            loops: 0,
+            lost: false,
+        }
+    }
+}
+
 /// The variables in scope: a stack of blocks, each the indices (into
 /// `Frame::vars`) of the variables it declares, and for each name the stack
 /// of its declarations, so that a lookup costs one hash probe however many

@@ -17,19 +17,7 @@ impl<'m> Checker<'m> {
             f.ret.map(|t| type_of(t.name)).unwrap_or(Type::Material)
         };
         let done = self.bool_const(false, f.span);
-        let mut frame = Frame {
-            module: item.0,
-            vars: Vec::new(),
-            scopes: Scopes::new(),
-            done,
-            ret: None,
-            ret_ty,
-            report,
-            skip: done,
-            broken: done,
-            loops: 0,
-            lost: false,
-        };
+        let mut frame = Frame::new(item.0, done, ret_ty, report);
         for (k, p) in f.params.iter().enumerate() {
             if !report {
                 break;
