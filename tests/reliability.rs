@@ -473,7 +473,7 @@ fn documented_limits_match_the_code() {
         ("shade_render::obj::MAX_MESH_BYTES", shade_render::obj::MAX_MESH_BYTES),
         ("shade_render::render::MAX_SPP", shade_render::render::MAX_SPP as u64),
         ("shade_render::render::MAX_PENDING", shade_render::render::MAX_PENDING as u64),
-        ("shade_render::validate::MAX_RESOLUTION", shade_render::validate::MAX_RESOLUTION as u64),
+        ("shade_scene::validate::MAX_RESOLUTION", shade_scene::validate::MAX_RESOLUTION as u64),
         ("shade_bake::MAX_SIZE", shade_bake::MAX_SIZE as u64),
         ("shade_diag::suggest::SUGGEST_MAX_LEN", shade_diag::suggest::SUGGEST_MAX_LEN as u64),
         ("shade_diag::suggest::SUGGEST_MAX_CANDIDATES", shade_diag::suggest::SUGGEST_MAX_CANDIDATES as u64),

@@ -154,6 +154,17 @@ fn render_tile<R: Real>(scene: &Scene, opts: &RenderOptions, w: u32, h: u32, tx:
     })
 }
 
+/// [`octave_demand`] of the scene `desc` describes, per object of `desc`
+/// (in order): the renderable scene is built (textures and meshes loaded)
+/// only to be traced. Its problems are those [`crate::build`] reports.
+pub fn scene_octave_demand(
+    desc: &shade_scene::SceneDesc,
+    opts: &RenderOptions,
+) -> Result<Vec<Option<f64>>, crate::LoadError> {
+    let scene = crate::build(desc, false)?;
+    Ok(octave_demand(&scene, opts))
+}
+
 /// The most octaves each object's `fbm` calls take over every sample of a
 /// render with `opts` (see `Surface::octave_demand`): `None` for an object
 /// that no sample hits or whose surface has no `fbm`.

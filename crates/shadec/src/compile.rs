@@ -223,7 +223,7 @@ fn scene_uses(
         eprintln!("error: cannot read `{}`: {e}", scene.display());
         ExitCode::from(2)
     })?;
-    let loaded = shade_render::load::load_scene_with(scene, &text, root, false).map_err(|e| {
+    let loaded = shade_scene::load(scene, &text, root).map_err(|e| {
         eprint!("{}", e.render(color));
         ExitCode::from(1)
     })?;
@@ -233,9 +233,12 @@ fn scene_uses(
     let mut uses: Vec<Option<Vec<Option<Constant>>>> = vec![None; program.surfaces.len()];
     let mut caps: Vec<Option<i32>> = vec![None; program.surfaces.len()];
     let options = shade_render::RenderOptions { spp, ..Default::default() };
-    let demand = shade_render::render::octave_demand(&loaded, &options);
+    let demand = shade_render::render::scene_octave_demand(&loaded, &options).map_err(|e| {
+        eprint!("{}", e.render(color));
+        ExitCode::from(1)
+    })?;
     for (object, demand) in loaded.objects.iter().zip(demand).filter(|(o, _)| canonical(&o.shader) == file) {
-        let name = &object.surface.tree().name;
+        let name = &object.tree().name;
         let Some(k) = program.surfaces.iter().position(|t| &t.name == name) else { continue };
         // An object no sample hits needs no octaves (and keeps the others').
         if let Some(n) = demand {

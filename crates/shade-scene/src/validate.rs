@@ -6,8 +6,8 @@
 use shade_diag::{Diagnostic, FileId, Span};
 use toml::Spanned;
 
-use crate::load::codes;
-use crate::scene::{Num, Nums, SceneFile};
+use crate::codes;
+use crate::schema::{Num, Nums, SceneFile};
 
 /// The largest image side a scene may ask for.
 pub const MAX_RESOLUTION: i64 = 16384;
@@ -80,7 +80,7 @@ impl V {
 }
 
 /// The three numbers of `v` (which passed validation).
-pub(crate) fn get3(v: &Nums) -> [f64; 3] {
+pub fn get3(v: &Nums) -> [f64; 3] {
     let x = v.get_ref();
     [0, 1, 2].map(|k| x.get(k).copied().unwrap_or(0.0))
 }
