@@ -92,6 +92,31 @@ fn compiling_twice_gives_the_same_bytes() {
     }
 }
 
+/// `surface_bytes` is, per surface, the size of the WGSL module that holds
+/// that surface alone, whatever the module it was asked for holds.
+#[test]
+fn surface_bytes_are_those_of_each_surface_alone() {
+    let mut several = 0;
+    for path in shade_files("examples/shaders").iter().chain(shade_files("tests/data/wgsl").iter()) {
+        let p = program(path);
+        if p.surfaces.is_empty() {
+            continue;
+        }
+        several += usize::from(p.surfaces.len() > 1);
+        for target in [Target::Wgsl, Target::SpirV] {
+            let options = Options { entry: Entry::Compute, target, ..Default::default() };
+            let sizes = shade_wgsl::surface_bytes(&p, &options).unwrap();
+            assert_eq!(sizes.len(), p.surfaces.len());
+            for (t, size) in p.surfaces.iter().zip(&sizes) {
+                let alone = Options { surfaces: Some(vec![t.name.clone()]), target: Target::Wgsl, ..options.clone() };
+                let code = shade_wgsl::compile(&p, &alone).unwrap().code;
+                assert_eq!(*size, code.as_bytes().len(), "{}: `{}`", path.display(), t.name);
+            }
+        }
+    }
+    assert!(several > 0, "a file with several surfaces is among the examples");
+}
+
 #[test]
 fn every_target_writes_output() {
     let p = program(&root().join("examples/shaders/bricks.shade"));

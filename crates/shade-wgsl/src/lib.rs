@@ -358,8 +358,6 @@ pub struct SurfaceStats {
     /// [`ParamBlock::offset`].
     pub params: Vec<ParamLayout>,
     pub params_size: u32,
-    /// Bytes of WGSL of a module holding this surface alone.
-    pub bytes: usize,
 }
 
 /// The result of [`compile`].
@@ -523,24 +521,32 @@ pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
     let expanded = expand_all(&trees)?;
     let built = lower::build(&expanded, entry, options.footprint, &options.layout)?;
     let mut code = write(&built, options.target)?;
-    let mut surfaces = built.stats.clone();
-    if expanded.len() == 1 {
-        surfaces[0].bytes = wgsl_bytes(&built, options.target, &code)?;
-    } else {
-        for (k, tree) in expanded.iter().enumerate() {
-            let alone = lower::build(std::slice::from_ref(tree), entry, options.footprint, &options.layout)?;
-            let text = write(&alone, Target::Wgsl)?;
-            surfaces[k].bytes = text.as_bytes().len();
-        }
-    }
     if let (Some(path), Code::Text(text)) = (&options.import_path, &code) {
         code = Code::Text(format!("#define_import_path {path}\n\n{text}"));
     }
-    Ok(Output { code, surfaces, bindings: built.bindings.clone() })
+    Ok(Output { code, surfaces: built.stats.clone(), bindings: built.bindings.clone() })
 }
 
-fn wgsl_bytes(built: &lower::Built, target: Target, code: &Code) -> Result<usize, Error> {
-    if target == Target::Wgsl { Ok(code.as_bytes().len()) } else { Ok(write(built, Target::Wgsl)?.as_bytes().len()) }
+/// Bytes of WGSL of a module holding each chosen surface alone (what
+/// [`compile`] would write for it with the same entry and layout), in the
+/// order [`compile`] gives its surfaces: a size that does not depend on
+/// which other surfaces share the module. Each surface is built again, so
+/// this costs a compile per surface; only statistics ask for it.
+pub fn surface_bytes(program: &Program, options: &Options) -> Result<Vec<usize>, Error> {
+    check_options(options)?;
+    let trees = select(program, options)?;
+    let entry = match (options.target, options.entry) {
+        (Target::Glsl, Entry::None) => Entry::Compute,
+        (_, e) => e,
+    };
+    let expanded = expand_all(&trees)?;
+    expanded
+        .iter()
+        .map(|tree| {
+            let alone = lower::build(std::slice::from_ref(tree), entry, options.footprint, &options.layout)?;
+            Ok(write(&alone, Target::Wgsl)?.as_bytes().len())
+        })
+        .collect()
 }
 
 fn select<'p>(program: &'p Program, options: &Options) -> Result<Vec<&'p ShadeTree>, Error> {

@@ -183,9 +183,18 @@ pub fn run(args: Args) -> ExitCode {
                 Ok(out) => out,
                 Err(code) => return code,
             };
-            eprint!("{}", stats_comparison(&plain, &out, &spec_stats));
+            let sizes = (shade_wgsl::surface_bytes(&program, &options), shade_wgsl::surface_bytes(&special, &options));
+            let (Ok(plain_bytes), Ok(bytes)) = sizes else {
+                eprintln!("error: internal compiler error: a surface does not compile alone");
+                return ExitCode::from(3);
+            };
+            eprint!("{}", stats_comparison(&plain, &out, &plain_bytes, &bytes, &spec_stats));
         } else {
-            eprint!("{}", stats_text(&out));
+            let Ok(bytes) = shade_wgsl::surface_bytes(&special, &options) else {
+                eprintln!("error: internal compiler error: a surface does not compile alone");
+                return ExitCode::from(3);
+            };
+            eprint!("{}", stats_text(&out, &bytes));
         }
     }
     ExitCode::SUCCESS
@@ -269,17 +278,18 @@ fn write_stdout(bytes: &[u8]) -> Result<(), String> {
     out.write_all(bytes).and_then(|_| out.flush()).map_err(|e| format!("cannot write to standard output: {e}"))
 }
 
-/// One line per surface: nodes, built-in functions, bindings, WGSL bytes.
-pub fn stats_text(out: &shade_wgsl::Output) -> String {
+/// One line per surface: nodes, built-in functions, bindings, WGSL bytes
+/// (`bytes`: of the surface alone, [`shade_wgsl::surface_bytes`]).
+pub fn stats_text(out: &shade_wgsl::Output, bytes: &[usize]) -> String {
     let mut s = String::new();
-    for st in &out.surfaces {
+    for (st, bytes) in out.surfaces.iter().zip(bytes) {
         s.push_str(&format!(
             "{}: {} nodes, {} built-in functions, {} bindings, {} bytes of WGSL\n",
             st.name,
             st.nodes,
             st.functions,
             st.bindings.len(),
-            st.bytes
+            bytes
         ));
     }
     s
@@ -336,9 +346,16 @@ fn apply_set(
 }
 
 /// Per surface: what specialization left of the generic module.
-pub fn stats_comparison(plain: &shade_wgsl::Output, special: &shade_wgsl::Output, spec: &[shade_opt::Stats]) -> String {
+pub fn stats_comparison(
+    plain: &shade_wgsl::Output,
+    special: &shade_wgsl::Output,
+    plain_bytes: &[usize],
+    special_bytes: &[usize],
+    spec: &[shade_opt::Stats],
+) -> String {
     let mut s = String::new();
     for (k, (a, b)) in plain.surfaces.iter().zip(&special.surfaces).enumerate() {
+        let bytes = (plain_bytes.get(k).copied().unwrap_or(0), special_bytes.get(k).copied().unwrap_or(0));
         let params = spec.get(k).map(|st| (st.params_before, st.params_after)).unwrap_or_default();
         s.push_str(&format!(
             "{}: {} -> {} nodes, {} -> {} built-in functions, {} -> {} bindings, {} -> {} uniform parameters, {} -> {} bytes of WGSL\n",
@@ -351,8 +368,8 @@ pub fn stats_comparison(plain: &shade_wgsl::Output, special: &shade_wgsl::Output
             b.bindings.len(),
             params.0,
             params.1,
-            a.bytes,
-            b.bytes
+            bytes.0,
+            bytes.1
         ));
     }
     for (a, st) in special.surfaces.iter().zip(spec) {

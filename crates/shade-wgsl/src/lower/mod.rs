@@ -295,7 +295,6 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
             bindings: surface_bindings,
             params: layout,
             params_size,
-            bytes: 0,
         });
     }
     if let Some((_, _)) = entry_io {
