@@ -403,7 +403,8 @@ fn write_params(shared: &Shared, body: &[u8]) -> Value {
 
 fn try_write_params(shared: &Shared, body: &[u8]) -> Result<Value, String> {
     let crate::Source::Scene(path) = &shared.options.source else {
-        return Err("this preview has no scene file (a .shade file on the default scene);                     copy the values as --set arguments instead"
+        return Err("this preview has no scene file (a .shade file on the default scene); \
+                    copy the values as --set arguments instead"
             .into());
     };
     let req: Value = serde_json::from_slice(body).map_err(|e| format!("the request is not JSON: {e}"))?;
@@ -457,12 +458,8 @@ fn try_write_params(shared: &Shared, body: &[u8]) -> Result<Value, String> {
         written += 1;
     }
     drop(scene);
-    let tmp = path.with_extension("toml.shadec-tmp");
-    std::fs::write(&tmp, doc.to_string()).map_err(|e| format!("cannot write `{}`: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot replace `{}`: {e}", path.display())
-    })?;
+    // The scene file is the one input this write may replace.
+    shade_write::write_atomically(path, doc.to_string().as_bytes(), &[])?;
     (shared.log)(&format!("wrote {written} parameter values into {}", path.display()));
     Ok(json!({ "written": written }))
 }
