@@ -193,7 +193,7 @@ fn width(ty: Type) -> usize {
 
 /// Surface bodies returning `expr` of type `ty` as radiance; a vec4 gives
 /// two (`xyz`, then `w`).
-fn wrap(expr: &str, ty: Type) -> Vec<(String, usize, usize)> {
+pub(crate) fn wrap(expr: &str, ty: Type) -> Vec<(String, usize, usize)> {
     let t = |s: &str| format!("{} r = {expr};\n    return {s};", ty.name());
     match ty {
         Type::Float => vec![(t("emission(color(r, 0.0, 0.0))"), 1, 0)],
@@ -263,6 +263,18 @@ fn log2_err(x: f64) -> f64 {
     if (0.5..=2.0).contains(&x) { 2f64.powi(-21) } else { 3.0 * ulp32(x.log2()) }
 }
 
+/// WGSL's bound on `pow(x, y)` with result `r`, inherited from
+/// `exp2(y log2 x)`: |y| ln 2 err(log2 x) + (3 + 2 |y log2 x|) ULP, relative,
+/// plus 2 ulp of the result (one ulp where x <= 0, which the back end
+/// guards).
+pub fn pow_own(x: f64, y: f64, r: f64) -> f64 {
+    if x.is_nan() || x <= 0.0 {
+        return ulp32(r);
+    }
+    let z = (y * x.log2()).abs();
+    r.abs() * (y.abs() * std::f64::consts::LN_2 * log2_err(x) + (3.0 + 2.0 * z) * 2.0 * U) + 2.0 * ulp32(r)
+}
+
 /// The operation's own bound for a componentwise built-in.
 fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
     let a = |p: &Pt, k: usize, c: usize| arg(p, k, c);
@@ -307,14 +319,7 @@ fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
             (own(|_, _, r| 1.5 * ulp32(r)), "correctly rounded product with f32(pi/180): 0.5 ulp + constant's 0.5 ulp")
         }
         Op::Pow => (
-            own(move |p, c, r| {
-                let (x, y) = (a(p, 0, c), a(p, 1, c));
-                if x.is_nan() || x <= 0.0 {
-                    return ulp32(r);
-                }
-                let z = (y * x.log2()).abs();
-                r.abs() * (y.abs() * std::f64::consts::LN_2 * log2_err(x) + (3.0 + 2.0 * z) * 2.0 * U) + 2.0 * ulp32(r)
-            }),
+            own(move |p, c, r| pow_own(a(p, 0, c), a(p, 1, c), r)),
             "WGSL: inherited from exp2(y log2 x): |y| ln2 err(log2 x) + (3 + 2|y log2 x|) ULP, relative",
         ),
         Op::Mod => (

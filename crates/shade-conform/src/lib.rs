@@ -14,12 +14,15 @@
 //! [`builtins`] runs every overload of the built-in table on a grid of
 //! inputs with the extreme cases of the numerics notes; [`stress`] runs the
 //! built-ins and the example surfaces on extreme and stiff cases and
-//! reports error amplification. Both take `&mut dyn Runner`, so any WGSL
-//! implementation (wgpu here, a browser elsewhere) plugs in.
+//! reports error amplification; [`extreme`] runs the extreme cases 1-16 of
+//! the numerics notes with their documented ranges and bounds. All take
+//! `&mut dyn Runner`, so any WGSL implementation (wgpu here, a browser
+//! elsewhere) plugs in.
 
 pub mod builtins;
 pub mod corpus;
 pub mod differential;
+pub mod extreme;
 pub mod points;
 pub mod stress;
 mod wgpu_runner;
