@@ -430,3 +430,17 @@ fn builtins_on_tint_against_f64() {
         .collect();
     assert!(bad.is_empty(), "bounds broken on Tint:\n{}", bad.join("\n"));
 }
+
+/// Open findings on Tint (docs/reliability.md, "Open findings"): (case,
+/// sub-case, worst |Tint - f64| / bound as printed); see
+/// tests/gpu_extreme.rs.
+const EXTREME_KNOWN: &[(u32, &str, &str)] = &[];
+
+/// The extreme cases of the numerics notes (shade_conform::extreme) on
+/// Tint, with the checks and bounds of tests/gpu_extreme.rs
+/// (docs/accuracy.md, "Extreme cases on the GPU").
+#[test]
+fn extreme_cases_on_tint_against_f64() {
+    let Some(mut browser) = browser() else { return };
+    crate::gpu_extreme::check_on(&mut browser, "Tint", EXTREME_KNOWN);
+}

@@ -15,7 +15,7 @@ use shade_ir::builtins::{Lowering, table};
 use shade_job::{Runner, gpu_required};
 
 /// The runner, or `None` after a loud message (a panic when required).
-fn runner(test: &str) -> Option<WgpuRunner> {
+pub(crate) fn runner(test: &str) -> Option<WgpuRunner> {
     match WgpuRunner::new() {
         Ok(r) => Some(r),
         Err(e) if gpu_required() => panic!("{test}: {e} (SHADEC_REQUIRE_GPU is set)"),

@@ -19,9 +19,9 @@
 //!   against lavapipe and Tint).
 //! - `wgsl_corpus`: 1,000 generated well-typed programs compile to WGSL,
 //!   plain and specialized, and validate.
-//! - `extreme`: the extreme inputs of the numerics notes through the
-//!   interpreter in f32 and f64, with bounds on their difference
-//!   (docs/accuracy.md).
+//! - `extreme`: the extreme inputs of the numerics notes
+//!   (shade_conform::extreme) through the interpreter in f32 and f64, with
+//!   bounds on their difference (docs/accuracy.md).
 //! - `fold`: constant folding gives the interpreter's bits in f32 and f64
 //!   for every foldable operation over a grid of inputs.
 //! - `report`: `shadec report` end to end on a tiny image (CSV columns and
@@ -32,9 +32,12 @@
 //!   bad input, and the baked map rendered against the detailed mesh.
 //! - `gpu_builtins`: every built-in overload on a wgpu adapter (lavapipe)
 //!   against the f64 interpreter, NaN/Inf flagged in the shader.
+//! - `gpu_extreme`: the extreme cases of `extreme` (shade_conform::extreme)
+//!   on a wgpu adapter (lavapipe) against the f64 interpreter.
 //! - `stress`: `shadec stress` (CPU, and `--gpu` where an adapter exists).
 //! - `browser_tint`: every emitted module compiles on Tint (headless
-//!   Chromium's WebGPU), and the examples run there like the interpreter.
+//!   Chromium's WebGPU), the examples run there like the interpreter, and
+//!   the built-in grid and the extreme cases against the f64 interpreter.
 //!
 //! - `reliability`: inputs that once hung, aborted, escaped the sandbox or
 //!   lost a file (docs/reliability.md).
@@ -69,6 +72,7 @@ mod fold;
 mod frames;
 mod fuzz;
 mod gpu_builtins;
+mod gpu_extreme;
 mod gpu_parity;
 mod info;
 mod language;
