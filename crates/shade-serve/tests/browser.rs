@@ -210,6 +210,50 @@ fn live_preview_in_headless_chromium() {
     let sets = page.evaluate("shadePreview.setArguments()").expect("set arguments");
     assert!(sets.as_str().is_some_and(|t| t.starts_with("--set base=1,")), "{sets}");
 
+    // A choice is a drop-down of its names, a bool a check box: each
+    // changes the image without a rebuild, and is copied as `--set` by name.
+    let options = page
+        .evaluate("Array.from(document.querySelectorAll('select[data-object=\"0\"][data-param=\"finish\"] option')).map((o) => o.textContent).join(',')")
+        .expect("options");
+    assert_eq!(options.as_str(), Some("matte,glossy"), "the choices, in order");
+    let selected = page
+        .evaluate("document.querySelector('select[data-object=\"0\"][data-param=\"finish\"]').value")
+        .expect("selected");
+    assert_eq!(selected.as_str(), Some("1"), "the default, glossy");
+    let mut last = moved.clone();
+    for (what, js) in [
+        (
+            "finish",
+            "const i = document.querySelector('select[data-object=\"0\"][data-param=\"finish\"]'); i.value = '0'; i.dispatchEvent(new Event('change'));",
+        ),
+        (
+            "lit",
+            "const i = document.querySelector('input[type=checkbox][data-object=\"0\"][data-param=\"lit\"]'); i.checked = false; i.dispatchEvent(new Event('input'));",
+        ),
+    ] {
+        page.evaluate(&format!("(() => {{ {js} return true; }})()")).expect(what);
+        std::thread::sleep(Duration::from_millis(100));
+        converged(&mut page, 0);
+        let (now, _) = image(&mut page);
+        assert!(mean_abs_diff(&now, &last) > 0.002, "`{what}` changes the image");
+        last = now;
+    }
+    assert_eq!(server.compiles(), compiles, "choices and check boxes do not rebuild");
+    let sets = page.evaluate("shadePreview.setArguments()").expect("set arguments");
+    let sets = sets.as_str().unwrap_or("");
+    assert!(sets.contains("--set finish=matte") && sets.contains("--set lit=false"), "{sets}");
+    screenshot(&mut page, "serve-controls.png");
+    // Back to the scene's values, for what follows.
+    page.evaluate(
+        "(() => { const f = document.querySelector('select[data-object=\"0\"][data-param=\"finish\"]'); f.value = '1'; f.dispatchEvent(new Event('change')); \
+         const l = document.querySelector('input[type=checkbox][data-object=\"0\"][data-param=\"lit\"]'); l.checked = true; l.dispatchEvent(new Event('input')); return true; })()",
+    )
+    .expect("reset");
+    std::thread::sleep(Duration::from_millis(100));
+    converged(&mut page, 0);
+    let (again, _) = image(&mut page);
+    assert!(mean_abs_diff(&again, &moved) < 1e-6, "the same image as before the choices");
+
     // Orbiting moves the camera: a new image, and back.
     page.evaluate("shadePreview.setView({yaw: 0.6, pitch: 0.2, zoom: 0.8})").expect("view");
     converged(&mut page, 0);

@@ -544,11 +544,39 @@ function buildParams(plan) {
         p.value = saved.slice();
         writeParam(R, obj, p, p.value);
       }
+      const choices = (p.meta && p.meta.choices) || [];
+      const label = (p.meta && p.meta.label) || p.name;
+      if (p.value.length === 1 && (choices.length || p.type === 'bool')) {
+        // A choice (a wrap mode, an int with `choices`) is a drop-down of
+        // its names; a bool is a check box.
+        const row = document.createElement('label');
+        row.className = 'param';
+        const name = document.createElement('span');
+        name.textContent = label;
+        name.title = p.docs || `${p.type} ${p.name}`;
+        let input;
+        if (choices.length) {
+          input = document.createElement('select');
+          choices.forEach((c, k) => input.append(new Option(c, String(k))));
+          input.value = String(Math.round(p.value[0]));
+        } else {
+          input = document.createElement('input');
+          input.type = 'checkbox';
+          input.checked = p.value[0] !== 0;
+        }
+        input.dataset.object = obj.index;
+        input.dataset.param = p.name;
+        input.dataset.component = 0;
+        const read = () => (choices.length ? parseInt(input.value, 10) : (input.checked ? 1 : 0));
+        input.addEventListener(choices.length ? 'change' : 'input', () => preview.setParam(obj.index, p.name, [read()]));
+        row.append(name, input);
+        fs.append(row);
+        continue;
+      }
       p.value.forEach((x, i) => {
         const row = document.createElement('label');
         row.className = 'param';
         const name = document.createElement('span');
-        const label = (p.meta && p.meta.label) || p.name;
         name.textContent = p.value.length > 1 ? `${label} ${(p.type === 'color' ? 'rgb' : 'xyzw')[i]}` : label;
         name.title = p.docs || `${p.type} ${p.name}`;
         const input = document.createElement('input');
@@ -581,9 +609,10 @@ function setArguments() {
     for (const p of obj.parameters) {
       const v = p.value.map((x) => +(+x).toPrecision(6));
       if (v.every((x, i) => x === +(+p.default[i]).toPrecision(6))) continue;
-      // A choice (a wrap mode, an int with `choices`) is written by name.
+      // A choice (a wrap mode, an int with `choices`) is written by name,
+      // a bool as `true` or `false`.
       const choices = (p.meta && p.meta.choices) || [];
-      const text = v.length > 1 ? v.join(',') : (choices[v[0]] ?? v[0]);
+      const text = v.length > 1 ? v.join(',') : p.type === 'bool' ? String(v[0] !== 0) : (choices[v[0]] ?? v[0]);
       args.push(`--set ${p.name}=${text}`);
     }
   }

@@ -16,8 +16,10 @@ pub const SHADER: &str = "/// A plastic for the preview tests.
 surface plastic(
     color base = color({base}) [[ label = \"Base\", widget = color ]],
     float q = 20.0 [[ min = 1, max = 200, label = \"Exponent\" ]],
+    int finish = 1 [[ choices = [\"matte\", \"glossy\"], label = \"Finish\" ]],
+    bool lit = true [[ label = \"Lit\" ]],
 ) {
-    return phong(kd: base, ks: 0.3, q: q);
+    return phong(kd: lit ? base : base * 0.25, ks: finish == 1 ? 0.3 : 0.0, q: q);
 }
 ";
 
