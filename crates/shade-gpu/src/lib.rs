@@ -72,6 +72,24 @@ impl std::error::Error for Error {}
 pub struct Rendered {
     pub image: Image,
     pub ids: Vec<i32>,
+    pub timing: Timing,
+}
+
+/// How long a render took.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Timing {
+    /// Seconds the compute passes took on the device, summed from
+    /// timestamp queries written at the start and end of each pass; `None`
+    /// where the adapter has no timestamp queries.
+    pub device_seconds: Option<f64>,
+    /// Seconds from the first dispatch to the image read back, on the
+    /// host's clock (the device's time plus submission and read-back).
+    pub wall_seconds: f64,
+    /// Seconds spent making the shader module and pipeline (0 when the
+    /// module's pipeline was cached by an earlier render).
+    pub pipeline_seconds: f64,
+    /// Compute passes dispatched (one per band of rows).
+    pub passes: u32,
 }
 
 /// The module for a scene: the surfaces' WGSL (one function per object),
@@ -164,6 +182,8 @@ pub struct Gpu {
     device: wgpu::Device,
     queue: wgpu::Queue,
     name: String,
+    /// The device writes timestamp queries ([`Timing::device_seconds`]).
+    timestamps: bool,
     /// Bind group layouts and pipeline per module text, made on the first
     /// render of a module.
     pipelines: Mutex<HashMap<String, Pipeline>>,
@@ -185,18 +205,27 @@ impl Gpu {
         .map_err(|e| Error::NoAdapter(format!("wgpu found none ({e})")))?;
         let info = adapter.get_info();
         let name = format!("{} ({:?})", info.name, info.backend);
+        // Timestamp queries where the adapter has them ([`Timing`]).
+        let required_features = adapter.features() & wgpu::Features::TIMESTAMP_QUERY;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("shade-gpu"),
             required_limits: adapter.limits(),
+            required_features,
             ..Default::default()
         }))
         .map_err(|e| Error::NoAdapter(format!("cannot open a device on {name}: {e}")))?;
-        Ok(Gpu { device, queue, name, pipelines: Mutex::new(HashMap::new()) })
+        let timestamps = device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        Ok(Gpu { device, queue, name, timestamps, pipelines: Mutex::new(HashMap::new()) })
     }
 
     /// The adapter, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)".
     pub fn describe(&self) -> &str {
         &self.name
+    }
+
+    /// Whether renders measure their device time ([`Timing::device_seconds`]).
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps
     }
 
     fn buffer(&self, label: &str, bytes: &[u8], min: usize, usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -324,6 +353,7 @@ impl Gpu {
         // The shader module and pipeline depend only on the WGSL (the
         // layouts follow from its bindings), so they are made once per
         // module and reused by later renders of it.
+        let made = std::time::Instant::now();
         let cached = self.pipelines.lock().ok().and_then(|c| c.get(&m.wgsl).cloned());
         let fresh = cached.is_none();
         let (bgls, pipeline) = match cached {
@@ -383,6 +413,32 @@ impl Gpu {
         if fresh && let Ok(mut c) = self.pipelines.lock() {
             c.insert(m.wgsl.clone(), (bgls, pipeline.clone()));
         }
+        let pipeline_seconds = if fresh { made.elapsed().as_secs_f64() } else { 0.0 };
+        let passes = h.div_ceil(BAND_ROWS);
+        // Two timestamps per pass (at most 4,096 queries: 2,048 bands).
+        let queries = (self.timestamps && 2 * passes <= wgpu::QUERY_SET_MAX_QUERIES).then(|| {
+            let count = 2 * passes;
+            let bytes = u64::from(count) * wgpu::QUERY_SIZE as u64;
+            let set = self.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass times"),
+                ty: wgpu::QueryType::Timestamp,
+                count,
+            });
+            let resolve = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pass times"),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let read = self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pass times read back"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            (set, resolve, read, count, bytes)
+        });
+        let started = std::time::Instant::now();
         let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: out_size,
@@ -392,13 +448,19 @@ impl Gpu {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let n = plan.strata;
         let mut row0 = 0;
+        let mut band = 0u32;
         while row0 < h {
             let rows = BAND_ROWS.min(h - row0);
             let cam = plan::camera_bytes(scene, &scene.camera, opts, (w, h), n, row0, (0, n * n));
             self.queue.write_buffer(&camera_buf, 0, &cam);
             let mut enc = self.device.create_command_encoder(&Default::default());
             {
-                let mut pass = enc.begin_compute_pass(&Default::default());
+                let timestamp_writes = queries.as_ref().map(|(set, ..)| wgpu::ComputePassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(2 * band),
+                    end_of_pass_write_index: Some(2 * band + 1),
+                });
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor { label: None, timestamp_writes });
                 pass.set_pipeline(&pipeline);
                 for (k, bg) in groups.iter().enumerate() {
                     pass.set_bind_group(k as u32, bg, &[]);
@@ -408,10 +470,15 @@ impl Gpu {
             }
             if row0 + rows >= h {
                 enc.copy_buffer_to_buffer(&output, 0, &readback, 0, out_size);
+                if let Some((set, resolve, read, count, bytes)) = &queries {
+                    enc.resolve_query_set(set, 0..*count, resolve, 0);
+                    enc.copy_buffer_to_buffer(resolve, 0, read, 0, *bytes);
+                }
             }
             self.queue.submit([enc.finish()]);
             self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Run(e.to_string()))?;
             row0 += rows;
+            band += 1;
         }
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Run(e.to_string()));
@@ -425,6 +492,12 @@ impl Gpu {
             .map_err(|e| Error::Run(e.to_string()))?
             .map_err(|e| Error::Run(format!("cannot read the image back: {e}")))?;
         let data = readback.slice(..).get_mapped_range().map_err(|e| Error::Run(e.to_string()))?.to_vec();
+        let wall_seconds = started.elapsed().as_secs_f64();
+        let device_seconds = match &queries {
+            Some((_, _, read, ..)) => Some(self.pass_seconds(read)?),
+            None => None,
+        };
+        let timing = Timing { device_seconds, wall_seconds, pipeline_seconds, passes };
         let f: Vec<f32> = data.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
         let mut px = Vec::with_capacity(pixels as usize);
         let mut ids = Vec::with_capacity(pixels as usize);
@@ -432,7 +505,25 @@ impl Gpu {
             px.push([p[0], p[1], p[2]]);
             ids.push(p[3] as i32);
         }
-        Ok(Rendered { image: Image { width: w, height: h, pixels: px }, ids })
+        Ok(Rendered { image: Image { width: w, height: h, pixels: px }, ids, timing })
+    }
+
+    /// The summed durations of the passes whose start and end timestamps
+    /// `read` holds, in seconds.
+    fn pass_seconds(&self, read: &wgpu::Buffer) -> Result<f64, Error> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        read.slice(..).map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device.poll(wgpu::PollType::wait_indefinitely()).map_err(|e| Error::Run(e.to_string()))?;
+        rx.recv()
+            .map_err(|e| Error::Run(e.to_string()))?
+            .map_err(|e| Error::Run(format!("cannot read the pass times back: {e}")))?;
+        let bytes = read.slice(..).get_mapped_range().map_err(|e| Error::Run(e.to_string()))?.to_vec();
+        let ticks: Vec<u64> =
+            bytes.chunks_exact(8).map(|c| u64::from_le_bytes(c.try_into().unwrap_or([0; 8]))).collect();
+        let period = f64::from(self.queue.get_timestamp_period());
+        Ok(ticks.chunks_exact(2).map(|p| p[1].saturating_sub(p[0]) as f64).sum::<f64>() * period * 1e-9)
     }
 }
 

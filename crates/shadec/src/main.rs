@@ -107,6 +107,11 @@ enum Command {
         /// WGSL instead of the interpreter; f32 only.
         #[arg(long)]
         gpu: bool,
+        /// With --gpu: print each frame's time on the device (timestamp
+        /// queries, where the adapter has them), its wall time and the time
+        /// spent making the pipeline.
+        #[arg(long, requires = "gpu")]
+        timing: bool,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -383,6 +388,7 @@ fn main() -> ExitCode {
             root,
             quiet,
             gpu,
+            timing,
             color,
         } => render::run(&render::RenderArgs {
             scene,
@@ -398,6 +404,7 @@ fn main() -> ExitCode {
             root,
             quiet,
             gpu,
+            timing,
             color: use_color(color),
         }),
         Command::Report {

@@ -34,6 +34,8 @@ pub struct RenderArgs {
     pub quiet: bool,
     /// Render with shade-gpu (the emitted WGSL) instead of the interpreter.
     pub gpu: bool,
+    /// `--timing`: print the GPU render's [`shade_gpu::Timing`] per frame.
+    pub timing: bool,
     pub color: bool,
 }
 
@@ -322,8 +324,15 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             None
         };
         let start = std::time::Instant::now();
+        let mut timing = None;
         let image = match (&gpu, &module) {
-            (Some(g), Some(m)) => g.render_module(&scene, &opts, m).map(|r| r.image).map_err(|e| e.to_string()),
+            (Some(g), Some(m)) => g
+                .render_module(&scene, &opts, m)
+                .map(|r| {
+                    timing = Some(r.timing);
+                    r.image
+                })
+                .map_err(|e| e.to_string()),
             _ => Ok(render(&scene, &opts, &|n| {
                 if let Some(b) = &bar {
                     b.inc(n)
@@ -363,6 +372,9 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
                 args.spp.max(1),
                 start.elapsed().as_secs_f64()
             );
+        }
+        if let (true, Some(t)) = (args.timing, timing) {
+            eprintln!("frame {frame}: {}", timing_text(&t));
         }
     }
     if args.frames.is_some() && (!args.quiet || !tally.failed.is_empty()) {
@@ -447,4 +459,14 @@ mod tests {
             assert!(parse_shard(bad).is_err(), "{bad}");
         }
     }
+}
+
+/// `--timing`'s line: the device time (or why there is none), the wall
+/// time and the pipeline's.
+pub fn timing_text(t: &shade_gpu::Timing) -> String {
+    let device = match t.device_seconds {
+        Some(s) => format!("{:.3} ms on the device ({} passes, timestamp queries)", 1e3 * s, t.passes),
+        None => format!("device time unknown (no timestamp queries on this adapter; {} passes)", t.passes),
+    };
+    format!("{device}, {:.3} ms wall, {:.3} ms making the pipeline", 1e3 * t.wall_seconds, 1e3 * t.pipeline_seconds)
 }
