@@ -11,7 +11,7 @@ fn examples_check_clean() {
         for tree in &checked.program.surfaces {
             shade_ir::verify(tree).expect("example trees verify");
             let expanded = shade_ir::deriv::expand(tree);
-            shade_ir::verify(&expanded).expect("expanded trees verify");
+            shade_ir::verify_expanded(&expanded).expect("expanded trees verify");
             assert!(shade_ir::deriv::is_expanded(&expanded));
             out.push_str(&shade_ir::print::print_tree(tree, Some(&checked.sources)));
         }

@@ -21,7 +21,7 @@ fn expand(src: &str, expect: Expect) {
     let checked = check_text(src);
     assert!(!checked.has_errors(), "{}", rendered(&checked));
     let tree = shade_ir::deriv::expand(&checked.program.surfaces[0]);
-    shade_ir::verify(&tree).expect("the expanded tree verifies");
+    shade_ir::verify_expanded(&tree).expect("the expanded tree verifies");
     expect.assert_eq(&shade_ir::print::print_tree(&tree, None));
 }
 
@@ -101,8 +101,8 @@ fn if_and_early_return_flatten_into_selects() {
 
 #[test]
 fn derivative_expansion_gives_filtered_forms_their_footprint() {
-    // checker(p) becomes checker(p, |dp/dx| + |dp/dy|): the chain rule
-    // through the scale by 2.
+    // checker(p) becomes its filtered form, checker.filtered(p, |dp/dx| +
+    // |dp/dy|): the chain rule through the scale by 2.
     expand(
         "surface s() { return emission(color(checker(P * 2.0))); }",
         expect![[r#"
@@ -117,7 +117,7 @@ fn derivative_expansion_gives_filtered_forms_their_footprint() {
           %7: vec3 = abs %5    @ 36..52
           %8: vec3 = abs %6    @ 36..52
           %9: vec3 = add %7, %8    @ 36..52
-          %10: float = checker %4, %9    @ 36..52
+          %10: float = checker.filtered %4, %9    @ 36..52
           %11: color = splat %10    @ 36..52
           %12: material = emission %11    @ 21..54
           return %12
@@ -130,7 +130,7 @@ fn derivative_expansion_gives_filtered_forms_their_footprint() {
         surface s (5 nodes)  @ 8..9
           %0: vec3 = const vec3(0.5, 0.5, 0.5)    @ 49..52
           %1: vec3 = const vec3(0.0, 0.0, 0.0)    @ 36..54
-          %2: float = checker %0, %1    @ 36..54
+          %2: float = checker.filtered %0, %1    @ 36..54
           %3: color = splat %2    @ 36..54
           %4: material = emission %3    @ 21..56
           return %4

@@ -84,7 +84,7 @@ fn loops_unroll_with_break_continue_and_return() {
     // Every tree is plain nodes: it verifies and compiles to valid WGSL.
     let checked = check_text(LOOPS);
     for tree in &checked.program.surfaces {
-        shade_ir::verify(&shade_ir::deriv::expand(tree)).expect("expanded trees verify");
+        shade_ir::verify_expanded(&shade_ir::deriv::expand(tree)).expect("expanded trees verify");
     }
     shade_wgsl::compile(&checked.program, &Options::default()).unwrap_or_else(|e| panic!("{e}"));
 }

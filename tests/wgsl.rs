@@ -265,9 +265,13 @@ fn every_builtin_overload_compiles() {
     for tree in &program.surfaces {
         for e in [tree.clone(), shade_ir::deriv::expand(tree)] {
             for node in &e.nodes {
-                if let Node::Call(op, args) = node {
+                if let Some((op, args)) = node.builtin() {
                     let tys: Vec<Type> = args.iter().map(|a| e.ty(*a)).collect();
-                    if let Some(o) = builtins::find(*op, &tys) {
+                    let found = match node {
+                        Node::Filtered(..) => builtins::find_filtered(op, &tys),
+                        _ => builtins::find(op, &tys),
+                    };
+                    if let Some(o) = found {
                         let k = table.iter().position(|x| std::ptr::eq(x, o)).unwrap();
                         seen[k] = true;
                     }

@@ -217,7 +217,7 @@ pub const BUMP_RADIANCE: f64 = 2.0;
 fn bump_amount(tree: &shade_ir::ShadeTree, params: &[shade_ir::Constant]) -> Option<f64> {
     let e = shade_ir::deriv::expand(tree);
     e.nodes.iter().find_map(|n| match n {
-        shade_ir::Node::Call(shade_ir::Op::Bump, args) if args.len() == 6 => Some(match e.node(args[2]) {
+        shade_ir::Node::Filtered(shade_ir::Op::Bump, args) => Some(match e.node(args[2]) {
             shade_ir::Node::Const(c) => c.as_f64().unwrap_or(1.0).abs(),
             shade_ir::Node::Param(k) => params.get(k.index()).and_then(|c| c.as_f64()).unwrap_or(1.0).abs(),
             _ => 1.0,

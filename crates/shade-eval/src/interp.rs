@@ -296,10 +296,10 @@ fn identity<R: Real>() -> Mat4<R> {
 pub fn texture_usage(tree: &ShadeTree) -> Vec<(bool, bool)> {
     let mut usage = vec![(false, false); tree.textures.len()];
     for node in &tree.nodes {
-        if let Node::Call(op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args) = node {
+        if let Some((op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args)) = node.builtin() {
             if let Some(Constant::Texture(t)) = args.first().and_then(|a| tree.constant(*a)) {
                 if let Some(u) = usage.get_mut(t.index()) {
-                    if *op == Op::Sample {
+                    if op == Op::Sample {
                         u.0 = true;
                     } else {
                         u.1 = true;
@@ -404,15 +404,14 @@ impl Surface {
         self.eval(env, batch, ws);
         let mut most: Option<f64> = None;
         for node in &self.tree.nodes {
-            let Node::Call(Op::Fbm, args) = node else { continue };
-            let col = |k: usize| args.get(k).map(|a| &ws.cols[a.index()]);
-            let (Some(oct), Some(lac)) = (col(1), col(2)) else { continue };
-            let fp = col(4);
+            // The tree is expanded: every `fbm` is filtered, with its footprint.
+            let Node::Filtered(Op::Fbm, args) = node else { continue };
+            let col = |k: usize| &ws.cols[args[k].index()];
+            let (oct, lac, fp) = (col(1), col(2), col(4));
             for i in 0..len {
                 let octaves = oct.get(0, i, len).to_f64().clamp(0.0, 64.0) as i32;
-                let n =
-                    crate::kernels::noise::fbm_octave_count(octaves, lac.get(0, i, len), fp.map(|c| c.get(0, i, len)))
-                        .to_f64();
+                let n = crate::kernels::noise::fbm_octave_count(octaves, lac.get(0, i, len), Some(fp.get(0, i, len)))
+                    .to_f64();
                 most = Some(most.map_or(n, |m: f64| m.max(n)));
             }
         }
@@ -698,7 +697,12 @@ fn eval_node<R: Real>(
                 }
             }
         }
-        Node::Call(op, args) => {
+        Node::Call(op, _) if op.is_filtering() => {
+            unreachable!("`Surface::new` verified the tree expanded: no `{}` is left unfiltered", op.name())
+        }
+        // A filtering built-in in its filtered form (footprint included), or
+        // any other built-in: `call` tells them apart by the op alone.
+        Node::Call(op, args) | Node::Filtered(op, args) => {
             // Operands on the stack for the usual arities: no allocation per node.
             const INLINE: usize = 8;
             match args.first() {
@@ -751,7 +755,7 @@ fn batched_noise<R: Real>(out: &mut Col<R>, p: &Col<R>, dim: usize, len: usize) 
 /// same bits as the per-point functions); false when the point is uniform
 /// or the shapes do not fit.
 fn batched_fractal<R: Real>(out: &mut Col<R>, a: &[&Col<R>], dim: usize, turbulent: bool, len: usize) -> bool {
-    if !(dim == 3 || dim == 4) || a.len() < 4 {
+    if !(dim == 3 || dim == 4) {
         return false;
     }
     let Some(p) = component_slices(a[0], dim, len) else {
@@ -762,13 +766,10 @@ fn batched_fractal<R: Real>(out: &mut Col<R>, a: &[&Col<R>], dim: usize, turbule
     else {
         return false;
     };
-    let footprint = match a.get(4) {
-        Some(c) => match scalar_slice(c, len) {
-            Some(s) => Some(s),
-            None => return false,
-        },
-        None => None,
+    let Some(footprint) = scalar_slice(a[4], len) else {
+        return false;
     };
+    let footprint = Some(footprint);
     let f = noise_simd::Fractal { octaves, lacunarity, gain, footprint, turbulent };
     set_len(out, 1, false, len);
     noise_simd::fractal(&p[..dim], &f, &mut out.data).is_ok()
@@ -779,6 +780,10 @@ fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
     R::from_f64(f(to_i(x), to_i(y)) as f64)
 }
 
+/// One built-in over the batch. A filtering op ([`Op::is_filtering`]) is
+/// its filtered form here, with the operands of its filtered overload
+/// (footprint included): the tree of a [`Surface`] passed
+/// `verify_expanded`, so no filtering op reaches this as a plain call.
 #[allow(clippy::too_many_arguments)]
 fn call<R: Real>(
     op: Op,
@@ -914,7 +919,7 @@ fn call<R: Real>(
                 let p = a[0].comps(i, n);
                 let oct = a[1].get(0, i, n).to_f64().clamp(0.0, 64.0) as i32;
                 let (lac, gain) = (a[2].get(0, i, n), a[3].get(0, i, n));
-                let fp = a.get(4).map(|c| c.get(0, i, n));
+                let fp = Some(a[4].get(0, i, n));
                 let v = match (dim, op) {
                     (3, Op::Fbm) => noise::fbm3(p[0], p[1], p[2], oct, lac, gain, fp),
                     (3, _) => noise::turbulence3(p[0], p[1], p[2], oct, lac, gain, fp),
@@ -927,7 +932,7 @@ fn call<R: Real>(
         Op::Filterwidth => {
             let wa = a[0].width;
             pointwise(out, 1, a, len, |i, n| {
-                let (dx, dy) = (a[0].comps(i, n), a.get(1).map(|c| c.comps(i, n)).unwrap_or([R::ZERO; 4]));
+                let (dx, dy) = (a[0].comps(i, n), a[1].comps(i, n));
                 let m = (0..wa).fold(R::ZERO, |m, k| m.max(dx[k].abs() + dy[k].abs()));
                 [sat(m.max(r(1e-6))), R::ZERO, R::ZERO, R::ZERO]
             })
@@ -936,7 +941,7 @@ fn call<R: Real>(
             let dim = arg_ty[0].width();
             pointwise(out, 1, a, len, |i, n| {
                 let p = a[0].comps(i, n);
-                let fw = a.get(1).map(|c| c.comps(i, n)).unwrap_or([R::ZERO; 4]);
+                let fw = a[1].comps(i, n);
                 let v = if dim == 2 {
                     pattern::checker2(p[0], p[1], fw[0], fw[1])
                 } else {
@@ -947,7 +952,7 @@ fn call<R: Real>(
         }
         Op::BrickMortar => pointwise(out, 1, a, len, |i, n| {
             let st = a[0].v2(i, n);
-            let fw = a.get(2).map(|c| c.v2(i, n)).unwrap_or(V2::splat(R::ZERO));
+            let fw = a[2].v2(i, n);
             [pattern::brick_mortar(st.x, st.y, a[1].get(0, i, n), fw.x, fw.y), R::ZERO, R::ZERO, R::ZERO]
         }),
         Op::BrickId => pointwise(out, 2, a, len, |i, n| {
@@ -1026,7 +1031,7 @@ fn call<R: Real>(
             let normal = op == Op::SampleNormal;
             pointwise(out, 3, &a[1..], len, |i, n| {
                 let st = a[1].v2(i, n);
-                let fw = a.get(3).map(|c| c.v2(i, n)).unwrap_or(V2::splat(R::ZERO));
+                let fw = a[3].v2(i, n);
                 let c = match tex {
                     Some(t) => t.sample(st.x, st.y, fw.x, fw.y, wrap),
                     // No image bound (a caller that skipped loading): mid grey, flat normal.
@@ -1072,10 +1077,6 @@ fn call<R: Real>(
             [v.x, v.y, v.z, R::ZERO]
         }),
         Op::Bump => pointwise(out, 3, a, len, |i, n| {
-            if a.len() < 6 {
-                let v = a[2].v3(i, n);
-                return [v.x, v.y, v.z, R::ZERO];
-            }
             let v = shading::bump_uv(
                 a[3].v3(i, n),
                 a[4].v3(i, n),

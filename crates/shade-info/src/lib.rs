@@ -457,11 +457,7 @@ fn globals(tree: &ShadeTree) -> Vec<String> {
 
 /// The language names of the built-ins a tree calls, sorted.
 fn builtins(tree: &ShadeTree) -> Vec<String> {
-    let ops: BTreeSet<String> = tree
-        .nodes
-        .iter()
-        .filter_map(|n| if let Node::Call(op, _) = n { Some(builtin_name(*op)) } else { None })
-        .collect();
+    let ops: BTreeSet<String> = tree.nodes.iter().filter_map(|n| n.builtin().map(|(op, _)| builtin_name(op))).collect();
     ops.into_iter().collect()
 }
 
@@ -479,11 +475,11 @@ fn builtin_name(op: Op) -> String {
 fn texture_readers(tree: &ShadeTree) -> Vec<BTreeSet<Op>> {
     let mut out = vec![BTreeSet::new(); tree.textures.len()];
     for node in &tree.nodes {
-        let Node::Call(op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args) = node else { continue };
+        let Some((op @ (Op::Sample | Op::SampleNormal | Op::SampleData), args)) = node.builtin() else { continue };
         if let Some(Constant::Texture(t)) = args.first().and_then(|a| tree.constant(*a))
             && let Some(set) = out.get_mut(t.index())
         {
-            set.insert(*op);
+            set.insert(op);
         }
     }
     out
@@ -493,7 +489,7 @@ fn texture_readers(tree: &ShadeTree) -> Vec<BTreeSet<Op>> {
 fn texture_wraps(tree: &ShadeTree) -> Vec<BTreeSet<shade_ir::Wrap>> {
     let mut out = vec![BTreeSet::new(); tree.textures.len()];
     for node in &tree.nodes {
-        let Node::Call(Op::Sample | Op::SampleNormal | Op::SampleData, args) = node else { continue };
+        let Some((Op::Sample | Op::SampleNormal | Op::SampleData, args)) = node.builtin() else { continue };
         let tex = args.first().and_then(|a| tree.constant(*a));
         let wrap = args.get(2).and_then(|a| tree.constant(*a));
         if let (Some(Constant::Texture(t)), Some(Constant::Wrap(w))) = (tex, wrap)

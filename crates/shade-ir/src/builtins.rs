@@ -113,6 +113,27 @@ pub enum Op {
 }
 
 impl Op {
+    /// Whether the op is a filtering built-in: one that needs the footprint
+    /// of its coordinate. Such an op has two forms: `Node::Call` with its
+    /// source operands (what the checker writes) and `Node::Filtered` with
+    /// the operands of its filtered overload ([`Overload::is_filtered`]),
+    /// footprint included (what [`crate::deriv::expand`] writes, and all the
+    /// back ends run).
+    pub fn is_filtering(self) -> bool {
+        matches!(
+            self,
+            Op::Fbm
+                | Op::Turbulence
+                | Op::Filterwidth
+                | Op::Checker
+                | Op::BrickMortar
+                | Op::Sample
+                | Op::SampleNormal
+                | Op::SampleData
+                | Op::Bump
+        )
+    }
+
     pub fn name(self) -> String {
         let dbg = format!("{self:?}");
         let mut out = String::new();
@@ -159,8 +180,10 @@ pub enum Lowering {
     Layer,
     /// `spline(t, k0, ...)`: variadic knots of the same type.
     Variadic,
-    /// Not callable from source: the form a filtering built-in takes once
-    /// [`crate::deriv::expand`] has added its footprint operands.
+    /// Not callable from source: what an operator lowers to (the material
+    /// algebra), or the filtered form of a filtering built-in
+    /// ([`Overload::is_filtered`]), the operands of the `Node::Filtered`
+    /// that [`crate::deriv::expand`] writes.
     Internal,
 }
 
@@ -176,6 +199,12 @@ pub struct Overload {
 }
 
 impl Overload {
+    /// Whether this is the filtered form of a filtering built-in: the
+    /// operands of a `Node::Filtered`, never of a `Node::Call`.
+    pub fn is_filtered(&self) -> bool {
+        self.lowering == Lowering::Internal && self.op.is_filtering()
+    }
+
     /// `noise(vec3 p) -> float`
     pub fn signature(&self) -> String {
         let params: Vec<String> = self
@@ -500,7 +529,8 @@ fn build() -> Vec<Overload> {
             doc: "Catmull-Rom spline through k1 .. k(n-2) as t goes from 0 to 1 (t clamped); at least 4 knots",
         });
     }
-    // The filtered forms, after derivative expansion (see crate::deriv).
+    // Not callable from source: the material algebra, then the filtered
+    // forms (the operands of `Node::Filtered`, see crate::deriv).
     let internal = |name, op, params, ret, doc| Overload { name, op, params, ret, lowering: Lowering::Internal, doc };
     // Material algebra: what `a + b`, `k * m` and `m * k` lower to.
     t.push(internal(
@@ -599,13 +629,24 @@ pub fn names() -> Vec<&'static str> {
     names
 }
 
-/// The overload a `Call` node of this op with these operand types came from.
+/// The overload a `Call` node of this op with these operand types came from
+/// (never a filtered form: see [`find_filtered`]).
 pub fn find(op: Op, operand_types: &[Type]) -> Option<&'static Overload> {
+    find_where(op, operand_types, false)
+}
+
+/// The filtered overload a `Filtered` node of this op with these operand
+/// types came from; `None` for an op that is not filtering.
+pub fn find_filtered(op: Op, operand_types: &[Type]) -> Option<&'static Overload> {
+    find_where(op, operand_types, true)
+}
+
+fn find_where(op: Op, operand_types: &[Type], filtered: bool) -> Option<&'static Overload> {
     table().iter().find(|o| {
         o.op == op
+            && o.is_filtered() == filtered
             && o.lowering != Lowering::CheckerMix
             && o.lowering != Lowering::Layer
-            && !(o.op == Op::Filterwidth && o.lowering == Lowering::Direct && operand_types.len() == 2)
             && if o.lowering == Lowering::Variadic {
                 operand_types.len() >= 5
                     && operand_types[0] == Type::Float
@@ -629,6 +670,31 @@ mod tests {
                 assert!(find(o.op, &tys).is_some(), "{}", o.signature());
             }
         }
+    }
+
+    #[test]
+    fn filtering_ops_have_both_forms() {
+        for o in table() {
+            let tys: Vec<Type> = o.params.iter().map(|p| p.ty).collect();
+            if o.is_filtered() {
+                assert!(find(o.op, &tys).is_none(), "{} is only a filtered form", o.signature());
+                assert!(std::ptr::eq(find_filtered(o.op, &tys).unwrap(), o), "{}", o.signature());
+            } else if o.lowering == Lowering::Direct {
+                assert!(find_filtered(o.op, &tys).is_none(), "{} is not a filtered form", o.signature());
+            }
+        }
+        let ops: Vec<Op> = table().iter().map(|o| o.op).collect();
+        for op in ops {
+            let filtered = table().iter().any(|o| o.op == op && o.is_filtered());
+            let source = table().iter().any(|o| o.op == op && o.lowering == Lowering::Direct);
+            assert_eq!(filtered, op.is_filtering(), "{op:?}");
+            if op.is_filtering() {
+                assert!(source, "{op:?} has a source form");
+            }
+        }
+        // The material algebra is internal without being a filtered form.
+        let add = table().iter().find(|o| o.op == Op::AddMaterial).unwrap();
+        assert!(add.lowering == Lowering::Internal && !add.is_filtered());
     }
 
     #[test]

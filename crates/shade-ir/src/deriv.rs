@@ -6,8 +6,11 @@
 //! along the surface parameters u and v. [`expand`] computes them by forward
 //! differentiation of the expression that produced the coordinate, seeded by
 //! the renderer's differentials (`dPdx`, `duvdx`, ... and `dPdu`, `dPdv`), and
-//! rewrites each such call into its filtered form (the `Lowering::Internal`
-//! overloads of the built-in table). Back ends only see expanded trees.
+//! rewrites each such `Node::Call` into a `Node::Filtered`: its filtered
+//! form, whose operands are those of the built-in's filtered overload
+//! (`Overload::is_filtered`), footprint included. Nothing else writes a
+//! `Node::Filtered`, and back ends only see expanded trees
+//! (`verify_expanded` holds for what [`expand`] returns).
 //!
 //! Arithmetic, swizzles, selects and smooth elementwise functions are
 //! differentiated analytically, so a coordinate like `P * 1e4` keeps an exact
@@ -38,34 +41,28 @@ enum Dir {
 
 const DIRS: [Dir; 4] = [Dir::X, Dir::Y, Dir::U, Dir::V];
 
-/// Whether a tree's filtering calls already carry their footprints.
+/// Whether a tree's filtering built-ins are all in their filtered form
+/// (no `Node::Call` of a filtering op is left).
 pub fn is_expanded(tree: &ShadeTree) -> bool {
-    tree.nodes.iter().all(|n| !matches!(n, Node::Call(op, args) if needs_expansion(*op, args.len())))
+    tree.nodes.iter().all(|n| !needs_expansion(n))
 }
 
-pub(crate) fn needs_expansion(op: Op, arity: usize) -> bool {
-    matches!(
-        (op, arity),
-        (Op::Fbm | Op::Turbulence, 4)
-            | (Op::Filterwidth, 1)
-            | (Op::Checker, 1)
-            | (Op::BrickMortar, 2)
-            | (Op::Sample | Op::SampleNormal | Op::SampleData, 3)
-            | (Op::Bump, 5)
-    )
+/// Whether `node` is a filtering built-in still in its source form.
+fn needs_expansion(node: &Node) -> bool {
+    matches!(node, Node::Call(op, _) if op.is_filtering())
 }
 
-/// Which operand of an unexpanded filtering call is its coordinate, and
-/// which derivative directions it needs.
-fn filtered_operand(op: Op, arity: usize) -> Option<(usize, &'static [Dir])> {
-    if !needs_expansion(op, arity) {
-        return None;
+/// Which operand of a filtering built-in's source form is its coordinate,
+/// and which derivative directions it needs (`None` for any other node).
+fn filtered_operand(node: &Node) -> Option<(usize, &'static [Dir])> {
+    match node {
+        Node::Call(op, _) if op.is_filtering() => Some(match op {
+            Op::Sample | Op::SampleNormal | Op::SampleData => (1, &[Dir::X, Dir::Y]),
+            Op::Bump => (0, &[Dir::U, Dir::V]),
+            _ => (0, &[Dir::X, Dir::Y]),
+        }),
+        _ => None,
     }
-    Some(match op {
-        Op::Sample | Op::SampleNormal | Op::SampleData => (1, &[Dir::X, Dir::Y]),
-        Op::Bump => (0, &[Dir::U, Dir::V]),
-        _ => (0, &[Dir::X, Dir::Y]),
-    })
 }
 
 fn differentiable(ty: Type) -> bool {
@@ -82,11 +79,9 @@ pub fn expand(tree: &ShadeTree) -> ShadeTree {
     // need[d][i]: node i's derivative along d is used.
     let mut need = vec![vec![false; n]; 4];
     for i in (0..n).rev() {
-        if let Node::Call(op, args) = &tree.nodes[i] {
-            if let Some((k, dirs)) = filtered_operand(*op, args.len()) {
-                for d in dirs {
-                    need[*d as usize][args[k].index()] = true;
-                }
+        if let (Some((k, dirs)), Node::Call(_, args)) = (filtered_operand(&tree.nodes[i]), &tree.nodes[i]) {
+            for d in dirs {
+                need[*d as usize][args[k].index()] = true;
             }
         }
         for d in 0..4 {
@@ -204,9 +199,9 @@ impl Expander<'_> {
             _ => Vec::new(),
         };
         let new = match node {
-            Node::Call(op, args) if needs_expansion(op, args.len()) => {
+            Node::Call(op, args) if op.is_filtering() => {
                 let args = self.expanded_args(op, &args, &old_args, i);
-                self.call(op, args, ty, i)
+                self.add(Node::Filtered(op, args), ty, i)
             }
             node => self.add(node, ty, i),
         };
@@ -415,7 +410,7 @@ impl Expander<'_> {
                     .collect();
                 Some(self.add(Node::Compose(comps), ty, i))
             }
-            Node::Call(op, args) => self.call_derivative(i, op, &args, d),
+            Node::Call(op, args) | Node::Filtered(op, args) => self.call_derivative(i, op, &args, d),
         }
     }
 
@@ -522,9 +517,12 @@ impl Expander<'_> {
         let ty = self.tree.types[i];
         let f = self.map[i];
         let h = self.step(d, i);
-        let mut shifted = match self.b.node(f).clone() {
-            Node::Call(_, expanded) => expanded,
-            _ => na.to_vec(),
+        // The call as the new tree has it: a filtering built-in's
+        // difference is of its filtered form, the same footprint.
+        let (mut shifted, filtered) = match self.b.node(f).clone() {
+            Node::Call(_, expanded) => (expanded, false),
+            Node::Filtered(_, expanded) => (expanded, true),
+            _ => (na.to_vec(), false),
         };
         for (k, dk) in ds.iter().enumerate() {
             if let Some(dk) = dk {
@@ -541,7 +539,7 @@ impl Expander<'_> {
                 }
             }
         }
-        let g = self.call(op, shifted, ty, i);
+        let g = if filtered { self.add(Node::Filtered(op, shifted), ty, i) } else { self.call(op, shifted, ty, i) };
         let mut diff = self.bin(BinaryOp::Sub, g, f, i);
         if matches!(op, Op::Cylindrical | Op::Spherical) {
             diff = self.wrap_period(diff, i);
@@ -553,5 +551,97 @@ impl Expander<'_> {
             }
             None => Some(diff),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::ParamInfo;
+    use shade_diag::{FileId, Span};
+
+    fn span() -> Span {
+        Span::new(FileId(0), 0..0)
+    }
+
+    /// `emission(color(fbm(P) + checker(P.xy) + filterwidth(P.x) +
+    /// bump(noise(P), amount).x))`: filtering built-ins of each kind, in
+    /// their source form.
+    fn tree() -> ShadeTree {
+        let mut b = Builder::new();
+        b.params.push(ParamInfo {
+            name: "amount".into(),
+            ty: Type::Float,
+            default: Constant::Float(0.5),
+            span: span(),
+            docs: Vec::new(),
+            meta: Default::default(),
+        });
+        let add = |b: &mut Builder, n: Node, ty: Type| b.add(n, ty, span()).0;
+        let p = add(&mut b, Node::Global(Global::P), Type::Vec3);
+        let oct = add(&mut b, Node::Const(Constant::Int(4)), Type::Int);
+        let lac = add(&mut b, Node::Const(Constant::Float(2.0)), Type::Float);
+        let gain = add(&mut b, Node::Const(Constant::Float(0.5)), Type::Float);
+        let f = add(&mut b, Node::Call(Op::Fbm, vec![p, oct, lac, gain]), Type::Float);
+        let st = add(&mut b, Node::Swizzle(p, Swizzle { len: 2, idx: [0, 1, 0, 0] }), Type::Vec2);
+        let c = add(&mut b, Node::Call(Op::Checker, vec![st]), Type::Float);
+        let x = add(&mut b, Node::Swizzle(p, Swizzle { len: 1, idx: [0, 0, 0, 0] }), Type::Float);
+        let w = add(&mut b, Node::Call(Op::Filterwidth, vec![x]), Type::Float);
+        let h = add(&mut b, Node::Call(Op::Noise, vec![p]), Type::Float);
+        let amount = add(&mut b, Node::Param(crate::ir::ParamId(0)), Type::Float);
+        let n = add(&mut b, Node::Global(Global::N), Type::Vec3);
+        let t = add(&mut b, Node::Global(Global::T), Type::Vec3);
+        let bt = add(&mut b, Node::Global(Global::B), Type::Vec3);
+        let bump = add(&mut b, Node::Call(Op::Bump, vec![h, amount, n, t, bt]), Type::Vec3);
+        let bx = add(&mut b, Node::Swizzle(bump, Swizzle { len: 1, idx: [0, 0, 0, 0] }), Type::Float);
+        let s = add(&mut b, Node::Binary(BinaryOp::Add, f, c), Type::Float);
+        let s = add(&mut b, Node::Binary(BinaryOp::Add, s, w), Type::Float);
+        let s = add(&mut b, Node::Binary(BinaryOp::Add, s, bx), Type::Float);
+        let col = add(&mut b, Node::Splat(s), Type::Color);
+        let m = add(&mut b, Node::Call(Op::Emission, vec![col]), Type::Material);
+        b.finish("t".into(), span(), Vec::new(), m)
+    }
+
+    #[test]
+    fn expansion_writes_every_filtering_builtin_in_its_filtered_form() {
+        let plain = tree();
+        crate::verify(&plain).expect("the source form verifies");
+        assert!(!is_expanded(&plain));
+        let e = expand(&plain);
+        crate::verify_expanded(&e).expect("the filtered form verifies expanded");
+        assert!(is_expanded(&e));
+        let filtered: Vec<Op> =
+            e.nodes.iter().filter_map(|n| if let Node::Filtered(op, _) = n { Some(*op) } else { None }).collect();
+        for op in [Op::Fbm, Op::Checker, Op::Filterwidth, Op::Bump] {
+            assert!(filtered.contains(&op), "{op:?} in {filtered:?}");
+        }
+        assert!(filtered.iter().all(|op| op.is_filtering()));
+        assert!(!e.nodes.iter().any(|n| matches!(n, Node::Call(op, _) if op.is_filtering())));
+        // Each filtered form has the operands of its filtered overload.
+        for n in &e.nodes {
+            if let Node::Filtered(op, xs) = n {
+                let tys: Vec<Type> = xs.iter().map(|x| e.ty(*x)).collect();
+                assert!(crate::builtins::find_filtered(*op, &tys).is_some_and(|o| o.is_filtered()), "{op:?} {tys:?}");
+            }
+        }
+        // Expanding again changes nothing.
+        assert_eq!(expand(&e).nodes, e.nodes);
+    }
+
+    #[test]
+    fn a_constant_coordinate_has_a_zero_footprint_operand() {
+        // `checker(vec2(0.5))`: no derivatives, so the footprint is an
+        // explicit zero constant, an operand like any other.
+        let mut b = Builder::new();
+        let st = b.constant_node(Constant::Vector { ty: Type::Vec2, c: [0.5, 0.5, 0.0, 0.0] }, span());
+        let c = b.add(Node::Call(Op::Checker, vec![st]), Type::Float, span()).0;
+        let col = b.add(Node::Splat(c), Type::Color, span()).0;
+        let m = b.add(Node::Call(Op::Emission, vec![col]), Type::Material, span()).0;
+        let e = expand(&b.finish("t".into(), span(), Vec::new(), m));
+        crate::verify_expanded(&e).expect("expanded");
+        let Some(Node::Filtered(Op::Checker, xs)) = e.nodes.iter().find(|n| matches!(n, Node::Filtered(..))) else {
+            panic!("no filtered checker")
+        };
+        assert_eq!(e.constant(xs[1]), Some(&Constant::Vector { ty: Type::Vec2, c: [0.0; 4] }));
     }
 }

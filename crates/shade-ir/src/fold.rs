@@ -74,6 +74,9 @@ pub fn fold(node: &Node, ty: Type, operand: &dyn Fn(usize) -> Option<Constant>) 
             picked.map(|p| Constant::from_components(ty, &p))
         }),
         Node::Call(op, _) => fold_call(*op, &cs, ty),
+        // No filtering built-in folds (its value depends on the footprint's
+        // filter, computed at run time).
+        Node::Filtered(..) => None,
     };
     match result {
         Some(c) if !c.is_finite() => Err(FoldError::NonFinite(describe(node))),
@@ -88,7 +91,7 @@ fn describe(node: &Node) -> &'static str {
         Node::Binary(..) => "(an arithmetic operation)",
         Node::Call(Op::Pow, _) => "(pow)",
         Node::Call(Op::Exp | Op::Exp2, _) => "(exp)",
-        Node::Call(..) => "(a built-in call)",
+        Node::Call(..) | Node::Filtered(..) => "(a built-in call)",
         _ => "",
     }
 }

@@ -228,8 +228,17 @@ pub enum Node {
     Compose(Vec<NodeId>),
     /// Components of a vector.
     Swizzle(NodeId, Swizzle),
-    /// A built-in operation; see [`Op`] for each one's operands.
+    /// A built-in operation; see [`Op`] for each one's operands. A filtering
+    /// built-in ([`Op::is_filtering`]) as a `Call` has its source operands
+    /// and no footprint: it is what the checker writes, and what derivative
+    /// expansion rewrites into a [`Node::Filtered`].
     Call(Op, Vec<NodeId>),
+    /// The filtered form of a filtering built-in ([`Op::is_filtering`]):
+    /// the operands of its filtered overload
+    /// ([`crate::builtins::find_filtered`]), footprint included. Only
+    /// [`crate::deriv::expand`] writes it; the back ends run only this
+    /// form of a filtering op.
+    Filtered(Op, Vec<NodeId>),
 }
 
 impl Node {
@@ -240,7 +249,15 @@ impl Node {
             Node::Unary(_, a) | Node::Convert(a) | Node::Splat(a) | Node::Swizzle(a, _) => vec![*a],
             Node::Binary(_, a, b) => vec![*a, *b],
             Node::Select { cond, accept, reject } => vec![*cond, *accept, *reject],
-            Node::Compose(xs) | Node::Call(_, xs) => xs.clone(),
+            Node::Compose(xs) | Node::Call(_, xs) | Node::Filtered(_, xs) => xs.clone(),
+        }
+    }
+    /// A built-in call in either form (`Call` or `Filtered`): its op and
+    /// operands.
+    pub fn builtin(&self) -> Option<(Op, &[NodeId])> {
+        match self {
+            Node::Call(op, xs) | Node::Filtered(op, xs) => Some((*op, xs)),
+            _ => None,
         }
     }
     /// Rewrites every operand through `f`.
@@ -257,6 +274,7 @@ impl Node {
             }
             Node::Compose(xs) => Node::Compose(xs.iter().map(|x| f(*x)).collect()),
             Node::Call(op, xs) => Node::Call(*op, xs.iter().map(|x| f(*x)).collect()),
+            Node::Filtered(op, xs) => Node::Filtered(*op, xs.iter().map(|x| f(*x)).collect()),
         }
     }
 }
@@ -301,6 +319,9 @@ pub struct TextureInfo {
 /// Invariants (checked by [`crate::verify`]): `nodes`, `types` and `spans`
 /// have one entry per node; every operand precedes its user; operand types
 /// fit their operator; `root` has type `material`; constants are finite.
+/// A tree from the checker has no [`Node::Filtered`]; after derivative
+/// expansion every filtering built-in is one, never a [`Node::Call`]
+/// (checked by [`crate::verify_expanded`]).
 #[derive(Clone, Debug)]
 pub struct ShadeTree {
     pub name: String,

@@ -13,8 +13,11 @@
 //!
 //! Built-in calls are [`Node::Call`] with an [`Op`]; [`builtins::table`]
 //! holds every overload with parameter names, types and defaults, the one
-//! table both the checker and docs/language.md use. [`verify`] checks the
-//! invariants the back ends rely on.
+//! table both the checker and docs/language.md use. A filtering built-in
+//! ([`Op::is_filtering`]) is a [`Node::Call`] as the checker writes it and a
+//! [`Node::Filtered`], footprint included, once [`deriv::expand`] has run:
+//! [`verify`] checks the invariants of the first, [`verify_expanded`] those
+//! of the second, which the back ends rely on.
 
 pub mod builder;
 pub mod builtins;

@@ -83,6 +83,7 @@ pub fn print_tree(tree: &ShadeTree, map: Option<&SourceMap>) -> String {
                 format!("swizzle %{}.{letters}", a.0)
             }
             Node::Call(op, xs) => format!("{} {}", op.name(), args(xs)),
+            Node::Filtered(op, xs) => format!("{}.filtered {}", op.name(), args(xs)),
         };
         let _ = writeln!(out, "  %{i}: {ty} = {body}    @ {}", loc(tree.spans[i]));
     }

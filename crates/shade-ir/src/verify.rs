@@ -23,38 +23,37 @@ impl std::fmt::Display for VerifyError {
 
 impl std::error::Error for VerifyError {}
 
-/// Checks every invariant of [`ShadeTree`]; see its documentation.
+/// Which of its two forms a filtering built-in must take.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    /// A tree from the checker: `Call` with its source operands.
+    Checked,
+    /// After derivative expansion: `Filtered` with its footprint.
+    Expanded,
+}
+
+/// Checks every invariant of [`ShadeTree`]; see its documentation. The
+/// tree is one the checker wrote: a [`Node::Filtered`] is an error.
 pub fn verify(tree: &ShadeTree) -> Result<(), VerifyError> {
-    verify_impl(tree, true)
+    verify_impl(tree, true, Stage::Checked)
 }
 
 /// [`verify`], except that the root may have any non-static type (for trees
 /// of a single expression, as `shadec eval` builds).
 pub fn verify_any_root(tree: &ShadeTree) -> Result<(), VerifyError> {
-    verify_impl(tree, false)
+    verify_impl(tree, false, Stage::Checked)
 }
 
-/// [`verify_any_root`], and in addition: every filtering built-in is in
-/// its filtered form (the `Lowering::Internal` overload that carries the
-/// footprint, as `deriv::expand` writes it). What the back ends run must
-/// pass this, so a missing footprint is an error here, never a silent zero.
+/// The invariants of [`verify_any_root`] for a tree after derivative
+/// expansion (`deriv::expand`): every filtering built-in is a
+/// [`Node::Filtered`], whose operands (footprint included) fit its filtered
+/// overload. What the back ends run must pass this, so a missing footprint
+/// is an error here, never a silent zero.
 pub fn verify_expanded(tree: &ShadeTree) -> Result<(), VerifyError> {
-    verify_impl(tree, false)?;
-    for (i, node) in tree.nodes.iter().enumerate() {
-        if let Node::Call(op, args) = node
-            && crate::deriv::needs_expansion(*op, args.len())
-        {
-            return Err(VerifyError {
-                surface: tree.name.clone(),
-                node: Some(i as u32),
-                message: format!("`{}` has no footprint operand: the tree was not expanded", op.name()),
-            });
-        }
-    }
-    Ok(())
+    verify_impl(tree, false, Stage::Expanded)
 }
 
-fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError> {
+fn verify_impl(tree: &ShadeTree, material_root: bool, stage: Stage) -> Result<(), VerifyError> {
     let err = |node: Option<usize>, message: String| VerifyError {
         surface: tree.name.clone(),
         node: node.map(|n| n as u32),
@@ -127,10 +126,37 @@ fn verify_impl(tree: &ShadeTree, material_root: bool) -> Result<(), VerifyError>
                     && s.indices().iter().all(|&k| (k as usize) < w)
                     && (ty.width() == s.len as usize && ty.is_float_like())
             }
-            Node::Call(op, _) => {
+            Node::Call(op, _) | Node::Filtered(op, _) => {
+                let filtered = matches!(node, Node::Filtered(..));
+                match (stage, filtered, op.is_filtering()) {
+                    (_, true, false) => {
+                        return Err(err(
+                            Some(i),
+                            format!("`{}` is not a filtering built-in: it has no filtered form", op.name()),
+                        ));
+                    }
+                    (Stage::Checked, true, true) => {
+                        return Err(err(
+                            Some(i),
+                            format!("filtered `{}` in a tree that derivative expansion has not run on", op.name()),
+                        ));
+                    }
+                    (Stage::Expanded, false, true) => {
+                        return Err(err(
+                            Some(i),
+                            format!(
+                                "`{}` is not in its filtered form: it has no footprint (the tree was not expanded)",
+                                op.name()
+                            ),
+                        ));
+                    }
+                    _ => {}
+                }
                 let tys: Vec<Type> = ops.iter().map(|o| tree.types[o.index()]).collect();
-                match builtins::find(*op, &tys) {
-                    None => return Err(err(Some(i), format!("no overload of {} takes {:?}", op.name(), tys))),
+                let found = if filtered { builtins::find_filtered(*op, &tys) } else { builtins::find(*op, &tys) };
+                let form = if filtered { "filtered overload" } else { "overload" };
+                match found {
+                    None => return Err(err(Some(i), format!("no {form} of {} takes {:?}", op.name(), tys))),
                     Some(o) => {
                         let statics_ok = ops.iter().zip(&tys).all(|(o, t)| {
                             !t.is_static()
@@ -182,15 +208,62 @@ mod tests {
         let tree = checker_tree();
         verify(&tree).expect("well-formed");
         let e = verify_expanded(&tree).expect_err("checker has no footprint");
-        assert!(e.message.contains("`checker` has no footprint operand"), "{e}");
+        assert!(e.message.contains("`checker` is not in its filtered form: it has no footprint"), "{e}");
         assert_eq!(e.node, Some(2));
     }
 
     #[test]
-    fn an_expanded_tree_verifies_expanded() {
+    fn an_expanded_tree_verifies_expanded_and_only_so() {
         let tree = crate::deriv::expand(&checker_tree());
         verify_expanded(&tree).expect("expanded");
-        assert!(tree.nodes.iter().any(|n| matches!(n, Node::Call(Op::Checker, a) if a.len() == 2)));
+        assert!(tree.nodes.iter().any(|n| matches!(n, Node::Filtered(Op::Checker, _))));
+        assert!(!tree.nodes.iter().any(|n| matches!(n, Node::Call(Op::Checker, _))));
+        // A filtered form is no part of a tree the checker writes.
+        let e = verify(&tree).expect_err("a filtered checker before expansion");
+        assert!(e.message.contains("filtered `checker` in a tree that derivative expansion has not run on"), "{e}");
+        let e = verify_any_root(&tree).expect_err("the same with any root");
+        assert!(e.message.contains("filtered `checker`"), "{e}");
+    }
+
+    /// The expanded checker tree with its filtered checker replaced by
+    /// what `args` makes of its operands.
+    fn with_checker(args: &dyn Fn(&[crate::ir::NodeId]) -> Node) -> ShadeTree {
+        let mut tree = crate::deriv::expand(&checker_tree());
+        let k = tree.nodes.iter().position(|n| matches!(n, Node::Filtered(Op::Checker, _))).unwrap();
+        let Node::Filtered(_, xs) = tree.nodes[k].clone() else { unreachable!() };
+        tree.nodes[k] = args(&xs);
+        tree
+    }
+
+    #[test]
+    fn a_filtered_form_needs_its_footprint() {
+        // The footprint dropped: the source operands in the filtered form.
+        let tree = with_checker(&|xs| Node::Filtered(Op::Checker, vec![xs[0]]));
+        let e = verify_expanded(&tree).expect_err("no footprint");
+        assert!(e.message.contains("no filtered overload of checker takes [Vec2]"), "{e}");
+        // The filtered operands in the source form: ill-typed, not "already filtered".
+        let tree = with_checker(&|xs| Node::Call(Op::Checker, xs.to_vec()));
+        let e = verify_expanded(&tree).expect_err("a call is never filtered");
+        assert!(e.message.contains("`checker` is not in its filtered form"), "{e}");
+        let e = verify(&tree).expect_err("nor before expansion");
+        assert!(e.message.contains("no overload of checker takes [Vec2, Vec2]"), "{e}");
+        // A footprint of the wrong type.
+        let tree = with_checker(&|xs| Node::Filtered(Op::Checker, vec![xs[0], xs[0], xs[0]]));
+        assert!(verify_expanded(&tree).is_err());
+    }
+
+    #[test]
+    fn only_filtering_builtins_have_a_filtered_form() {
+        let mut b = Builder::new();
+        let p = b.add(Node::Global(Global::P), Type::Vec3, span()).0;
+        let n = b.add(Node::Filtered(Op::Noise, vec![p]), Type::Float, span()).0;
+        let col = b.add(Node::Splat(n), Type::Color, span()).0;
+        let m = b.add(Node::Call(Op::Emission, vec![col]), Type::Material, span()).0;
+        let tree = b.finish("t".into(), span(), Vec::new(), m);
+        for e in [verify(&tree).unwrap_err(), verify_expanded(&tree).unwrap_err()] {
+            assert!(e.message.contains("`noise` is not a filtering built-in"), "{e}");
+            assert_eq!(e.node, Some(1));
+        }
     }
 
     #[test]

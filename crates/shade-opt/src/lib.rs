@@ -54,8 +54,7 @@ pub struct Stats {
 pub const NON_FINITE: Code = Code("E0701");
 
 fn distinct_ops(tree: &ShadeTree) -> usize {
-    let mut ops: Vec<Op> =
-        tree.nodes.iter().filter_map(|n| if let Node::Call(op, _) = n { Some(*op) } else { None }).collect();
+    let mut ops: Vec<Op> = tree.nodes.iter().filter_map(|n| n.builtin().map(|(op, _)| op)).collect();
     ops.sort();
     ops.dedup();
     ops.len()
@@ -150,7 +149,7 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
         let mut node = node.map_operands(|o| map[o.index()]);
         // Only fbm: turbulence stands in the mean of |noise| for each octave
         // its footprint drops, so lowering its count would change it.
-        if let (Node::Call(Op::Fbm, args), Some(cap)) = (&mut node, spec.max_octaves) {
+        if let (Node::Call(Op::Fbm, args) | Node::Filtered(Op::Fbm, args), Some(cap)) = (&mut node, spec.max_octaves) {
             if let Some(Constant::Int(octaves)) = args.get(1).and_then(|a| b.constant(*a)) {
                 if octaves > cap.max(0) {
                     args[1] = b.constant_node(Constant::Int(cap.max(0)), span);
@@ -208,7 +207,7 @@ pub fn specialize(tree: &ShadeTree, spec: &Specialization) -> Result<(ShadeTree,
             .nodes
             .iter()
             .filter(|n| match n {
-                Node::Call(Op::Fbm, args) => {
+                Node::Call(Op::Fbm, args) | Node::Filtered(Op::Fbm, args) => {
                     matches!(args.get(1).and_then(|a| out.constant(*a)), Some(Constant::Int(o)) if *o == cap.max(0))
                 }
                 _ => false,
@@ -281,7 +280,7 @@ pub fn uses_noise(tree: &ShadeTree) -> bool {
     let _ = Type::Float;
     tree.nodes
         .iter()
-        .any(|n| matches!(n, Node::Call(Op::Noise | Op::UNoise | Op::VNoise | Op::Fbm | Op::Turbulence, _)))
+        .any(|n| matches!(n.builtin(), Some((Op::Noise | Op::UNoise | Op::VNoise | Op::Fbm | Op::Turbulence, _))))
 }
 
 #[cfg(test)]

@@ -568,13 +568,11 @@ fn expand_all(trees: &[&ShadeTree]) -> Result<Vec<ShadeTree>, Error> {
         .iter()
         .map(|t| {
             let e = shade_ir::deriv::expand(t);
-            shade_ir::verify(&e)
+            // Every filtering built-in in its filtered form, footprint included.
+            shade_ir::verify_expanded(&e)
                 .map_err(|err| internal(Some(&t.name), format!("expanded tree fails to verify: {err}")))?;
-            if !shade_ir::deriv::is_expanded(&e) {
-                return Err(internal(
-                    Some(&t.name),
-                    "derivative expansion left a filtering call without its footprint",
-                ));
+            if e.ty(e.root) != shade_ir::Type::Material {
+                return Err(internal(Some(&t.name), format!("expanded tree has a root of type {}", e.ty(e.root))));
             }
             Ok(e)
         })

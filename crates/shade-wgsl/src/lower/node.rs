@@ -293,7 +293,7 @@ impl Lowerer<'_> {
                     })
                 }
             }
-            Node::Call(_, args) => {
+            Node::Call(_, args) | Node::Filtered(_, args) => {
                 let plan = self.needs.plans[i].clone().ok_or_else(|| self.err(i, "call without a plan"))?;
                 return self.lower_call(i, &plan, args).map(Some);
             }
@@ -414,7 +414,8 @@ impl Lowerer<'_> {
             self.values[i] = h;
             let node = &tree.nodes[i];
             let leaf = matches!(node, Node::Const(_) | Node::Global(_) | Node::Param(_));
-            let is_call = matches!(node, Node::Call(..)) || matches!(self.needs.plans[i], Some(Plan::Helper { .. }));
+            let is_call = matches!(node, Node::Call(..) | Node::Filtered(..))
+                || matches!(self.needs.plans[i], Some(Plan::Helper { .. }));
             let Some(h) = h else { continue };
             if leaf || is_call || self.b.f.expressions[h].needs_pre_emit() {
                 // Calls are bound by `let` anyway; leaves are named or trivial.

@@ -73,11 +73,18 @@ pub(super) fn plain(base: &str) -> Plan {
 }
 
 /// The library's lowering of each built-in: the one table from `Op` to the
-/// WGSL that implements it.
-pub(super) fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
+/// WGSL that implements it. `filtered`: the node is a `Node::Filtered`, the
+/// only form of a filtering built-in (footprint included) the back end takes.
+pub(super) fn plan_call(op: Op, filtered: bool, tys: &[Type]) -> Result<Plan, String> {
     let t0 = tys.first().copied().unwrap_or(Type::Float);
     let width = t0.width();
-    let unexpanded = || Err(format!("`{}` reached the back end without its footprint operands", op.name()));
+    match (op.is_filtering(), filtered) {
+        (true, false) => {
+            return Err(format!("`{}` reached the back end without its footprint operands", op.name()));
+        }
+        (false, true) => return Err(format!("`{}` has no filtered form", op.name())),
+        _ => {}
+    }
     Ok(match op {
         Op::Abs => Plan::Math(MathFunction::Abs),
         Op::Floor => Plan::Math(MathFunction::Floor),
@@ -118,14 +125,10 @@ pub(super) fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
         Op::Noise => plain(&format!("noise{width}d")),
         Op::UNoise => plain(&format!("unoise{width}d")),
         Op::VNoise => plain("vnoise3d"),
-        Op::Fbm | Op::Turbulence if tys.len() != 5 => return unexpanded(),
         Op::Fbm => plain(&format!("fbm{width}d")),
         Op::Turbulence => plain(&format!("turbulence{width}d")),
-        Op::Filterwidth if tys.len() != 2 => return unexpanded(),
         Op::Filterwidth => typed("filterwidth", t0)?,
-        Op::Checker if tys.len() != 2 => return unexpanded(),
         Op::Checker => plain(&format!("checker{width}d")),
-        Op::BrickMortar if tys.len() != 3 => return unexpanded(),
         Op::BrickMortar => plain("brick_mortar"),
         Op::BrickId => plain("brick_id"),
         Op::Spline => {
@@ -134,7 +137,6 @@ pub(super) fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
             let knots = tys.len() - 1;
             Plan::Spline { key: Key::spline(s, knots), name: format!("sh_spline{knots}_{s}"), elem }
         }
-        Op::Sample | Op::SampleNormal | Op::SampleData if tys.len() != 4 => return unexpanded(),
         Op::Sample => Plan::Sample { key: Key::plain("sample"), name: "sh_sample".into(), linear: false },
         Op::SampleNormal => {
             Plan::Sample { key: Key::plain("sample_normal"), name: "sh_sample_normal".into(), linear: true }
@@ -146,7 +148,6 @@ pub(super) fn plan_call(op: Op, tys: &[Type]) -> Result<Plan, String> {
         Op::Project => Plan::Project { key: Key::plain("project"), name: "sh_project".into() },
         Op::TangentSpace => plain("tangent_space"),
         Op::ObjectSpace => plain("object_space"),
-        Op::Bump if tys.len() != 6 => return unexpanded(),
         Op::Bump => plain("bump"),
         Op::Phong => Plan::Phong { key: Key::plain("phong"), name: "sh_phong".into() },
         Op::Emission => Plan::Identity,
@@ -193,9 +194,10 @@ pub(super) fn needs(tree: &ShadeTree) -> Result<Needs, Error> {
             uses[op.index()] += 1;
         }
         let plan = match node {
-            Node::Call(op, args) => {
+            Node::Call(op, args) | Node::Filtered(op, args) => {
                 let tys: Vec<Type> = args.iter().map(|a| tree.ty(*a)).collect();
-                let plan = plan_call(*op, &tys).map_err(err)?;
+                let filtered = matches!(node, Node::Filtered(..));
+                let plan = plan_call(*op, filtered, &tys).map_err(err)?;
                 match &plan {
                     Plan::Sample { linear, .. } => match tree.constant(args[0]) {
                         Some(Constant::Texture(t)) if t.index() < textures.len() => {
