@@ -192,6 +192,42 @@ fn render_gpu_writes_an_image() {
     assert!(img.pixels().any(|p| p.0 != img.get_pixel(0, 0).0), "a flat image");
 }
 
+/// A render's timing: one pass per band of 64 rows, the pipeline made on
+/// the first render of a module and reused by the next, the device time
+/// (where the adapter writes timestamps) positive and no more than the
+/// wall time it is part of; `--timing` prints it.
+#[test]
+fn gpu_renders_are_timed() {
+    let Some(gpu) = gpu() else { return };
+    let scene = load(&root().join("examples/scenes/marble.toml"));
+    let opts = RenderOptions { spp: 1, size: Some((40, 130)), ..Default::default() };
+    let module = shade_gpu::scene_module(&scene).expect("module");
+    let first = gpu.render_module(&scene, &opts, &module).expect("render").timing;
+    let again = gpu.render_module(&scene, &opts, &module).expect("render").timing;
+    assert_eq!((first.passes, again.passes), (3, 3), "130 rows in bands of 64");
+    assert!(first.pipeline_seconds > 0.0 && again.pipeline_seconds == 0.0, "{first:?} {again:?}");
+    for t in [first, again] {
+        assert!(t.wall_seconds > 0.0, "{t:?}");
+        match t.device_seconds {
+            Some(d) => assert!(d > 0.0 && d <= t.wall_seconds, "{t:?}"),
+            None => assert!(!gpu.has_timestamps(), "{t:?}"),
+        }
+    }
+    eprintln!("{} ({}): {first:?}", gpu.describe(), if gpu.has_timestamps() { "timestamps" } else { "no timestamps" });
+    let out = std::env::temp_dir().join(format!("shadec-gpu-timing-{}.png", std::process::id()));
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_shadec"))
+        .arg("render")
+        .arg(root().join("examples/scenes/marble.toml"))
+        .args(["--gpu", "--timing", "--size", "32x24", "-q", "-o"])
+        .arg(&out)
+        .output()
+        .expect("run shadec");
+    let _ = std::fs::remove_file(&out);
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    assert!(err.contains("frame 0: ") && err.contains(" ms wall, ") && err.contains("making the pipeline"), "{err}");
+}
+
 /// Without an adapter (here: a backend this platform lacks) `--gpu` fails
 /// with a message naming the package to install. Needs no GPU.
 #[test]

@@ -51,7 +51,8 @@ fn main() {
         .collect();
     names.sort();
     println!("adapter: {}; {w}x{h}, {spp} spp, median of {runs} runs", gpu.describe());
-    println!("load: {:.2}", std::fs::read_to_string("/proc/loadavg").unwrap_or_default().trim());
+    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
+    println!("load average: {}", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
     println!();
     println!("| scene | CPU renderer (ms) | GPU wall (ms) | GPU device (ms) | GPU wall / CPU | pipeline (ms) |");
     println!("|---|---:|---:|---:|---:|---:|");
