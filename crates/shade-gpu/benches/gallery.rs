@@ -10,14 +10,10 @@
 //! device time comes from timestamp queries where the adapter has them.
 //! Prints a Markdown table (docs/performance.md keeps this machine's).
 
-use std::path::Path;
 use std::time::Instant;
 
+use shade_render::bench::{Settings, gallery_scenes, load_average};
 use shade_render::{RenderOptions, load_scene, render};
-
-fn env<T: std::str::FromStr>(key: &str, default: T) -> T {
-    std::env::var(key).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
 
 fn median(mut xs: Vec<f64>) -> f64 {
     xs.sort_by(f64::total_cmp);
@@ -25,15 +21,8 @@ fn median(mut xs: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    // `cargo bench` passes `--bench`; a filter argument picks scenes.
-    let filter: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
-    let size = std::env::var("SHADEC_BENCH_SIZE").unwrap_or_else(|_| "128x128".into());
-    let (w, h) = size
-        .split_once('x')
-        .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
-        .unwrap_or((128, 128));
-    let spp: u32 = env("SHADEC_BENCH_SPP", 4);
-    let runs: usize = env("SHADEC_BENCH_RUNS", 3usize).max(1);
+    let settings = Settings::from_env((128, 128), 4, 3);
+    let ((w, h), spp, runs) = (settings.size, settings.spp, settings.runs);
     let gpu = match shade_gpu::Gpu::open() {
         Ok(g) => g,
         Err(e) => {
@@ -41,18 +30,9 @@ fn main() {
             return;
         }
     };
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
-    let mut names: Vec<_> = std::fs::read_dir(&root)
-        .expect("examples/scenes")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter(|p| filter.is_empty() || filter.iter().any(|f| p.to_string_lossy().contains(f.as_str())))
-        .collect();
-    names.sort();
+    let names = gallery_scenes();
     println!("adapter: {}; {w}x{h}, {spp} spp, median of {runs} runs", gpu.describe());
-    let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
-    println!("load average: {}", load.split_whitespace().take(3).collect::<Vec<_>>().join(" "));
+    println!("load average: {}", load_average());
     println!();
     println!("| scene | CPU renderer (ms) | GPU wall (ms) | GPU device (ms) | GPU wall / CPU | pipeline (ms) |");
     println!("|---|---:|---:|---:|---:|---:|");

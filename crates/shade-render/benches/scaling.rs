@@ -10,48 +10,21 @@
 //! run) and the speed-up, and the load average before and after, as a
 //! Markdown table (docs/performance.md keeps this machine's).
 
-use std::path::Path;
 use std::time::Instant;
 
+use shade_render::bench::{Settings, gallery_scenes, load_average};
 use shade_render::{RenderOptions, load_scene, render};
 
-fn env<T: std::str::FromStr>(key: &str, default: T) -> T {
-    std::env::var(key).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
-fn load() -> String {
-    std::fs::read_to_string("/proc/loadavg")
-        .unwrap_or_default()
-        .split_whitespace()
-        .take(3)
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
 fn main() {
-    let filter: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
-    let size = std::env::var("SHADEC_BENCH_SIZE").unwrap_or_else(|_| "256x256".into());
-    let (w, h) = size
-        .split_once('x')
-        .and_then(|(a, b)| Some((a.parse::<u32>().ok()?, b.parse::<u32>().ok()?)))
-        .unwrap_or((256, 256));
-    let spp: u32 = env("SHADEC_BENCH_SPP", 4);
-    let runs: usize = env("SHADEC_BENCH_RUNS", 5usize).max(1);
+    let settings = Settings::from_env((256, 256), 4, 5);
+    let ((w, h), spp, runs) = (settings.size, settings.spp, settings.runs);
     let pools: Vec<rayon::ThreadPool> =
         [1, 2].iter().map(|n| rayon::ThreadPoolBuilder::new().num_threads(*n).build().expect("pool")).collect();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
-    let mut paths: Vec<_> = std::fs::read_dir(&root)
-        .expect("examples/scenes")
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter(|p| filter.is_empty() || filter.iter().any(|f| p.to_string_lossy().contains(f.as_str())))
-        .collect();
-    paths.sort();
+    let paths = gallery_scenes();
     println!(
         "{w}x{h}, {spp} spp, {runs} runs per thread count, alternating; {} cores available; load before: {}",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
-        load()
+        load_average()
     );
     println!();
     println!("| scene | 1 thread (s) | spread | 2 threads (s) | spread | speed-up |");
@@ -87,7 +60,7 @@ fn main() {
         println!(
             "speed-up from {lo:.2}x to {hi:.2}x, median {:.2}x; load after: {}",
             speedups[speedups.len() / 2],
-            load()
+            load_average()
         );
     }
 }

@@ -8,6 +8,7 @@
 //! casts shadow rays to each light, and shades the visible points in
 //! batches through the interpreter, tile by tile on all cores.
 
+pub mod bench;
 pub mod geometry;
 pub mod load;
 pub mod obj;
