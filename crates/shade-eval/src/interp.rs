@@ -349,11 +349,16 @@ impl<R: Real> Col<R> {
 #[derive(Default)]
 pub struct Workspace<R> {
     cols: Vec<Col<R>>,
+    /// The surface (its [`Surface::id`]) and parameter values the
+    /// uniform-only columns were last computed for, and which columns
+    /// came out uniform then: those are kept while both stay the same.
+    kept: Option<(u64, Vec<Constant>)>,
+    uniform: Vec<bool>,
 }
 
 impl<R: Real> Workspace<R> {
     pub fn new() -> Self {
-        Workspace { cols: Vec::new() }
+        Workspace { cols: Vec::new(), kept: None, uniform: Vec::new() }
     }
 
     /// The largest magnitude of any node's value at point `i` of the last
@@ -380,15 +385,45 @@ impl<R: Real> Workspace<R> {
 #[derive(Clone, Debug)]
 pub struct Surface {
     tree: ShadeTree,
+    /// Per node: its value depends on constants and parameters only (no
+    /// global, no texture, projector or light), so it is the same at every
+    /// point of every batch with the same parameter values.
+    params_only: Vec<bool>,
+    /// Tells surfaces apart in a [`Workspace`] shared by several.
+    id: u64,
+}
+
+/// Per node of `tree`: whether its value depends on constants and
+/// parameters only. The ops that read the environment beyond its
+/// parameters (textures, projectors, lights) never are.
+fn params_only(tree: &ShadeTree) -> Vec<bool> {
+    let mut only = vec![false; tree.nodes.len()];
+    for (k, node) in tree.nodes.iter().enumerate() {
+        let all = |ids: &[shade_ir::NodeId]| ids.iter().all(|id| only.get(id.index()).copied().unwrap_or(false));
+        only[k] = match node {
+            Node::Const(_) | Node::Param(_) => true,
+            Node::Global(_) => false,
+            Node::Unary(_, a) | Node::Convert(a) | Node::Splat(a) | Node::Swizzle(a, _) => all(&[*a]),
+            Node::Binary(_, a, b) => all(&[*a, *b]),
+            Node::Select { cond, accept, reject } => all(&[*cond, *accept, *reject]),
+            Node::Compose(parts) => all(parts),
+            Node::Call(op, args) | Node::Filtered(op, args) => {
+                !matches!(op, Op::Sample | Op::SampleNormal | Op::SampleData | Op::Project | Op::Phong) && all(args)
+            }
+        };
+    }
+    only
 }
 
 impl Surface {
     /// Expands the derivatives of `tree` and verifies the result. A tree
     /// from the checker always passes; an error here is a compiler bug.
     pub fn new(tree: &ShadeTree) -> Result<Surface, shade_ir::VerifyError> {
+        static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let tree = shade_ir::deriv::expand(tree);
         shade_ir::verify_expanded(&tree)?;
-        Ok(Surface { tree })
+        let params_only = params_only(&tree);
+        Ok(Surface { tree, params_only, id: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) })
     }
 
     pub fn tree(&self) -> &ShadeTree {
@@ -424,11 +459,24 @@ impl Surface {
         let len = batch.len();
         let tree = &self.tree;
         ws.cols.resize_with(tree.nodes.len(), Col::default);
+        // The columns that depend on parameters only and came out uniform
+        // are kept from the last batch of this surface with these values.
+        let keep = ws.kept.as_ref().is_some_and(|(id, p)| *id == self.id && *p == env.params)
+            && ws.uniform.len() == tree.nodes.len();
+        if !keep {
+            ws.kept = Some((self.id, env.params.clone()));
+            ws.uniform.clear();
+            ws.uniform.resize(tree.nodes.len(), false);
+        }
         for (k, node) in tree.nodes.iter().enumerate() {
+            if keep && ws.uniform[k] {
+                continue;
+            }
             let ty = tree.types[k];
             let (before, rest) = ws.cols.split_at_mut(k);
             let out = &mut rest[0];
             eval_node(node, ty, before, out, env, batch, len, tree);
+            ws.uniform[k] = self.params_only[k] && out.uniform;
         }
         &ws.cols[tree.root.index()]
     }
@@ -740,10 +788,18 @@ fn scalar_slice<R: Real>(c: &Col<R>, len: usize) -> Option<&[R]> {
     c.data.get(..if c.uniform { 1 } else { len })
 }
 
+/// The fewest points the batched noise kernels take: below it the
+/// per-point functions (the same bits) cost less than the batched kernels'
+/// dispatch and set-up (`benches/interp.rs` at batch 1).
+const BATCHED_FROM: usize = 8;
+
 /// `noise(p)` over a varying `p` by the batched kernels (the same bits as
 /// the per-point functions); false when `p` is uniform (one point: the
 /// per-point path) or the shapes do not fit.
 fn batched_noise<R: Real>(out: &mut Col<R>, p: &Col<R>, dim: usize, len: usize) -> bool {
+    if len < BATCHED_FROM {
+        return false;
+    }
     let Some(p) = component_slices(p, dim, len) else {
         return false;
     };
@@ -755,7 +811,7 @@ fn batched_noise<R: Real>(out: &mut Col<R>, p: &Col<R>, dim: usize, len: usize) 
 /// same bits as the per-point functions); false when the point is uniform
 /// or the shapes do not fit.
 fn batched_fractal<R: Real>(out: &mut Col<R>, a: &[&Col<R>], dim: usize, turbulent: bool, len: usize) -> bool {
-    if !(dim == 3 || dim == 4) {
+    if !(dim == 3 || dim == 4) || len < BATCHED_FROM {
         return false;
     }
     let Some(p) = component_slices(a[0], dim, len) else {
