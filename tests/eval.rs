@@ -31,11 +31,7 @@ fn expression(expr: &str) -> Surface {
 
 fn eval_points<R: Real>(surface: &Surface, points: &[[f64; 3]]) -> Vec<f64> {
     let env: Env<R> = Env::defaults(surface.tree());
-    let mut batch = Batch::new();
-    for p in points {
-        let v = V3::new(R::from_f64(p[0]), R::from_f64(p[1]), R::from_f64(p[2]));
-        batch.push(&ShadingPoint { p: v, po: v, ..ShadingPoint::default() });
-    }
+    let batch = Batch::at_positions(points);
     let mut ws = Workspace::new();
     let col = surface.eval(&env, &batch, &mut ws);
     (0..points.len()).map(|i| col.get(0, i, points.len()).to_f64()).collect()

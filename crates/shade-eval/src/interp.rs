@@ -176,6 +176,17 @@ impl<R: Real> Default for ShadingPoint<R> {
 }
 
 impl<R: Real> Batch<R> {
+    /// A batch of the default point ([`ShadingPoint::default`]) moved to
+    /// each of `positions` (`P` and `Po`), rounded to `R`.
+    pub fn at_positions(positions: &[[f64; 3]]) -> Self {
+        let mut batch = Batch::new();
+        for p in positions {
+            let v = V3::new(R::from_f64(p[0]), R::from_f64(p[1]), R::from_f64(p[2]));
+            batch.push(&ShadingPoint { p: v, po: v, ..ShadingPoint::default() });
+        }
+        batch
+    }
+
     pub fn new() -> Self {
         Batch {
             p: Vec::new(),

@@ -7,8 +7,7 @@ use std::path::Path;
 use shade_check::Loader;
 use shade_eval::kernels::Real;
 use shade_eval::kernels::noise;
-use shade_eval::kernels::vec::V3;
-use shade_eval::{Batch, Env, ShadingPoint, Surface, Workspace};
+use shade_eval::{Batch, Env, Surface, Workspace};
 
 struct NoImports;
 
@@ -45,11 +44,7 @@ fn points(n: usize) -> Vec<[f64; 3]> {
 
 fn eval<R: Real>(surface: &Surface, points: &[[f64; 3]]) -> Vec<R> {
     let env: Env<R> = Env::defaults(surface.tree());
-    let mut batch = Batch::new();
-    for p in points {
-        let v = V3::new(R::from_f64(p[0]), R::from_f64(p[1]), R::from_f64(p[2]));
-        batch.push(&ShadingPoint { p: v, po: v, ..ShadingPoint::default() });
-    }
+    let batch = Batch::at_positions(points);
     let mut ws = Workspace::new();
     let col = surface.eval(&env, &batch, &mut ws);
     (0..points.len()).map(|i| col.get(0, i, points.len())).collect()
