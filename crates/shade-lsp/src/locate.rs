@@ -126,20 +126,7 @@ pub fn place_at(text: &str, offset: usize) -> Place {
                     return Place::Nothing;
                 }
                 Token::OuterDoc(_) | Token::InnerDoc(_) => return Place::Nothing,
-                Token::Ident(_)
-                | Token::Type(_)
-                | Token::Surface
-                | Token::Import
-                | Token::If
-                | Token::Else
-                | Token::Return
-                | Token::For
-                | Token::Break
-                | Token::Continue
-                | Token::While
-                | Token::Do
-                | Token::True
-                | Token::False => {
+                t if matches!(t, Token::Ident(_) | Token::Type(_)) || t.is_keyword() => {
                     if matches!(prev, Some(Token::Dot)) {
                         return Place::Member;
                     }

@@ -59,18 +59,7 @@ pub fn tokens(an: &Analysis, file: FileId) -> Vec<SemanticToken> {
     let mut raw: Vec<(usize, usize, u32, u32)> = Vec::new();
     for (s, tok, e) in lexer::tokenize(file, text).0 {
         let kind = match tok {
-            Token::Surface
-            | Token::Import
-            | Token::If
-            | Token::Else
-            | Token::Return
-            | Token::For
-            | Token::Break
-            | Token::Continue
-            | Token::While
-            | Token::Do
-            | Token::True
-            | Token::False => Some((KEYWORD, 0)),
+            t if t.is_keyword() => Some((KEYWORD, 0)),
             Token::Type(_) => Some((TYPE, 0)),
             Token::Int(_) | Token::Float(_) | Token::BadNumber(_) => Some((NUMBER, 0)),
             Token::Str(_) => Some((STRING, 0)),

@@ -186,6 +186,27 @@ pub enum Token<'s> {
 }
 
 impl Token<'_> {
+    /// Whether the token is a keyword (`surface`, `if`, `true`, ...): the
+    /// one list that diagnostics, the language server's highlighting and
+    /// its completion context take.
+    pub fn is_keyword(&self) -> bool {
+        matches!(
+            self,
+            Token::Surface
+                | Token::Import
+                | Token::If
+                | Token::Else
+                | Token::Return
+                | Token::For
+                | Token::Break
+                | Token::Continue
+                | Token::While
+                | Token::Do
+                | Token::True
+                | Token::False
+        )
+    }
+
     /// How messages name the token: "identifier `foo`", "`+`", "float
     /// literal", "keyword `if`".
     pub fn describe(&self) -> String {
@@ -197,18 +218,7 @@ impl Token<'_> {
             Token::BadNumber(_) => "malformed number literal".to_string(),
             Token::Str(_) => "string literal".to_string(),
             Token::OuterDoc(_) | Token::InnerDoc(_) => "doc comment".to_string(),
-            Token::Surface
-            | Token::Import
-            | Token::If
-            | Token::Else
-            | Token::Return
-            | Token::For
-            | Token::Break
-            | Token::Continue
-            | Token::While
-            | Token::Do
-            | Token::True
-            | Token::False => format!("keyword `{}`", self.text()),
+            t if t.is_keyword() => format!("keyword `{}`", self.text()),
             _ => format!("`{}`", self.text()),
         }
     }
