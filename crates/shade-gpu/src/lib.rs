@@ -159,11 +159,54 @@ pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
     wgsl.push('\n');
     wgsl.push_str(RAYCAST_WGSL);
     wgsl.push_str("\n// Generated: the surface of each object.\nfn rc_shade(surface: u32, input: ShadeInput) -> vec3<f32> {\n    switch surface {\n");
-    for (k, s) in output.surfaces.iter().enumerate() {
-        wgsl.push_str(&format!("        case {k}u: {{\n            return {}(input).xyz;\n        }}\n", s.function));
+    // Objects that shade alike (same surface tree, parameters, projectors
+    // and textures) share one case and one call: a SIMD device runs every
+    // case that some lane of a group takes, so a case per object costs a
+    // copy of the same code for each object a group of pixels sees.
+    let mut cases: Vec<(usize, Vec<usize>)> = Vec::new();
+    for k in 0..output.surfaces.len() {
+        match cases.iter_mut().find(|(first, _)| shade_alike(scene, *first, k)) {
+            Some((_, ks)) => ks.push(k),
+            None => cases.push((k, vec![k])),
+        }
+    }
+    for (first, ks) in &cases {
+        let selectors: Vec<String> = ks.iter().map(|k| format!("{k}u")).collect();
+        wgsl.push_str(&format!(
+            "        case {}: {{\n            return {}(input).xyz;\n        }}\n",
+            selectors.join(", "),
+            output.surfaces[*first].function
+        ));
     }
     wgsl.push_str("        default: {\n            return vec3<f32>(0.0);\n        }\n    }\n}\n");
     Ok(SceneModule { wgsl, output })
+}
+
+/// Whether objects `a` and `b` shade every point alike, so that one's
+/// surface function (with its parameter block, projectors and textures)
+/// can stand for the other's: the same checked tree, the same parameter
+/// values and projector matrices, and the same loaded textures.
+fn shade_alike(scene: &Scene, a: usize, b: usize) -> bool {
+    let (Some(oa), Some(ob)) = (scene.objects.get(a), scene.objects.get(b)) else { return false };
+    oa.textures.len() == ob.textures.len()
+        && oa
+            .textures
+            .iter()
+            .zip(&ob.textures)
+            .all(|(x, y)| same_arc(&x.srgb, &y.srgb) && same_arc(&x.linear, &y.linear))
+        && format!("{:?}", oa.params) == format!("{:?}", ob.params)
+        && format!("{:?}", oa.projectors) == format!("{:?}", ob.projectors)
+        && (std::sync::Arc::ptr_eq(&oa.surface, &ob.surface)
+            || format!("{:?}", oa.surface.tree()) == format!("{:?}", ob.surface.tree()))
+}
+
+/// Both absent, or the same shared value.
+fn same_arc<T>(x: &Option<std::sync::Arc<T>>, y: &Option<std::sync::Arc<T>>) -> bool {
+    match (x, y) {
+        (None, None) => true,
+        (Some(x), Some(y)) => std::sync::Arc::ptr_eq(x, y),
+        _ => false,
+    }
 }
 
 /// Validates WGSL text with naga (the same naga wgpu uses); the error with
@@ -581,6 +624,29 @@ mod tests {
             assert_eq!(m.output.surfaces.len(), s.objects.len());
             assert!(m.wgsl.contains("fn rc_shade("));
         }
+    }
+
+    #[test]
+    fn objects_that_shade_alike_share_a_case() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenes");
+        // marble_far: every sphere has the same surface and parameters.
+        let path = root.join("marble_far.toml");
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let s = shade_render::load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)));
+        let m = scene_module(&s).expect("module");
+        validate(&m.wgsl).unwrap_or_else(|e| panic!("{e}"));
+        let n = s.objects.len();
+        assert!(n > 1);
+        let all: Vec<String> = (0..n).map(|k| format!("{k}u")).collect();
+        let rc_shade = &m.wgsl[m.wgsl.find("fn rc_shade(").expect("rc_shade")..];
+        assert!(rc_shade.contains(&format!("case {}: {{", all.join(", "))), "{rc_shade}");
+        // wood: the ball's parameters differ from the block's.
+        let path = root.join("wood.toml");
+        let text = std::fs::read_to_string(&path).expect("scene");
+        let s = shade_render::load_scene(&path, &text, None).unwrap_or_else(|e| panic!("{}", e.render(false)));
+        let m = scene_module(&s).expect("module");
+        let rc_shade = &m.wgsl[m.wgsl.find("fn rc_shade(").expect("rc_shade")..];
+        assert!(rc_shade.contains("case 0u: {") && rc_shade.contains("case 1u: {"), "{rc_shade}");
     }
 
     #[test]
