@@ -112,8 +112,22 @@ pub fn module_options() -> Options {
     Options { entry: Entry::None, layout, ..Default::default() }
 }
 
-/// Compiles the scene's surfaces into one module and appends the ray caster.
+/// Compiles the scene's surfaces into one module and appends the ray caster,
+/// for a render whose parameter values are the scene's: objects that shade
+/// alike share one case of `rc_shade` (see [`scene_module_live`] for a
+/// module whose parameters change per object while it runs).
 pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
+    build_module(scene, true)
+}
+
+/// [`scene_module`] with a case of `rc_shade` for every object, each
+/// reading its own parameter block: for a host that changes one object's
+/// parameters while the module runs (the preview page's controls).
+pub fn scene_module_live(scene: &Scene) -> Result<SceneModule, Error> {
+    build_module(scene, false)
+}
+
+fn build_module(scene: &Scene, share_alike: bool) -> Result<SceneModule, Error> {
     if scene.lights.len() > MAX_LIGHTS {
         return Err(Error::Unsupported(format!(
             "it has {} lights; the GPU renderer shadows at most {MAX_LIGHTS} (ShadeInput::visible has 32 bits)",
@@ -165,7 +179,7 @@ pub fn scene_module(scene: &Scene) -> Result<SceneModule, Error> {
     // copy of the same code for each object a group of pixels sees.
     let mut cases: Vec<(usize, Vec<usize>)> = Vec::new();
     for k in 0..output.surfaces.len() {
-        match cases.iter_mut().find(|(first, _)| shade_alike(scene, *first, k)) {
+        match cases.iter_mut().find(|(first, _)| share_alike && shade_alike(scene, *first, k)) {
             Some((_, ks)) => ks.push(k),
             None => cases.push((k, vec![k])),
         }
@@ -194,8 +208,8 @@ fn shade_alike(scene: &Scene, a: usize, b: usize) -> bool {
             .iter()
             .zip(&ob.textures)
             .all(|(x, y)| same_arc(&x.srgb, &y.srgb) && same_arc(&x.linear, &y.linear))
-        && format!("{:?}", oa.params) == format!("{:?}", ob.params)
-        && format!("{:?}", oa.projectors) == format!("{:?}", ob.projectors)
+        && oa.params == ob.params
+        && oa.projectors == ob.projectors
         && (std::sync::Arc::ptr_eq(&oa.surface, &ob.surface)
             || format!("{:?}", oa.surface.tree()) == format!("{:?}", ob.surface.tree()))
 }
@@ -640,6 +654,13 @@ mod tests {
         let all: Vec<String> = (0..n).map(|k| format!("{k}u")).collect();
         let rc_shade = &m.wgsl[m.wgsl.find("fn rc_shade(").expect("rc_shade")..];
         assert!(rc_shade.contains(&format!("case {}: {{", all.join(", "))), "{rc_shade}");
+        // A live module (the preview page changes one object's parameters
+        // while it runs) keeps a case per object.
+        let live = scene_module_live(&s).expect("module");
+        let rc_live = &live.wgsl[live.wgsl.find("fn rc_shade(").expect("rc_shade")..];
+        for k in 0..n {
+            assert!(rc_live.contains(&format!("case {k}u: {{")), "{rc_live}");
+        }
         // wood: the ball's parameters differ from the block's.
         let path = root.join("wood.toml");
         let text = std::fs::read_to_string(&path).expect("scene");

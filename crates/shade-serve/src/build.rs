@@ -146,7 +146,7 @@ pub(crate) fn build(options: &Options) -> Result<Built, Failure> {
     files.extend(scene.files.iter().cloned());
     files.sort();
     files.dedup();
-    let module = shade_gpu::scene_module(&scene).map_err(|e| Failure::plain(e.to_string(), files.clone()))?;
+    let module = shade_gpu::scene_module_live(&scene).map_err(|e| Failure::plain(e.to_string(), files.clone()))?;
     let opts =
         RenderOptions { spp: options.spp, size: options.size, f64: false, time: 0.0, shadows: true, filter: true };
     let plan =
