@@ -25,13 +25,8 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn shadec(dir: &Path, args: &[&str]) -> (i32, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_shadec"))
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .output()
-        .expect("run shadec");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+    let (code, _, err) = crate::common::shadec_in(dir, args);
+    (code, err)
 }
 
 /// The files of `dir` whose names start with `prefix`, sorted.

@@ -178,10 +178,19 @@ fn build_module(scene: &Scene, share_alike: bool) -> Result<SceneModule, Error> 
     // case that some lane of a group takes, so a case per object costs a
     // copy of the same code for each object a group of pixels sees.
     let mut cases: Vec<(usize, Vec<usize>)> = Vec::new();
+    // By a key made once per object, so that a scene of many objects
+    // groups in linear time.
+    let mut by_key: HashMap<String, usize> = HashMap::new();
     for k in 0..output.surfaces.len() {
-        match cases.iter_mut().find(|(first, _)| share_alike && shade_alike(scene, *first, k)) {
-            Some((_, ks)) => ks.push(k),
-            None => cases.push((k, vec![k])),
+        let key = share_alike.then(|| shading_key(scene, k)).flatten();
+        match key.as_ref().and_then(|key| by_key.get(key)) {
+            Some(&case) => cases[case].1.push(k),
+            None => {
+                if let Some(key) = key {
+                    by_key.insert(key, cases.len());
+                }
+                cases.push((k, vec![k]));
+            }
         }
     }
     for (first, ks) in &cases {
@@ -196,31 +205,18 @@ fn build_module(scene: &Scene, share_alike: bool) -> Result<SceneModule, Error> 
     Ok(SceneModule { wgsl, output })
 }
 
-/// Whether objects `a` and `b` shade every point alike, so that one's
-/// surface function (with its parameter block, projectors and textures)
-/// can stand for the other's: the same checked tree, the same parameter
-/// values and projector matrices, and the same loaded textures.
-fn shade_alike(scene: &Scene, a: usize, b: usize) -> bool {
-    let (Some(oa), Some(ob)) = (scene.objects.get(a), scene.objects.get(b)) else { return false };
-    oa.textures.len() == ob.textures.len()
-        && oa
-            .textures
-            .iter()
-            .zip(&ob.textures)
-            .all(|(x, y)| same_arc(&x.srgb, &y.srgb) && same_arc(&x.linear, &y.linear))
-        && oa.params == ob.params
-        && oa.projectors == ob.projectors
-        && (std::sync::Arc::ptr_eq(&oa.surface, &ob.surface)
-            || format!("{:?}", oa.surface.tree()) == format!("{:?}", ob.surface.tree()))
-}
-
-/// Both absent, or the same shared value.
-fn same_arc<T>(x: &Option<std::sync::Arc<T>>, y: &Option<std::sync::Arc<T>>) -> bool {
-    match (x, y) {
-        (None, None) => true,
-        (Some(x), Some(y)) => std::sync::Arc::ptr_eq(x, y),
-        _ => false,
-    }
+/// What decides how object `k` shades every point: two objects with the
+/// same key can share one surface function (with its parameter block,
+/// projectors and textures). The key holds the checked tree, the parameter
+/// values and projector matrices as written out, and the addresses of the
+/// loaded textures (the texture cache shares one load per file).
+fn shading_key(scene: &Scene, k: usize) -> Option<String> {
+    let o = scene.objects.get(k)?;
+    let texture = |t: &Option<std::sync::Arc<shade_eval::kernels::texture::Texture>>| {
+        t.as_ref().map_or(0, |t| std::sync::Arc::as_ptr(t) as usize)
+    };
+    let textures: Vec<(usize, usize)> = o.textures.iter().map(|t| (texture(&t.srgb), texture(&t.linear))).collect();
+    Some(format!("{:?}|{:?}|{:?}|{textures:?}", o.surface.tree(), o.params, o.projectors))
 }
 
 /// Validates WGSL text with naga (the same naga wgpu uses); the error with
