@@ -13,6 +13,8 @@ fn examples_check_clean() {
             let expanded = shade_ir::deriv::expand(tree);
             shade_ir::verify_expanded(&expanded).expect("expanded trees verify");
             assert!(shade_ir::deriv::is_expanded(&expanded));
+            let band = shade_ir::deriv::expand_filtered(tree, shade_ir::Filter::Bandlimit);
+            shade_ir::verify_expanded(&band).expect("band-limited trees verify");
             out.push_str(&shade_ir::print::print_tree(tree, Some(&checked.sources)));
         }
         insta::assert_snapshot!(out);

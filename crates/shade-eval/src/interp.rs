@@ -430,8 +430,15 @@ impl Surface {
     /// Expands the derivatives of `tree` and verifies the result. A tree
     /// from the checker always passes; an error here is a compiler bug.
     pub fn new(tree: &ShadeTree) -> Result<Surface, shade_ir::VerifyError> {
+        Surface::with_filter(tree, shade_ir::Filter::Footprint)
+    }
+
+    /// [`Surface::new`] with a filter mode: `Bandlimit` band-limits the
+    /// tree as it expands it (`shade_ir::deriv::expand_filtered`); the
+    /// others give `new`'s surface.
+    pub fn with_filter(tree: &ShadeTree, filter: shade_ir::Filter) -> Result<Surface, shade_ir::VerifyError> {
         static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-        let tree = shade_ir::deriv::expand(tree);
+        let tree = shade_ir::deriv::expand_filtered(tree, filter);
         shade_ir::verify_expanded(&tree)?;
         let params_only = params_only(&tree);
         Ok(Surface { tree, params_only, id: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) })

@@ -26,6 +26,9 @@
 /// the step moves P by 2^-16 |P|, 128 ulps of f32.
 pub const BUMP_STEP_REL: f64 = 1.0 / 65536.0;
 
+mod band;
+
+use crate::bandlimit::{self, Filter};
 use crate::builder::Builder;
 use crate::builtins::Op;
 use crate::ir::{BinaryOp, Constant, Node, NodeId, ShadeTree, Swizzle, UnaryOp};
@@ -75,6 +78,22 @@ pub fn expand(tree: &ShadeTree) -> ShadeTree {
     if is_expanded(tree) {
         return tree.clone();
     }
+    expand_with(tree, false)
+}
+
+/// [`expand`], then, for [`Filter::Bandlimit`], every nonlinear function
+/// of a value that varies over the footprint replaced by its smoothed
+/// mean ([`crate::bandlimit`]). `Off` and `Footprint` give [`expand`]'s
+/// tree (`Off` is the renderer's zero footprint, not a different tree).
+/// Band-limiting takes the checker's tree, before any expansion.
+pub fn expand_filtered(tree: &ShadeTree, filter: Filter) -> ShadeTree {
+    match filter {
+        Filter::Bandlimit => expand_with(tree, true),
+        Filter::Off | Filter::Footprint => expand(tree),
+    }
+}
+
+fn expand_with(tree: &ShadeTree, band: bool) -> ShadeTree {
     let n = tree.nodes.len();
     // need[d][i]: node i's derivative along d is used.
     let mut need = vec![vec![false; n]; 4];
@@ -83,6 +102,12 @@ pub fn expand(tree: &ShadeTree) -> ShadeTree {
             for d in dirs {
                 need[*d as usize][args[k].index()] = true;
             }
+        }
+        if band && differentiable(tree.types[i]) {
+            // Every value's deviation may be read (unused derivatives are
+            // dropped with the other dead nodes).
+            need[Dir::X as usize][i] = true;
+            need[Dir::Y as usize][i] = true;
         }
         for d in 0..4 {
             if need[d][i] {
@@ -100,6 +125,10 @@ pub fn expand(tree: &ShadeTree) -> ShadeTree {
         map: vec![NodeId(0); n],
         deriv: vec![vec![None; n]; 4],
         steps: [None, None],
+        band,
+        val: vec![NodeId(0); n],
+        dev: vec![None; n],
+        clean: vec![true; n],
     };
     x.b.params = tree.params.clone();
     x.b.textures = tree.textures.clone();
@@ -112,8 +141,11 @@ pub fn expand(tree: &ShadeTree) -> ShadeTree {
                 x.deriv[d as usize][i] = dv;
             }
         }
+        if band {
+            x.band(i);
+        }
     }
-    let root = x.map[tree.root.index()];
+    let root = if band { x.val[tree.root.index()] } else { x.map[tree.root.index()] };
     x.b.finish(tree.name.clone(), tree.span, tree.docs.clone(), root)
 }
 
@@ -126,6 +158,14 @@ struct Expander<'t> {
     deriv: Vec<Vec<Option<NodeId>>>,
     /// Runtime step sizes along u and v for differences.
     steps: [Option<NodeId>; 2],
+    /// Band-limiting: each old node's band-limited value (`map` keeps
+    /// the plain one, which derivatives differentiate), its deviation over
+    /// the footprint (`None` is zero), and whether no smoothed or noise
+    /// node is upstream of it (its deviation is then its gradient's).
+    band: bool,
+    val: Vec<NodeId>,
+    dev: Vec<Option<NodeId>>,
+    clean: Vec<bool>,
 }
 
 impl Expander<'_> {
@@ -225,7 +265,13 @@ impl Expander<'_> {
                         });
                     }
                 }
-                let fp = fp.unwrap_or_else(|| self.float(0.0, i));
+                let mut fp = fp.unwrap_or_else(|| self.float(0.0, i));
+                if self.band {
+                    // Band-limited, an octave is kept until the pixel's
+                    // Gaussian halves it (`bandlimit::OCTAVE_FOOTPRINT`).
+                    let k = self.float(bandlimit::OCTAVE_FOOTPRINT, i);
+                    fp = self.bin(BinaryOp::Mul, fp, k, i);
+                }
                 out.push(fp);
             }
             Op::Filterwidth => {

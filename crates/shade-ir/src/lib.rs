@@ -19,6 +19,7 @@
 //! [`verify`] checks the invariants of the first, [`verify_expanded`] those
 //! of the second, which the back ends rely on.
 
+pub mod bandlimit;
 pub mod builder;
 pub mod builtins;
 pub mod deriv;
@@ -29,6 +30,7 @@ pub mod print;
 pub mod types;
 mod verify;
 
+pub use bandlimit::Filter;
 pub use builtins::Op;
 pub use ir::{
     BinaryOp, Constant, Node, NodeId, ParamId, ParamInfo, Program, ProjectorId, ShadeTree, Swizzle, TextureId,

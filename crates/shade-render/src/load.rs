@@ -12,7 +12,7 @@ use shade_eval::kernels::mapping::{Mat4, projector_matrix};
 use shade_eval::kernels::vec::V3;
 use shade_eval::textures::TextureCache;
 use shade_eval::{SlotTextures, Surface};
-use shade_ir::Constant;
+use shade_ir::{Constant, Filter};
 pub use shade_scene::{CameraSetup, LoadError, PathError, Sandbox, SandboxLoader, codes};
 use shade_scene::{ObjectDesc, SceneDesc, ShapeDesc};
 
@@ -64,10 +64,28 @@ pub fn load_scene_with(path: &Path, text: &str, root: Option<&Path>, specialize:
     build(&shade_scene::read(path, text, root)?, specialize)
 }
 
+/// [`load_scene_with`] with a filter mode for the surfaces
+/// ([`shade_ir::Filter::Bandlimit`] band-limits each one).
+pub fn load_scene_filtered(
+    path: &Path,
+    text: &str,
+    root: Option<&Path>,
+    specialize: bool,
+    filter: Filter,
+) -> Result<Scene, LoadError> {
+    build_filtered(&shade_scene::read(path, text, root)?, specialize, filter)
+}
+
 /// The renderable scene of `desc`, reporting its problems and those found
 /// while loading its textures and meshes together, as one run.
 pub fn build(desc: &SceneDesc, specialize: bool) -> Result<Scene, LoadError> {
-    let mut cx = Cx { desc, diags: Vec::new(), other: Vec::new(), textures: TextureCache::new(), specialize };
+    build_filtered(desc, specialize, Filter::Footprint)
+}
+
+/// [`build`], with each surface expanded for `filter`
+/// (`shade_eval::Surface::with_filter`).
+pub fn build_filtered(desc: &SceneDesc, specialize: bool, filter: Filter) -> Result<Scene, LoadError> {
+    let mut cx = Cx { desc, diags: Vec::new(), other: Vec::new(), textures: TextureCache::new(), specialize, filter };
     let v3k = |a: DVec3| V3::new(a.x, a.y, a.z);
     let projectors: Vec<Mat4<f64>> = desc
         .projectors
@@ -103,6 +121,7 @@ struct Cx<'a> {
     other: Vec<(Vec<Diagnostic>, SourceMap)>,
     textures: TextureCache,
     specialize: bool,
+    filter: Filter,
 }
 
 impl Cx<'_> {
@@ -143,7 +162,7 @@ fn build_object(cx: &mut Cx<'_>, o: &ObjectDesc, projectors: &[Mat4<f64>]) -> Op
         }
     };
     let checked = &o.checked;
-    let surface = match Surface::new(o.tree()) {
+    let surface = match Surface::with_filter(o.tree(), cx.filter) {
         Ok(s) => Arc::new(s),
         Err(e) => {
             cx.error(
@@ -226,7 +245,7 @@ fn build_object(cx: &mut Cx<'_>, o: &ObjectDesc, projectors: &[Mat4<f64>]) -> Op
         })
         .collect();
     let params = special.params.iter().map(|p| p.default).collect();
-    let surface = match Surface::new(&special) {
+    let surface = match Surface::with_filter(&special, cx.filter) {
         Ok(s) => Arc::new(s),
         Err(e) => {
             cx.error(

@@ -29,6 +29,9 @@ pub struct EvalArgs {
     /// The asset root of the imports (default: the current directory).
     pub root: Option<std::path::PathBuf>,
     pub color: bool,
+    /// `bandlimit` band-limits the expression over the footprint the
+    /// dPdx/dPdy columns give.
+    pub filter: shade_ir::Filter,
 }
 
 pub fn run(args: &EvalArgs) -> ExitCode {
@@ -43,7 +46,7 @@ pub fn run(args: &EvalArgs) -> ExitCode {
         eprintln!("error: the expression did not give a value");
         return ExitCode::from(1);
     };
-    let surface = match Surface::new(tree) {
+    let surface = match Surface::with_filter(tree, args.filter) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: internal compiler error: {e}; please report it with the expression");

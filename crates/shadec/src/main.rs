@@ -20,6 +20,7 @@ mod serve;
 mod stress;
 use shade_check::{Checked, Sandbox, SandboxLoader};
 use shade_diag::Severity;
+use shade_ir::Filter;
 
 const EXAMPLES: &str = "\
 Examples:
@@ -112,6 +113,12 @@ enum Command {
         /// spent making the pipeline.
         #[arg(long, requires = "gpu")]
         timing: bool,
+        /// How each pixel's footprint filters the surfaces: `off` (point
+        /// samples), `footprint` (the filtering built-ins take it) or
+        /// `bandlimit` (also every nonlinear function of a value that
+        /// varies over it; docs/language.md, "Filtering").
+        #[arg(long, default_value = "footprint", value_parser = filter_parser())]
+        filter: Filter,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -151,6 +158,9 @@ enum Command {
         /// No progress bar or summary.
         #[arg(long, short)]
         quiet: bool,
+        /// The filter of the `filtered` strategies and `gpu` (see below).
+        #[arg(long, default_value = "footprint", value_parser = filter_parser())]
+        filter: Filter,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -213,6 +223,11 @@ enum Command {
         /// (default: the current directory).
         #[arg(long)]
         root: Option<PathBuf>,
+        /// `bandlimit` gives each nonlinear function's mean over the
+        /// footprint that the dPdx/dPdy columns describe (docs/language.md,
+        /// "Filtering").
+        #[arg(long, default_value = "footprint", value_parser = filter_parser())]
+        filter: Filter,
         #[arg(long, value_enum, default_value = "auto")]
         color: ColorChoice,
     },
@@ -315,6 +330,10 @@ enum Command {
         /// filtering built-ins receive).
         #[arg(long)]
         expanded: bool,
+        /// With --expanded: expand for this filter (`bandlimit` shows the
+        /// smoothing rules in place).
+        #[arg(long, default_value = "footprint", value_parser = filter_parser(), requires = "expanded")]
+        filter: Filter,
         /// Directory imports and textures may be read from (default: the
         /// current directory, or the file's own when it lies outside).
         #[arg(long)]
@@ -389,6 +408,7 @@ fn main() -> ExitCode {
             quiet,
             gpu,
             timing,
+            filter,
             color,
         } => render::run(&render::RenderArgs {
             scene,
@@ -405,6 +425,7 @@ fn main() -> ExitCode {
             quiet,
             gpu,
             timing,
+            filter,
             color: use_color(color),
         }),
         Command::Report {
@@ -418,6 +439,7 @@ fn main() -> ExitCode {
             repeats,
             root,
             quiet,
+            filter,
             color,
         } => report::run(&report::ReportArgs {
             scene,
@@ -431,9 +453,10 @@ fn main() -> ExitCode {
             root,
             quiet,
             color: use_color(color),
+            filter,
         }),
-        Command::Eval { expr, precision, imports, columns, lights, ambient, root, color } => {
-            eval_command(expr, precision, imports, columns, lights, ambient, root, color)
+        Command::Eval { expr, precision, imports, columns, lights, ambient, root, filter, color } => {
+            eval_command(expr, precision, imports, columns, lights, ambient, root, filter, color)
         }
         Command::Check { files, format, deny_warnings, root, color } => {
             check(&files, format, deny_warnings, root.as_deref(), color)
@@ -459,8 +482,8 @@ fn main() -> ExitCode {
         }
         Command::BakeNormals(args) => bake::run(&args),
         Command::Stress { gpu, json, examples } => stress::run(gpu, json, &examples),
-        Command::Tree { file, surface, expanded, root, color } => {
-            tree(&file, surface.as_deref(), expanded, root.as_deref(), color)
+        Command::Tree { file, surface, expanded, filter, root, color } => {
+            tree(&file, surface.as_deref(), expanded.then_some(filter), root.as_deref(), color)
         }
         Command::Info { file, surface, format, root, color } => {
             info::run(&file, surface.as_deref(), format, root.as_deref(), use_color(color))
@@ -489,6 +512,7 @@ fn eval_command(
     lights: Vec<f64>,
     ambient: Vec<f64>,
     root: Option<PathBuf>,
+    filter: Filter,
     color: ColorChoice,
 ) -> ExitCode {
     let mut cols = Vec::new();
@@ -522,8 +546,16 @@ fn eval_command(
         ambient: [ambient[0], ambient[1], ambient[2]],
         root,
         color: use_color(color),
+        filter,
     };
     eval::run(&args)
+}
+
+/// `--filter`: one of [`Filter::names`].
+pub fn filter_parser() -> impl clap::builder::TypedValueParser<Value = Filter> {
+    use clap::builder::TypedValueParser;
+    clap::builder::PossibleValuesParser::new(Filter::names())
+        .map(|s: String| Filter::parse(&s).expect("a possible value is a filter's name"))
 }
 
 fn use_color(choice: ColorChoice) -> bool {
@@ -653,7 +685,14 @@ fn check_scene(path: &Path, text: &str, root: Option<&Path>, format: Format, col
     (errors, warnings)
 }
 
-fn tree(path: &Path, surface: Option<&str>, expanded: bool, root: Option<&Path>, color: ColorChoice) -> ExitCode {
+/// `expanded`: expand each tree for that filter first.
+fn tree(
+    path: &Path,
+    surface: Option<&str>,
+    expanded: Option<Filter>,
+    root: Option<&Path>,
+    color: ColorChoice,
+) -> ExitCode {
     let checked = match load(path, root) {
         Ok(c) => c,
         Err(msg) => {
@@ -681,7 +720,10 @@ fn tree(path: &Path, surface: Option<&str>, expanded: bool, root: Option<&Path>,
     }
     let mut out = std::io::stdout().lock();
     for t in trees {
-        let t = if expanded { shade_ir::deriv::expand(t) } else { t.clone() };
+        let t = match expanded {
+            Some(filter) => shade_ir::deriv::expand_filtered(t, filter),
+            None => t.clone(),
+        };
         let _ = write!(out, "{}", shade_ir::print::print_tree(&t, Some(&checked.sources)));
     }
     ExitCode::SUCCESS

@@ -4,7 +4,8 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use shade_render::{RenderOptions, load_scene, render};
+use shade_render::load::load_scene_filtered;
+use shade_render::{RenderOptions, render};
 
 /// The built-in default scene and the files it uses, written to a temporary
 /// directory when no scene is given.
@@ -36,6 +37,7 @@ pub struct RenderArgs {
     pub gpu: bool,
     /// `--timing`: print the GPU render's [`shade_gpu::Timing`] per frame.
     pub timing: bool,
+    pub filter: shade_ir::Filter,
     pub color: bool,
 }
 
@@ -247,7 +249,7 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let scene = match load_scene(scene_path, &text, args.root.as_deref()) {
+    let scene = match load_scene_filtered(scene_path, &text, args.root.as_deref(), true, args.filter) {
         Ok(s) => s,
         Err(e) => {
             eprint!("{}", e.render(args.color));
@@ -310,7 +312,14 @@ fn run_scene(args: &RenderArgs, scene_path: &Path) -> ExitCode {
             }
             continue;
         }
-        let opts = RenderOptions { spp: args.spp, size: args.size, f64: args.f64, time, shadows: true, filter: true };
+        let opts = RenderOptions {
+            spp: args.spp,
+            size: args.size,
+            f64: args.f64,
+            time,
+            shadows: true,
+            filter: args.filter.uses_footprint(),
+        };
         let total = shade_render::render::tile_count(&scene, &opts);
         let bar = if show {
             let bar = indicatif::ProgressBar::new(total);

@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use shade_render::load::load_scene_with;
+use shade_ir::Filter;
+use shade_render::load::load_scene_filtered;
 use shade_render::{Image, RenderOptions, Scene, render};
 use shade_report::{ReferenceInfo, Row, Timing};
 
@@ -22,10 +23,15 @@ Strategies (--strategies, comma-separated; default: all):
   filtered                analytic filtering from ray differentials, f32, specialized, at each spp
   filtered-f64            as `filtered`, shading in f64
   filtered-unspecialized  as `filtered`, surfaces not specialized for the scene
+  bandlimited             as `filtered`, every surface band-limited (--filter bandlimit:
+                          each nonlinear function smoothed over the footprint)
   gpu                     the GPU renderer (emitted WGSL, f32, analytic filtering,
                           specialized) on the first adapter wgpu finds; left out,
                           with a message, where there is none. The shader and
                           pipeline are compiled once, before timing
+
+--filter sets the filter of the `filtered` strategies and `gpu` (default
+footprint); `supersample` is always off and `bandlimited` always bandlimit.
 
 The spp of each level are 1, 2, 4, ... up to --max-spp, rounded up to a
 square (the renderer stratifies n x n), duplicates dropped: 1, 4, 9, 16, 36,
@@ -52,10 +58,22 @@ pub struct ReportArgs {
     pub root: Option<PathBuf>,
     pub quiet: bool,
     pub color: bool,
+    /// The filter of the `filtered` strategies and `gpu`.
+    pub filter: Filter,
 }
 
 /// The strategies this module provides, with what `--help` says of them.
-pub const STRATEGIES: [&str; 5] = ["supersample", "filtered", "filtered-f64", "filtered-unspecialized", "gpu"];
+pub const STRATEGIES: [&str; 6] =
+    ["supersample", "filtered", "filtered-f64", "filtered-unspecialized", "bandlimited", "gpu"];
+
+/// The scenes the strategies render: specialized with `--filter`, and,
+/// where asked for, unspecialized and band-limited.
+struct Scenes<'a> {
+    specialized: &'a Scene,
+    unspecialized: Option<&'a Scene>,
+    bandlimited: Option<&'a Scene>,
+    filter: Filter,
+}
 
 type RenderFn<'a> = Box<dyn Fn() -> Result<Image, String> + 'a>;
 
@@ -95,25 +113,30 @@ pub fn spp_levels(max: u32) -> Vec<u32> {
 
 /// The CPU renderer's entries for the chosen strategies.
 fn cpu_entries<'a>(
-    specialized: &'a Scene,
-    unspecialized: Option<&'a Scene>,
+    scenes: &Scenes<'a>,
     size: (u32, u32),
     levels: &[u32],
     wanted: &dyn Fn(&str) -> bool,
 ) -> Vec<Entry<'a>> {
     let mut out = Vec::new();
-    let kinds: [(&str, bool, bool, bool); 4] = [
+    let footprint = scenes.filter.uses_footprint();
+    let kinds: [(&str, bool, bool, bool); 5] = [
         // name, filtering, f64, specialized
         ("supersample", false, false, true),
-        ("filtered", true, false, true),
-        ("filtered-f64", true, true, true),
-        ("filtered-unspecialized", true, false, false),
+        ("filtered", footprint, false, true),
+        ("filtered-f64", footprint, true, true),
+        ("filtered-unspecialized", footprint, false, false),
+        ("bandlimited", true, false, true),
     ];
     for (name, filter, f64, spec) in kinds {
         if !wanted(name) {
             continue;
         }
-        let scene = if spec { specialized } else { unspecialized.unwrap_or(specialized) };
+        let scene = match (name, spec) {
+            ("bandlimited", _) => scenes.bandlimited.unwrap_or(scenes.specialized),
+            (_, true) => scenes.specialized,
+            (_, false) => scenes.unspecialized.unwrap_or(scenes.specialized),
+        };
         for &spp in levels {
             let opts = RenderOptions { spp, size: Some(size), f64, filter, ..RenderOptions::default() };
             out.push(Entry {
@@ -165,16 +188,18 @@ fn gpu_entries<'a>(
     scene: &'a Scene,
     size: (u32, u32),
     levels: &[u32],
+    filter: Filter,
 ) -> Vec<Entry<'a>> {
     levels
         .iter()
         .map(|&spp| {
-            let opts = RenderOptions { spp, size: Some(size), ..RenderOptions::default() };
+            let opts =
+                RenderOptions { spp, size: Some(size), filter: filter.uses_footprint(), ..RenderOptions::default() };
             Entry {
                 strategy: "gpu".to_string(),
                 spp,
                 precision: "f32",
-                filtering: true,
+                filtering: filter.uses_footprint(),
                 specialization: true,
                 render: Box::new(move || {
                     gpu.render_module(scene, &opts, module).map(|r| r.image).map_err(|e| e.to_string())
@@ -301,7 +326,7 @@ pub fn run(args: &ReportArgs) -> ExitCode {
         Ok(t) => t,
         Err(e) => return fail(format!("cannot read `{}`: {e}", args.scene.display())),
     };
-    let specialized = match load_scene_with(&args.scene, &text, args.root.as_deref(), true) {
+    let specialized = match load_scene_filtered(&args.scene, &text, args.root.as_deref(), true, args.filter) {
         Ok(s) => s,
         Err(e) => {
             eprint!("{}", e.render(args.color));
@@ -310,7 +335,18 @@ pub fn run(args: &ReportArgs) -> ExitCode {
     };
     eprint!("{}", specialized.render_warnings(args.color));
     let unspecialized = if wanted("filtered-unspecialized") {
-        match load_scene_with(&args.scene, &text, args.root.as_deref(), false) {
+        match load_scene_filtered(&args.scene, &text, args.root.as_deref(), false, args.filter) {
+            Ok(s) => Some(s),
+            Err(e) => {
+                eprint!("{}", e.render(args.color));
+                return ExitCode::from(1);
+            }
+        }
+    } else {
+        None
+    };
+    let bandlimited = if wanted("bandlimited") && args.filter != Filter::Bandlimit {
+        match load_scene_filtered(&args.scene, &text, args.root.as_deref(), true, Filter::Bandlimit) {
             Ok(s) => Some(s),
             Err(e) => {
                 eprint!("{}", e.render(args.color));
@@ -331,9 +367,15 @@ pub fn run(args: &ReportArgs) -> ExitCode {
         Ok(g) => g,
         Err(msg) => return fail(msg),
     };
-    let mut entries = cpu_entries(&specialized, unspecialized.as_ref(), size, &levels, &wanted);
+    let scenes = Scenes {
+        specialized: &specialized,
+        unspecialized: unspecialized.as_ref(),
+        bandlimited: bandlimited.as_ref(),
+        filter: args.filter,
+    };
+    let mut entries = cpu_entries(&scenes, size, &levels, &wanted);
     if let Some((gpu, module)) = &gpu {
-        entries.extend(gpu_entries(gpu, module, &specialized, size, &levels));
+        entries.extend(gpu_entries(gpu, module, &specialized, size, &levels, args.filter));
     }
     if entries.is_empty() {
         return fail("no strategy to run".into());
