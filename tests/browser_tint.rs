@@ -444,3 +444,11 @@ fn extreme_cases_on_tint_against_f64() {
     let Some(mut browser) = browser() else { return };
     crate::gpu_extreme::check_on(&mut browser, "Tint", EXTREME_KNOWN);
 }
+
+/// The band-limited rules on Tint, with the checks of
+/// tests/gpu_extreme.rs (docs/accuracy.md, "Band-limiting on the GPU").
+#[test]
+fn band_limited_rules_on_tint_against_f64() {
+    let Some(mut browser) = browser() else { return };
+    crate::gpu_extreme::check_band_on(&mut browser, "Tint");
+}

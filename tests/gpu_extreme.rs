@@ -67,6 +67,24 @@ pub fn check_on(runner: &mut dyn Runner, who: &str, known: &[(u32, &str, &str)])
     rows
 }
 
+/// The band-limited rules (`shade_conform::bandlimit`) on `runner`: no NaN
+/// or Inf, and |GPU - f64| within the f32 interpreter's own difference plus
+/// `bandlimit::BOUND` (relative to 1 + |value|). Prints the table of
+/// docs/accuracy.md ("Band-limiting on the GPU").
+pub fn check_band_on(runner: &mut dyn Runner, who: &str) {
+    let rows = shade_conform::bandlimit::run(Some(runner)).unwrap_or_else(|e| panic!("{who}: {e}"));
+    println!("{}", shade_conform::bandlimit::table(&rows, who));
+    assert_eq!(rows.len(), shade_conform::bandlimit::EXPRS.len());
+    let bad: Vec<String> = rows.iter().filter(|r| !r.ok()).map(|r| format!("{r:?}")).collect();
+    assert!(bad.is_empty(), "{who}: band-limited rules off:\n{}", bad.join("\n"));
+}
+
+#[test]
+fn gpu_band_limited_rules_against_f64() {
+    let Some(mut r) = runner("gpu_band_limited_rules_against_f64") else { return };
+    check_band_on(&mut r, "GPU");
+}
+
 #[test]
 fn gpu_extreme_cases_against_f64() {
     let Some(mut r) = runner("gpu_extreme_cases_against_f64") else { return };

@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 
 use shade_gpu::parity::{Diff, compare, cpu_object_ids};
 use shade_gpu::{Error, Gpu};
-use shade_render::{RenderOptions, Scene, load_scene, render};
+use shade_ir::Filter;
+use shade_render::load::load_scene_filtered;
+use shade_render::{RenderOptions, Scene, render};
 
 use crate::common::root;
 
@@ -54,8 +56,13 @@ fn scenes() -> Vec<PathBuf> {
 }
 
 fn load(path: &Path) -> Scene {
+    load_filtered(path, Filter::Footprint)
+}
+
+fn load_filtered(path: &Path, filter: Filter) -> Scene {
     let text = std::fs::read_to_string(path).expect("scene");
-    load_scene(path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)))
+    load_scene_filtered(path, &text, None, true, filter)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)))
 }
 
 fn pct(x: f64) -> String {
@@ -65,18 +72,32 @@ fn pct(x: f64) -> String {
 #[test]
 fn gallery_scenes_match_the_cpu() {
     let Some(gpu) = gpu() else { return };
-    let (w, h) = SIZE;
-    let mut rows = Vec::new();
-    let mut failures = Vec::new();
     // SHADEC_GPU_PARITY_ONLY=a,b restricts the run to those scenes (to debug one).
     let only: Option<Vec<String>> =
         std::env::var("SHADEC_GPU_PARITY_ONLY").ok().map(|s| s.split(',').map(str::to_string).collect());
+    parity(&gpu, only, Filter::Footprint);
+}
+
+/// The band-limited surfaces (`--filter bandlimit`) of the aliasing-prone
+/// scenes: the smoothing rules are shade-tree nodes, so the GPU runs what
+/// the CPU runs, within the same thresholds.
+#[test]
+fn band_limited_scenes_match_the_cpu() {
+    let Some(gpu) = gpu() else { return };
+    let names = ["brickwork_far", "checkerboard", "marble_far", "stripes", "turbulence", "wood_far"];
+    parity(&gpu, Some(names.iter().map(|s| s.to_string()).collect()), Filter::Bandlimit);
+}
+
+fn parity(gpu: &Gpu, only: Option<Vec<String>>, filter: Filter) {
+    let (w, h) = SIZE;
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
     for path in scenes() {
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         if only.as_ref().is_some_and(|o| !o.contains(&name)) {
             continue;
         }
-        let scene = load(&path);
+        let scene = load_filtered(&path, filter);
         let opts = RenderOptions { spp: 1, size: Some(SIZE), f64: false, time: 0.0, shadows: true, filter: true };
         let cpu32 = render(&scene, &opts, &|_| {});
         let cpu64 = render(&scene, &RenderOptions { f64: true, ..opts.clone() }, &|_| {});
@@ -115,7 +136,13 @@ fn gallery_scenes_match_the_cpu() {
         }
         rows.push((name, d32, d64, c));
     }
-    println!("GPU: {}; {}x{}, 1 spp; differences of 8-bit sRGB values", gpu.describe(), w, h);
+    println!(
+        "GPU: {}; {}x{}, 1 spp, --filter {}; differences of 8-bit sRGB values",
+        gpu.describe(),
+        w,
+        h,
+        filter.name()
+    );
     println!(
         "| scene | max diff | RMS | share > 1/255 | silhouette pixels (> 1/255) | GPU vs f64: share > 1/255 | f32 vs f64: share > 1/255 |"
     );

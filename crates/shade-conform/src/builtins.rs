@@ -290,6 +290,10 @@ fn componentwise_own(op: Op) -> Option<(Own, &'static str)> {
         | Op::Step
         | Op::Clamp => (own(|_, _, r| 0.5 * ulp32(r)), "exact in f32 (WGSL: correctly rounded); 0.5 ulp of the result"),
         Op::Sqrt => (own(|_, _, r| 5.0 * ulp32(r)), "WGSL: inherited from 1/inverseSqrt: 2 + 2.5 ULP, 5 ulp"),
+        Op::Erf | Op::Erfc => (
+            own(|_, _, r| 2.5e-7 * r.abs() + 3e-8 + 4.0 * ulp32(r)),
+            "the library's erfcc fit: relative 1.2e-7 (2.5e-7 with f32 rounding), erf's series below |x| = 0.5",
+        ),
         Op::InverseSqrt => (own(|_, _, r| 2.0 * ulp32(r)), "WGSL: inverseSqrt 2 ULP"),
         Op::Exp | Op::Exp2 => (
             own(move |p, c, r| (3.0 + 2.0 * a(p, 0, c).abs()) * ulp32(r) + ulp32(r)),

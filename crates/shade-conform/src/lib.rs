@@ -15,10 +15,12 @@
 //! inputs with the extreme cases of the numerics notes; [`stress`] runs the
 //! built-ins and the example surfaces on extreme and stiff cases and
 //! reports error amplification; [`extreme`] runs the extreme cases 1-16 of
-//! the numerics notes with their documented ranges and bounds. All take
+//! the numerics notes with their documented ranges and bounds;
+//! [`bandlimit`] runs the band-limited form of each smoothing rule. All take
 //! `&mut dyn Runner`, so any WGSL implementation (wgpu here, a browser
 //! elsewhere) plugs in.
 
+pub mod bandlimit;
 pub mod builtins;
 pub mod corpus;
 pub mod differential;

@@ -910,6 +910,8 @@ fn call<R: Real>(
         Op::Radians => cw1!(scalar::radians),
         Op::Degrees => cw1!(scalar::degrees),
         Op::Saturate => cw1!(scalar::saturate),
+        Op::Erf => cw1!(scalar::erf),
+        Op::Erfc => cw1!(scalar::erfc),
         Op::Min => cw2!(scalar::min),
         Op::Max => cw2!(scalar::max),
         Op::Pow => cw2!(scalar::pow),

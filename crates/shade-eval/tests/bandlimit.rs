@@ -102,6 +102,10 @@ fn inverse_normal(p: f64) -> f64 {
     x - u / (1.0 + x * u / 2.0)
 }
 
+fn erf(x: f64) -> f64 {
+    shade_math::scalar::erf(x)
+}
+
 fn libm_erfc(x: f64) -> f64 {
     shade_math::smooth::erfc(x)
 }
@@ -143,6 +147,8 @@ fn rules() -> Vec<Rule> {
         Rule { expr: "sin(P.x)", plain: f64::sin, means: MEANS, sds: SDS, bound: 2e-7 },
         Rule { expr: "cos(P.x)", plain: f64::cos, means: MEANS, sds: SDS, bound: 2e-7 },
         Rule { expr: "exp(P.x)", plain: f64::exp, means: MEANS, sds: &[0.01, 0.1, 0.3, 0.5, 1.0], bound: 2e-4 },
+        Rule { expr: "erf(P.x)", plain: erf, means: MEANS, sds: SDS, bound: 1e-6 },
+        Rule { expr: "erfc(P.x)", plain: |x| 1.0 - erf(x), means: MEANS, sds: SDS, bound: 1e-6 },
         Rule { expr: "abs(P.x)", plain: f64::abs, means: MEANS, sds: SDS, bound: 1e-6 },
         Rule {
             expr: "step(0.2, P.x)",

@@ -15,6 +15,7 @@
 //! |---|---|---|
 //! | `sin`, `cos` | `sin(m) e^{-s^2/2}` | exact |
 //! | `exp` | `e^{m + s^2/2}` | exact |
+//! | `erf`, `erfc` | `erf(m / sqrt(1 + 2 s^2))` | exact |
 //! | `step`, comparisons in a select | `Phi((x - edge) / s)` | exact |
 //! | `abs` | `m (2 Phi(m/s) - 1) + 2 s phi(m/s)` | exact |
 //! | `min`, `max`, `clamp`, `saturate` | sums of `relu`, `E relu(Y) = m Phi(m/s) + s phi(m/s)` | exact (bounds taken as fixed) |
@@ -22,9 +23,8 @@
 //! | `noise`, `unoise`, `vnoise` | the mean plus `e^{-8/3 |s|^2}` times the rest | measured fit |
 //! | `smoothstep`, `spline`, `pow`, `log`, `log2`, `exp2`, `sqrt`, `inversesqrt`, `tan`, `asin`, `acos`, `atan` | 5-point Gauss-Hermite quadrature | approximation |
 //!
-//! `Phi` is the normal distribution function, built here from
-//! Abramowitz and Stegun 7.1.26 (absolute error below 1.5e-7; every
-//! back end runs the same nodes). Each rule is selected by `s > 0`, so a
+//! `Phi` is the normal distribution function, from the language's `erfc`
+//! (libm's on the CPU; in WGSL a fit with relative error below 1.2e-7). Each rule is selected by `s > 0`, so a
 //! zero footprint gives the plain operation bit for bit, and a deviation
 //! that folds to zero (a value that does not depend on the point) folds
 //! the rule away. The measured error of each rule against a numerical
@@ -150,6 +150,8 @@ pub fn smoothed_operand(op: Op) -> Option<usize> {
         | Op::Asin
         | Op::Acos
         | Op::Atan
+        | Op::Erf
+        | Op::Erfc
         | Op::Spline
         | Op::Noise
         | Op::UNoise
@@ -259,35 +261,13 @@ impl Nodes<'_> {
     }
 
     /// The standard normal distribution function, componentwise:
-    /// `1/2 + sign(z) (1/2 - q)` with `q = erfc(|z| / sqrt 2) / 2` by
-    /// Abramowitz and Stegun 7.1.26 (absolute error below 1.5e-7, and
-    /// exactly 0 or 1 far out).
+    /// `erfc(-z / sqrt 2) / 2` (the language's `erfc`: libm's on the CPU,
+    /// a fit with relative error below 1.2e-7 in WGSL; exactly 0 or 1 far
+    /// out).
     pub fn cdf(&mut self, z: NodeId) -> NodeId {
-        const P: f64 = 0.327_591_1;
-        const A: [f64; 5] = [0.254_829_592, -0.284_496_736, 1.421_413_741, -1.453_152_027, 1.061_405_429];
-        let ty = self.ty(z);
-        let az = self.call1(Op::Abs, z);
-        let x = self.mulk(az, std::f64::consts::FRAC_1_SQRT_2);
-        let px = self.mulk(x, P);
-        let den = self.addk(px, 1.0);
-        let one = self.k(1.0, ty);
-        let t = self.div(one, den);
-        let mut poly = self.k(A[4], ty);
-        for a in A[..4].iter().rev() {
-            let pt = self.mul(poly, t);
-            poly = self.addk(pt, *a);
-        }
-        let poly = self.mul(poly, t);
-        let x2 = self.mul(x, x);
-        let nx2 = self.neg(x2);
-        let e = self.call1(Op::Exp, nx2);
-        let erfc = self.mul(poly, e);
-        let q = self.mulk(erfc, 0.5);
-        let half = self.k(0.5, ty);
-        let hq = self.sub(half, q);
-        let sg = self.call1(Op::Sign, z);
-        let sgq = self.mul(sg, hq);
-        self.addk(sgq, 0.5)
+        let a = self.mulk(z, -std::f64::consts::FRAC_1_SQRT_2);
+        let e = self.call1(Op::Erfc, a);
+        self.mulk(e, 0.5)
     }
     /// The standard normal density, componentwise.
     pub fn pdf(&mut self, z: NodeId) -> NodeId {

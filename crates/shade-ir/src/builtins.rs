@@ -34,6 +34,8 @@ pub enum Op {
     Radians,
     Degrees,
     Saturate,
+    Erf,
+    Erfc,
     // Componentwise, two operands.
     Min,
     Max,
@@ -284,6 +286,8 @@ fn build() -> Vec<Overload> {
         ("radians", Op::Radians, "degrees to radians"),
         ("degrees", Op::Degrees, "radians to degrees"),
         ("saturate", Op::Saturate, "clamp to [0, 1]"),
+        ("erf", Op::Erf, "the error function, 2/sqrt(pi) times the integral of e^{-t^2} from 0 to x"),
+        ("erfc", Op::Erfc, "1 - erf(x), with its relative accuracy kept in the upper tail"),
     ];
     for &(name, op, doc) in unary {
         for ty in GEN_TYPES {

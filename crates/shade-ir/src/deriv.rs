@@ -485,6 +485,16 @@ impl Expander<'_> {
                 unary(self, s)
             }
             Op::Exp => unary(self, f),
+            Op::Erf | Op::Erfc => {
+                // d erf = 2 / sqrt(pi) e^{-x^2} dx; erfc's is its negative.
+                let x2 = self.bin(BinaryOp::Mul, na[0], na[0], i);
+                let n = self.add(Node::Unary(UnaryOp::Neg, x2), ty, i);
+                let e = self.call(Op::Exp, vec![n], ty, i);
+                let k = 2.0 / std::f64::consts::PI.sqrt() * if op == Op::Erf { 1.0 } else { -1.0 };
+                let kc = self.konst(Constant::from_components(ty, &[k; 4]), i);
+                let e = self.bin(BinaryOp::Mul, e, kc, i);
+                unary(self, e)
+            }
             Op::Abs => {
                 let s = self.call(Op::Sign, vec![na[0]], ty, i);
                 unary(self, s)

@@ -144,6 +144,24 @@ pub fn radians<R: Real>(x: R) -> R {
 pub fn degrees<R: Real>(x: R) -> R {
     sat(x * R::from_f64(180.0 / std::f64::consts::PI))
 }
+/// The error function, from `libm` (musl's: within an ulp or two in both
+/// precisions; f32 computes `erff`).
+pub fn erf<R: Real>(x: R) -> R {
+    if R::MANTISSA_DIGITS > 24 {
+        R::from_f64(libm::erf(x.to_f64()))
+    } else {
+        R::from_f64(f64::from(libm::erff(x.to_f64() as f32)))
+    }
+}
+/// The complementary error function `1 - erf(x)`, from `libm` (f32
+/// computes `erfcf`).
+pub fn erfc<R: Real>(x: R) -> R {
+    if R::MANTISSA_DIGITS > 24 {
+        R::from_f64(libm::erfc(x.to_f64()))
+    } else {
+        R::from_f64(f64::from(libm::erfcf(x.to_f64() as f32)))
+    }
+}
 pub fn saturate<R: Real>(x: R) -> R {
     x.clamp(R::ZERO, R::ONE)
 }

@@ -51,14 +51,9 @@ fn c<R: Real>(x: f64) -> R {
     R::from_f64(x)
 }
 
-/// The complementary error function, from `libm` (musl's: within an ulp
-/// or two in both precisions; f32 computes `erfcf`).
+/// The complementary error function ([`scalar::erfc`], the language's).
 pub fn erfc<R: Real>(x: R) -> R {
-    if R::MANTISSA_DIGITS > 24 {
-        R::from_f64(libm::erfc(x.to_f64()))
-    } else {
-        R::from_f64(f64::from(libm::erfcf(x.to_f64() as f32)))
-    }
+    scalar::erfc(x)
 }
 
 /// The standard normal distribution function.

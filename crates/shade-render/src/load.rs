@@ -221,7 +221,10 @@ fn build_object(cx: &mut Cx<'_>, o: &ObjectDesc, projectors: &[Mat4<f64>]) -> Op
     }
     // Fold the scene's parameter values into the tree (shade-opt).
     let spec = shade_opt::Specialization { fixed: params.iter().map(|c| Some(*c)).collect(), max_octaves: None };
-    let special = match shade_opt::specialize(st, &spec) {
+    // Band-limiting runs on the checker's tree (it expands as it smooths):
+    // specialize that one, not the expanded tree, or it would run twice.
+    let source = if cx.filter == Filter::Bandlimit { o.tree() } else { st };
+    let special = match shade_opt::specialize(source, &spec) {
         Ok((t, _)) => t,
         Err(diags) => {
             cx.other.push((diags, checked.sources.clone()));

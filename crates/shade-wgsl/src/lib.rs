@@ -142,6 +142,10 @@ pub struct Options {
     /// The fragment entry points' footprint ([`Entry::Fragment`] only;
     /// compute entries read it from `ShadeInput`, which the host fills).
     pub footprint: Footprint,
+    /// How the surfaces filter over the footprint: `Bandlimit` emits the
+    /// band-limited trees (`shade_ir::deriv::expand_filtered`); `Off` and
+    /// `Footprint` the same module (a zero footprint is the host's).
+    pub filter: shade_ir::Filter,
 }
 
 /// The groups, first binding and name prefix of a module, so that it can sit
@@ -518,7 +522,7 @@ pub fn compile(program: &Program, options: &Options) -> Result<Output, Error> {
         (Target::Glsl, Entry::None) => Entry::Compute,
         (_, e) => e,
     };
-    let expanded = expand_all(&trees)?;
+    let expanded = expand_all(&trees, options.filter)?;
     let built = lower::build(&expanded, entry, options.footprint, &options.layout)?;
     let mut code = write(&built, options.target)?;
     if let (Some(path), Code::Text(text)) = (&options.import_path, &code) {
@@ -539,7 +543,7 @@ pub fn surface_bytes(program: &Program, options: &Options) -> Result<Vec<usize>,
         (Target::Glsl, Entry::None) => Entry::Compute,
         (_, e) => e,
     };
-    let expanded = expand_all(&trees)?;
+    let expanded = expand_all(&trees, options.filter)?;
     expanded
         .iter()
         .map(|tree| {
@@ -569,11 +573,11 @@ fn select<'p>(program: &'p Program, options: &Options) -> Result<Vec<&'p ShadeTr
     }
 }
 
-fn expand_all(trees: &[&ShadeTree]) -> Result<Vec<ShadeTree>, Error> {
+fn expand_all(trees: &[&ShadeTree], filter: shade_ir::Filter) -> Result<Vec<ShadeTree>, Error> {
     trees
         .iter()
         .map(|t| {
-            let e = shade_ir::deriv::expand(t);
+            let e = shade_ir::deriv::expand_filtered(t, filter);
             // Every filtering built-in in its filtered form, footprint included.
             shade_ir::verify_expanded(&e)
                 .map_err(|err| internal(Some(&t.name), format!("expanded tree fails to verify: {err}")))?;

@@ -59,6 +59,9 @@ pub struct Args {
     pub target: TargetArg,
     pub entry: EntryArg,
     pub footprint: FootprintArg,
+    /// `bandlimit` emits the band-limited surfaces; `off` sets the fragment
+    /// entries' footprint to zero.
+    pub filter: shade_ir::Filter,
     pub stats: bool,
     pub color: bool,
 }
@@ -160,10 +163,11 @@ pub fn run(args: Args) -> ExitCode {
             EntryArg::Compute => shade_wgsl::Entry::Compute,
             EntryArg::Fragment => shade_wgsl::Entry::Fragment,
         },
-        footprint: match args.footprint {
-            FootprintArg::Derivatives => shade_wgsl::Footprint::Derivatives,
-            FootprintArg::Zero => shade_wgsl::Footprint::Zero,
+        footprint: match (args.footprint, args.filter) {
+            (FootprintArg::Zero, _) | (_, shade_ir::Filter::Off) => shade_wgsl::Footprint::Zero,
+            (FootprintArg::Derivatives, _) => shade_wgsl::Footprint::Derivatives,
         },
+        filter: args.filter,
         ..Default::default()
     };
     let out = match compile_or_report(&special, &options) {

@@ -292,6 +292,11 @@ enum Command {
         /// without filtering).
         #[arg(long, value_enum, default_value = "derivatives")]
         footprint: compile::FootprintArg,
+        /// `bandlimit` emits the band-limited surfaces (each nonlinear
+        /// function smoothed over the footprint); `off` point samples
+        /// (fragment entries take a zero footprint).
+        #[arg(long, default_value = "footprint", value_parser = filter_parser())]
+        filter: Filter,
         /// Print per surface: nodes, built-in functions, bindings, WGSL bytes
         /// (on stderr); with --scene or --set, before and after specializing.
         #[arg(long)]
@@ -461,22 +466,35 @@ fn main() -> ExitCode {
         Command::Check { files, format, deny_warnings, root, color } => {
             check(&files, format, deny_warnings, root.as_deref(), color)
         }
-        Command::Compile { file, output, surfaces, scene, root, spp, sets, target, entry, footprint, stats, color } => {
-            compile::run(compile::Args {
-                file,
-                output,
-                surfaces,
-                scene,
-                root,
-                spp,
-                sets,
-                target,
-                entry,
-                footprint,
-                stats,
-                color: use_color(color),
-            })
-        }
+        Command::Compile {
+            file,
+            output,
+            surfaces,
+            scene,
+            root,
+            spp,
+            sets,
+            target,
+            entry,
+            footprint,
+            filter,
+            stats,
+            color,
+        } => compile::run(compile::Args {
+            file,
+            output,
+            surfaces,
+            scene,
+            root,
+            spp,
+            sets,
+            target,
+            entry,
+            footprint,
+            filter,
+            stats,
+            color: use_color(color),
+        }),
         Command::Serve { input, port, host, open, spp, size, root } => {
             serve::run(&serve::ServeArgs { input, host, port, open, spp, size, root })
         }

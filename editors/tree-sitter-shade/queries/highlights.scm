@@ -41,7 +41,7 @@
 (call_expression
   function: (identifier) @function.builtin
   (#any-of? @function.builtin
-    "abs" "acos" "asin" "atan" "atan2" "ceil" "clamp" "cos" "degrees" "exp"
+    "abs" "acos" "asin" "atan" "atan2" "ceil" "clamp" "cos" "degrees" "erf" "erfc" "exp"
     "exp2" "floor" "fract" "inversesqrt" "log" "log2" "max" "min" "mix" "mod"
     "pow" "radians" "saturate" "sign" "sin" "smoothstep" "sqrt" "step" "tan"
     "cross" "distance" "dot" "length" "normalize" "reflect" "luminance"

@@ -178,6 +178,22 @@ impl Expander<'_> {
                         let sd = n.mul(mean, r);
                         return Some((mean, Some(sd)));
                     }
+                    Op::Erf | Op::Erfc => {
+                        // E erf(X) = erf(m / sqrt(1 + 2 s^2)); the deviation
+                        // by the slope there.
+                        let s2 = n.mul(s, s);
+                        let q = n.mulk(s2, 2.0);
+                        let q = n.addk(q, 1.0);
+                        let r = n.call1(Op::Sqrt, q);
+                        let mm = n.div(means[0], r);
+                        let mean = n.call1(op, mm);
+                        let m2 = n.mul(mm, mm);
+                        let nm2 = n.neg(m2);
+                        let e = n.call1(Op::Exp, nm2);
+                        let slope = n.mulk(e, 2.0 / std::f64::consts::PI.sqrt());
+                        let sr = n.div(s, r);
+                        (mean, n.mul(slope, sr))
+                    }
                     Op::Abs => {
                         // E|X| = 2 E relu(X) - m; E X^2 = m^2 + s^2.
                         let r = n.relu(means[0], s);

@@ -106,6 +106,31 @@ fn sh_exp2_$S(x: $T) -> $T {
     return select(exp2(min(x, $T(127.999))), $T(0x1.fffffep+127f), x > $T(127.999));
 }
 
+//@ erfc<T>
+// 1 - erf(x): Numerical Recipes' erfcc (a Chebyshev fit, relative error
+// below 1.2e-7 everywhere), with |x| clamped to 10 (erfc(10) is below the
+// smallest f32).
+fn sh_erfc_$S(x: $T) -> $T {
+    let z = min(abs(x), $T(10.0));
+    let t = $T(1.0) / ($T(1.0) + $T(0.5) * z);
+    let p = $T(-1.26551223) + t * ($T(1.00002368) + t * ($T(0.37409196) + t * ($T(0.09678418)
+        + t * ($T(-0.18628806) + t * ($T(0.27886807) + t * ($T(-1.13520398) + t * ($T(1.48851587)
+        + t * ($T(-0.82215223) + t * $T(0.17087277)))))))));
+    let r = t * exp(p - z * z);
+    return select(r, $T(2.0) - r, x < $T(0.0));
+}
+
+//@ erf<T> uses erfc<T>
+// The error function: its series to x^13 below |x| = 0.5 (truncation below
+// 4e-10), 1 - erfc(|x|) with the sign above.
+fn sh_erf_$S(x: $T) -> $T {
+    let x2 = x * x;
+    let series = $T(1.1283791670955126) * x * ($T(1.0) + x2 * ($T(-1.0 / 3.0) + x2 * ($T(0.1) + x2 * ($T(-1.0 / 42.0)
+        + x2 * ($T(1.0 / 216.0) + x2 * ($T(-1.0 / 1320.0) + x2 * $T(1.0 / 9360.0)))))));
+    let far = sign(x) * ($T(1.0) - sh_erfc_$S(abs(x)));
+    return select(far, series, abs(x) < $T(0.5));
+}
+
 //@ log<T>
 // log(max(x, 2^-126)).
 fn sh_log_$S(x: $T) -> $T {

@@ -92,6 +92,8 @@ pub(super) fn plan_call(op: Op, filtered: bool, tys: &[Type]) -> Result<Plan, St
         Op::Sign => Plan::Math(MathFunction::Sign),
         Op::Atan => Plan::Math(MathFunction::Atan),
         Op::Saturate => Plan::Math(MathFunction::Saturate),
+        Op::Erf => typed("erf", t0)?,
+        Op::Erfc => typed("erfc", t0)?,
         Op::Min => Plan::Math(MathFunction::Min),
         Op::Max => Plan::Math(MathFunction::Max),
         Op::Clamp => Plan::Clamp,
