@@ -8,8 +8,13 @@ use crate::common::root;
 
 /// Renders a scene file with default options.
 pub(crate) fn render_file(path: &Path) -> shade_render::Image {
+    render_file_filtered(path, shade_ir::Filter::Footprint)
+}
+
+fn render_file_filtered(path: &Path, filter: shade_ir::Filter) -> shade_render::Image {
     let text = std::fs::read_to_string(path).expect("scene");
-    let scene = load_scene(path, &text, None).unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)));
+    let scene = shade_render::load::load_scene_filtered(path, &text, None, true, filter)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.render(false)));
     render(&scene, &RenderOptions::default(), &|_| {})
 }
 
@@ -62,10 +67,20 @@ pub(crate) fn compare(name: &str, got: &image::RgbImage, want: &image::RgbImage)
     ))
 }
 
+/// The golden scenes of tests/data/golden (the default filter) and of
+/// tests/data/golden/bandlimit (rendered with `--filter bandlimit`).
 #[test]
 fn golden_images() {
-    let dir = root().join("tests/data/golden");
-    let mut scenes: Vec<PathBuf> = std::fs::read_dir(&dir)
+    golden_dir(&root().join("tests/data/golden"), shade_ir::Filter::Footprint);
+}
+
+#[test]
+fn band_limited_golden_images() {
+    golden_dir(&root().join("tests/data/golden/bandlimit"), shade_ir::Filter::Bandlimit);
+}
+
+fn golden_dir(dir: &Path, filter: shade_ir::Filter) {
+    let mut scenes: Vec<PathBuf> = std::fs::read_dir(dir)
         .expect("golden dir")
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
@@ -76,7 +91,7 @@ fn golden_images() {
     let mut failures = Vec::new();
     for scene in &scenes {
         let name = scene.file_stem().and_then(|s| s.to_str()).unwrap_or("scene").to_string();
-        let image = render_file(scene).to_srgb8();
+        let image = render_file_filtered(scene, filter).to_srgb8();
         let reference = dir.join(format!("{name}.png"));
         if bless {
             image.save(&reference).expect("write reference");

@@ -64,6 +64,7 @@ pub struct Build {
     target: Target,
     entry: Entry,
     footprint: Footprint,
+    filter: shade_ir::Filter,
     layout: Layout,
     import_path: Option<String>,
     sets: Vec<(Option<String>, String, String)>,
@@ -151,6 +152,7 @@ impl Build {
             target: Target::Wgsl,
             entry: Entry::None,
             footprint: Footprint::Derivatives,
+            filter: shade_ir::Filter::Footprint,
             layout: Layout::default(),
             import_path: None,
             sets: Vec::new(),
@@ -190,6 +192,13 @@ impl Build {
     /// (default: the quad's derivatives; `Footprint::Zero` point samples).
     pub fn footprint(mut self, footprint: Footprint) -> Build {
         self.footprint = footprint;
+        self
+    }
+    /// How the surfaces filter over the footprint (default
+    /// `Filter::Footprint`; `Filter::Bandlimit` emits the band-limited
+    /// surfaces, docs/language.md section 9.10).
+    pub fn filter(mut self, filter: shade_ir::Filter) -> Build {
+        self.filter = filter;
         self
     }
     /// The whole layout at once (groups, first binding, prefix).
@@ -452,6 +461,7 @@ impl Build {
             layout: self.layout.clone(),
             import_path: self.import_path.clone(),
             footprint: self.footprint,
+            filter: self.filter,
         };
         let output = shade_wgsl::compile(&special, &options).map_err(|e| match e {
             shade_wgsl::Error::Internal { .. } => Error::message(format!("error[E9001]: {e}")),

@@ -222,6 +222,38 @@ fn rules_match_numerical_convolution_in_f32() {
     check::<f32>(1e-5);
 }
 
+/// The tree rules follow the f64 reference rules of `shade_math::smooth`
+/// (exact, by partial moments) wherever both have one: one definition of
+/// each smoothed operation, the tree's pinned to the reference's.
+#[test]
+fn tree_rules_follow_the_reference_rules() {
+    use shade_math::smooth::{self as sm, Gauss};
+    type Reference = fn(f64, f64) -> f64;
+    let cases: [(&str, Reference, f64); 10] = [
+        ("sin(P.x)", |m, s| sm::sin(Gauss::new(m, s)).mean, 1e-12),
+        ("cos(P.x)", |m, s| sm::cos(Gauss::new(m, s)).mean, 1e-12),
+        ("exp(P.x)", |m, s| sm::exp(Gauss::new(m, s)).mean, 1e-9),
+        ("step(0.2, P.x)", |m, s| sm::step(0.2, Gauss::new(m, s)).mean, 1e-9),
+        ("abs(P.x)", |m, s| sm::abs(Gauss::new(m, s)).mean, 1e-9),
+        ("clamp(P.x, -0.5, 1.0)", |m, s| sm::clamp(Gauss::new(m, s), -0.5, 1.0).mean, 1e-9),
+        ("smoothstep(0.0, 1.0, P.x)", |m, s| sm::smoothstep(0.0, 1.0, Gauss::new(m, s)).mean, 5e-5),
+        ("fract(P.x)", |m, s| sm::fract(Gauss::new(m, s)).mean, 1e-9),
+        ("floor(P.x)", |m, s| sm::floor(Gauss::new(m, s)).mean, 1e-9),
+        ("mod(P.x, 0.7)", |m, s| sm::modulo(Gauss::new(m, s), 0.7).mean, 1e-9),
+    ];
+    for (expr, reference, bound) in cases {
+        let s = surface(expr, Filter::Bandlimit);
+        let points: Vec<(f64, f64)> = MEANS.iter().flat_map(|m| SDS.iter().map(move |sd| (*m, *sd))).collect();
+        for ((m, sd), got) in points.iter().zip(at::<f64>(&s, &points)) {
+            let want = reference(*m, *sd);
+            assert!(
+                (got - want).abs() <= bound * (1.0 + want.abs()),
+                "{expr} at m = {m}, s = {sd}: {got} against {want}"
+            );
+        }
+    }
+}
+
 /// With no footprint the band-limited tree computes the plain one's value
 /// bit for bit, for every rule and at extreme coordinates.
 #[test]
