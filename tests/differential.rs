@@ -116,4 +116,4 @@ fn generated_programs_agree_on_every_executor() {
 
 /// Findings not fixed yet, each described in docs/reliability.md
 /// ("Open findings"): (seed, executor, the start of its detail line).
-const KNOWN: &[(u64, &str, &str)] = &[(30, "tint", "error/bound 3.406,")];
+const KNOWN: &[(u64, &str, &str)] = &[];

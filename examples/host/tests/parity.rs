@@ -28,6 +28,13 @@ const SIZE: (u32, u32) = (64, 48);
 const MAX_OVER_SHARE: f64 = 0.001;
 /// Silhouette pixels a scene may have, as a share of the image (tests/gpu_parity.rs's bound).
 const MAX_SILHOUETTE_SHARE: f64 = 0.01;
+/// Scenes made to alias (the band-limiting gallery): point sampled, their
+/// far field is a pattern many times finer than a pixel, so the phase each
+/// sample picks follows the last bits of its position, which a rasterizer's
+/// interpolation and a ray-plane intersection round differently. Their
+/// colours are printed, not bounded, as the filtered ones; their geometry
+/// is bounded as every scene's.
+const ALIASED_BY_DESIGN: &[&str] = &["brickwork_far", "stripes"];
 
 fn renderers() -> Option<(Renderer, Renderer)> {
     match Renderer::new() {
@@ -110,7 +117,8 @@ fn gallery_scenes_through_the_host_match_the_cpu() {
             let sil = d.silhouette as f64 / (w * h) as f64;
             // Geometry (camera, meshes, tessellation) is held to the bound in
             // both; colours only where the two shade the same footprints.
-            if (!filter && d.over_share() > MAX_OVER_SHARE) || sil > MAX_SILHOUETTE_SHARE {
+            let bounded = !filter && !ALIASED_BY_DESIGN.contains(&name.as_str());
+            if (bounded && d.over_share() > MAX_OVER_SHARE) || sil > MAX_SILHOUETTE_SHARE {
                 let at = d.worst.unwrap_or(0);
                 failures.push(format!(
                     "{name} ({tag}): {} of {} pixels off by > 1/255 (max {:.4} at ({}, {}), object {}: host {:?}, \
