@@ -36,6 +36,8 @@ pub const EXPRS: &[&str] = &[
     "floor(P.x)",
     "ceil(P.x)",
     "mod(P.x, 0.7)",
+    "step(0.3, fract(P.x))",
+    "step(0.075, fract(P.x) * 0.25)",
     "smoothstep(0.0, 1.0, P.x)",
     "spline(P.x, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0)",
     "log(abs(P.x) + 1.0)",

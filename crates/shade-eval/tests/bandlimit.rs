@@ -172,6 +172,21 @@ fn rules() -> Vec<Rule> {
         Rule { expr: "floor(P.x)", plain: f64::floor, means: MEANS, sds: SDS, bound: 3e-6 },
         Rule { expr: "ceil(P.x)", plain: f64::ceil, means: MEANS, sds: SDS, bound: 3e-6 },
         Rule { expr: "mod(P.x, 0.7)", plain: |x| x - 0.7 * (x / 0.7).floor(), means: MEANS, sds: SDS, bound: 3e-6 },
+        // `step` of `fract` as one pattern (exact through `floor`).
+        Rule {
+            expr: "step(0.3, fract(P.x))",
+            plain: |x| if x - x.floor() < 0.3 { 0.0 } else { 1.0 },
+            means: MEANS,
+            sds: SDS,
+            bound: 3e-6,
+        },
+        Rule {
+            expr: "step(0.075, fract(P.x) * 0.25)",
+            plain: |x| if (x - x.floor()) * 0.25 < 0.075 { 0.0 } else { 1.0 },
+            means: MEANS,
+            sds: SDS,
+            bound: 3e-6,
+        },
         // The quadrature rules: approximations, worst where a kink of the
         // spline sits within a deviation or two.
         Rule {
@@ -272,8 +287,32 @@ fn a_zero_footprint_gives_the_plain_value_bit_for_bit() {
     }
 }
 
+/// The range docs/language.md gives the plain operation, which the mean
+/// of it over any Gaussian keeps.
+fn documented_range(expr: &str) -> Option<(f64, f64)> {
+    if expr.starts_with("P.x < 0.5") {
+        return Some((0.25, 1.0));
+    }
+    let op = expr.split('(').next().unwrap_or_default();
+    Some(match op {
+        "sin" | "cos" | "erf" => (-1.0, 1.0),
+        "erfc" => (0.0, 2.0),
+        "abs" | "exp" | "sqrt" => (0.0, f64::MAX),
+        "step" | "saturate" | "smoothstep" => (0.0, 1.0),
+        // fract in [0, 1) and mod(x, 0.7) in [0, 0.7): a mean may reach the
+        // upper end in f32.
+        "fract" => (0.0, 1.0),
+        "mod" => (0.0, 0.7),
+        "clamp" => (-0.5, 1.0),
+        "max" => (0.3, f64::MAX),
+        "min" => (f64::MIN, 0.3),
+        _ => return None,
+    })
+}
+
 /// Huge and zero deviations, deviations far larger than the value, at
-/// extreme coordinates: every rule stays finite.
+/// extreme coordinates: every rule stays finite and inside the plain
+/// operation's documented range.
 #[test]
 fn extreme_deviations_stay_finite() {
     let xs = [-1e7, -1.0, 0.0, 0.3, 1e4, 1e7];
@@ -281,8 +320,14 @@ fn extreme_deviations_stay_finite() {
     for rule in rules() {
         let band = surface(rule.expr, Filter::Bandlimit);
         let points: Vec<(f64, f64)> = xs.iter().flat_map(|x| sds.iter().map(move |s| (*x, *s))).collect();
+        let range = documented_range(rule.expr);
         for ((x, s), v) in points.iter().zip(at::<f32>(&band, &points)) {
             assert!(v.is_finite(), "{} at x = {x}, s = {s}: {v}", rule.expr);
+            if let Some((lo, hi)) = range {
+                // The ends as f32 numbers (the bounds of an f32 result).
+                let (lo, hi) = (f64::from(lo as f32), f64::from(hi as f32));
+                assert!((lo..=hi).contains(&v), "{} at x = {x}, s = {s}: {v} outside [{lo}, {hi}]", rule.expr);
+            }
         }
     }
 }

@@ -254,6 +254,15 @@ impl Nodes<'_> {
         let cond = self.add(Node::Binary(BinaryOp::Gt, sm, floor), Type::Bool);
         self.select(cond, smooth, plain)
     }
+    /// `x op y ? a : b` for scalars; for vectors (the IR's select takes a
+    /// scalar condition) `a`.
+    pub fn pick(&mut self, op: BinaryOp, x: NodeId, y: NodeId, a: NodeId, b: NodeId) -> NodeId {
+        if self.ty(x) != Type::Float {
+            return a;
+        }
+        let cond = self.add(Node::Binary(op, x, y), Type::Bool);
+        self.select(cond, a, b)
+    }
     /// `max(s, tiny)`: a divisor that is never zero.
     pub fn positive(&mut self, s: NodeId) -> NodeId {
         let tiny = self.k(1e-30, self.ty(s));

@@ -138,12 +138,85 @@ impl Expander<'_> {
         self.add(node, ty, i)
     }
 
+    /// `step(e, c fract(u))` as one pattern (`c` a value that does not
+    /// vary; the RenderMan idiom for joints and stripes): `step(e, c
+    /// fract(u)) = 1 - floor(u) + floor(u - q)` with `q = clamp(e / c, 0,
+    /// 1)` for `c > 0`, and `E floor` is exact. Smoothing the fract first
+    /// and the step of it second would take `fract(u)` over the pixel,
+    /// which is close to 0 and to 1 beside a jump, for a Gaussian.
+    fn step_of_fract(&mut self, i: usize, edge: NodeId, x: NodeId) -> Option<(NodeId, Option<NodeId>)> {
+        let ty = self.tree.types[i];
+        let (fr, scale) = match self.tree.node(x).clone() {
+            Node::Call(Op::Fract, a) => (a[0], None),
+            Node::Binary(BinaryOp::Mul, a, b) => {
+                let fract_of = |k: NodeId| match self.tree.node(k) {
+                    Node::Call(Op::Fract, f) => Some(f[0]),
+                    _ => None,
+                };
+                match (fract_of(a), fract_of(b)) {
+                    (Some(u), None) if self.dev[b.index()].is_none() && self.deriv_free(b) => (u, Some(b)),
+                    (None, Some(u)) if self.dev[a.index()].is_none() && self.deriv_free(a) => (u, Some(a)),
+                    _ => return None,
+                }
+            }
+            _ => return None,
+        };
+        if self.tree.types[fr.index()] != ty || self.dev[edge.index()].is_some() || !self.deriv_free(edge) {
+            return None;
+        }
+        let s = self.deviation(fr, None, i)?;
+        let (u, e) = (self.val[fr.index()], self.val[edge.index()]);
+        let c = scale.map(|c| self.val[c.index()]);
+        let plain = self.rebuilt(i);
+        let mut n = self.nodes(i);
+        let q = match c {
+            Some(c) => {
+                let cp = n.positive(c);
+                n.div(e, cp)
+            }
+            None => e,
+        };
+        let (lo, hi) = (n.k(0.0, ty), n.k(1.0, ty));
+        let q = n.call(Op::Clamp, vec![q, lo, hi]);
+        let (f0, _) = n.floor(u, s);
+        let shifted = n.sub(u, q);
+        let (f1, _) = n.floor(shifted, s);
+        let one = n.k(1.0, ty);
+        let a = n.sub(one, f0);
+        let mean = n.addn(a, f1);
+        let mean = n.call(Op::Clamp, vec![mean, lo, hi]);
+        let sd = n.bernoulli(mean);
+        let zero = n.k(0.0, ty);
+        let sd = n.where_varying(s, u, sd, zero);
+        let mut v = n.where_varying(s, u, mean, plain);
+        if let Some(c) = c {
+            // Only for a positive scale: the identity needs c > 0.
+            let cm = n.max_component(c);
+            let z = n.k(0.0, Type::Float);
+            let ok = n.add(Node::Binary(BinaryOp::Gt, cm, z), Type::Bool);
+            v = n.select(ok, v, plain);
+        }
+        Some((v, Some(sd)))
+    }
+
+    /// Whether old node `k` has no screen derivative (it does not vary
+    /// over the footprint).
+    fn deriv_free(&self, k: NodeId) -> bool {
+        self.deriv[Dir::X as usize][k.index()].is_none() && self.deriv[Dir::Y as usize][k.index()].is_none()
+    }
+
     /// The smoothed value and deviation of old node `i`, if a rule applies
     /// and its operand varies.
     fn rule(&mut self, i: usize) -> Option<(NodeId, Option<NodeId>)> {
         let ty = self.tree.types[i];
         if !ty.is_float_like() {
             return None;
+        }
+        if let Node::Call(Op::Step, args) = &self.tree.nodes[i] {
+            let (edge, x) = (args[0], args[1]);
+            if let Some(r) = self.step_of_fract(i, edge, x) {
+                return Some(r);
+            }
         }
         match self.tree.nodes[i].clone() {
             Node::Call(op, args) => {
@@ -207,11 +280,20 @@ impl Expander<'_> {
                         (mean, n.root(v))
                     }
                     Op::Max | Op::Min => {
-                        // max(a, b) = a + relu(b - a); min(a, b) = b - relu(b - a).
-                        let d = n.sub(means[1], means[0]);
+                        // max(a, b) = a + relu(b - a) = b + relu(a - b), and
+                        // min(a, b) = b - relu(b - a) = a - relu(a - b): from
+                        // the side that is more often the result, so that a
+                        // far-off other side does not cancel it.
+                        let (a, b) = (means[0], means[1]);
+                        let d = n.sub(b, a);
+                        let nd = n.neg(d);
                         let (r, sd) = n.relu_moments(d, s);
-                        let mean = if op == Op::Max { n.addn(means[0], r) } else { n.sub(means[1], r) };
-                        (mean, sd)
+                        let (r2, _) = n.relu_moments(nd, s);
+                        let (from_a, from_b) =
+                            if op == Op::Max { (n.addn(a, r), n.addn(b, r2)) } else { (n.sub(a, r2), n.sub(b, r)) };
+                        // For max, a is the base where a >= b; for min where a <= b.
+                        let cmp = if op == Op::Max { BinaryOp::Ge } else { BinaryOp::Le };
+                        (n.pick(cmp, a, b, from_a, from_b), sd)
                     }
                     Op::Clamp | Op::Saturate => {
                         // clamp(x, lo, hi) = lo + relu(x - lo) - relu(x - hi)
@@ -223,7 +305,18 @@ impl Expander<'_> {
                         let ra = n.relu(a, s);
                         let rb = n.relu(b, s);
                         let d = n.sub(ra, rb);
-                        let v = n.addn(lo, d);
+                        let below = n.addn(lo, d);
+                        // Above the middle: hi - relu(hi - x) + relu(lo - x),
+                        // so that a mean far above hi does not cancel.
+                        let na = n.neg(a);
+                        let nb = n.neg(b);
+                        let rna = n.relu(na, s);
+                        let rnb = n.relu(nb, s);
+                        let d2 = n.sub(rna, rnb);
+                        let above = n.addn(hi, d2);
+                        let mid = n.addn(lo, hi);
+                        let mid = n.mulk(mid, 0.5);
+                        let v = n.pick(BinaryOp::Le, means[0], mid, below, above);
                         let sp = n.positive(s);
                         let za = n.div(b, sp);
                         let zb = n.div(a, sp);
