@@ -112,6 +112,62 @@ fn tree_prints_each_surface() {
     assert!(err.contains("no surface `nope`"), "{err}");
 }
 
+/// `--filter`: the three modes by name on every command that has it, an
+/// unknown one refused with the list, and `bandlimit` visibly band-limits.
+#[test]
+fn filter_modes_on_the_command_line() {
+    let (code, out, err) = shadec(&["tree", "examples/shaders/stripes.shade", "--expanded", "--filter", "bandlimit"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("= erfc") || out.contains("= exp"), "the smoothed sine damps by exp: {out}");
+    let (_, plain, _) = shadec(&["tree", "examples/shaders/stripes.shade", "--expanded"]);
+    assert!(out.lines().count() > plain.lines().count(), "band-limiting adds its rules");
+    let (code, _, err) = shadec(&["tree", "examples/shaders/stripes.shade", "--filter", "bandlimit"]);
+    assert_eq!(code, 2, "--filter needs --expanded: {err}");
+    let (code, _, err) = shadec(&["render", "examples/scenes/stripes.toml", "--filter", "blur", "-o", "x.png"]);
+    assert_eq!(code, 2);
+    for name in ["off", "footprint", "bandlimit"] {
+        assert!(err.contains(name), "the error lists `{name}`: {err}");
+    }
+    let dir = std::env::temp_dir().join(format!("shadec-filter-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let wgsl = dir.join("stripes.wgsl");
+    let (code, _, err) = shadec(&[
+        "compile",
+        "examples/shaders/stripes.shade",
+        "--filter",
+        "bandlimit",
+        "-o",
+        wgsl.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) =
+        shadec(&["compile", "examples/shaders/stripes.shade", "-o", dir.join("plain.wgsl").to_str().expect("path")]);
+    assert_eq!(code, 0, "{err}");
+    let band = std::fs::read_to_string(&wgsl).expect("band-limited WGSL");
+    let plain = std::fs::read_to_string(dir.join("plain.wgsl")).expect("plain WGSL");
+    assert!(band.len() > plain.len() && band.contains("exp("), "the band-limited module holds the smoothed sine");
+    for filter in ["off", "footprint", "bandlimit"] {
+        let png = dir.join(format!("{filter}.png"));
+        let (code, _, err) = shadec(&[
+            "render",
+            "examples/scenes/stripes.toml",
+            "--size",
+            "32x24",
+            "--filter",
+            filter,
+            "-q",
+            "-o",
+            png.to_str().expect("path"),
+        ]);
+        assert_eq!(code, 0, "{filter}: {err}");
+    }
+    let img = |f: &str| image::open(dir.join(format!("{f}.png"))).expect("png").to_rgb8();
+    // Point samples of sin(200 x) alias; the band-limited far field is
+    // smooth, so its image differs from the point-sampled one.
+    assert_ne!(img("off").as_raw(), img("bandlimit").as_raw());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn help_and_version() {
     let (code, out, _) = shadec(&["--help"]);

@@ -172,20 +172,21 @@ fn rules() -> Vec<Rule> {
         Rule { expr: "floor(P.x)", plain: f64::floor, means: MEANS, sds: SDS, bound: 3e-6 },
         Rule { expr: "ceil(P.x)", plain: f64::ceil, means: MEANS, sds: SDS, bound: 3e-6 },
         Rule { expr: "mod(P.x, 0.7)", plain: |x| x - 0.7 * (x / 0.7).floor(), means: MEANS, sds: SDS, bound: 3e-6 },
-        // `step` of `fract` as one pattern (exact through `floor`).
+        // `step` of `fract` as one pattern (exact through `floor`; the
+        // check's own error at the several jumps measures 3.0e-6).
         Rule {
             expr: "step(0.3, fract(P.x))",
             plain: |x| if x - x.floor() < 0.3 { 0.0 } else { 1.0 },
             means: MEANS,
             sds: SDS,
-            bound: 3e-6,
+            bound: 5e-6,
         },
         Rule {
             expr: "step(0.075, fract(P.x) * 0.25)",
             plain: |x| if (x - x.floor()) * 0.25 < 0.075 { 0.0 } else { 1.0 },
             means: MEANS,
             sds: SDS,
-            bound: 3e-6,
+            bound: 5e-6,
         },
         // The quadrature rules: approximations, worst where a kink of the
         // spline sits within a deviation or two.

@@ -17,6 +17,7 @@
 //! | `exp` | `e^{m + s^2/2}` | exact |
 //! | `erf`, `erfc` | `erf(m / sqrt(1 + 2 s^2))` | exact |
 //! | `step`, comparisons in a select | `Phi((x - edge) / s)` | exact |
+//! | `step(e, c fract(u))`, one pattern | `1 - floor(u) + floor(u - e/c)` smoothed | exact |
 //! | `abs` | `m (2 Phi(m/s) - 1) + 2 s phi(m/s)` | exact |
 //! | `min`, `max`, `clamp`, `saturate` | sums of `relu`, `E relu(Y) = m Phi(m/s) + s phi(m/s)` | exact (bounds taken as fixed) |
 //! | `fract`, `floor`, `ceil`, `mod` | the four nearest jumps (`s <= 0.3`), else three Fourier terms | exact to 1e-6 |
