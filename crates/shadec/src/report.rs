@@ -326,35 +326,28 @@ pub fn run(args: &ReportArgs) -> ExitCode {
         Ok(t) => t,
         Err(e) => return fail(format!("cannot read `{}`: {e}", args.scene.display())),
     };
-    let specialized = match load_scene_filtered(&args.scene, &text, args.root.as_deref(), true, args.filter) {
-        Ok(s) => s,
-        Err(e) => {
+    let load = |specialize: bool, filter: Filter| {
+        load_scene_filtered(&args.scene, &text, args.root.as_deref(), specialize, filter).map_err(|e| {
             eprint!("{}", e.render(args.color));
-            return ExitCode::from(1);
-        }
+            ExitCode::from(1)
+        })
+    };
+    let specialized = match load(true, args.filter) {
+        Ok(s) => s,
+        Err(code) => return code,
     };
     eprint!("{}", specialized.render_warnings(args.color));
-    let unspecialized = if wanted("filtered-unspecialized") {
-        match load_scene_filtered(&args.scene, &text, args.root.as_deref(), false, args.filter) {
-            Ok(s) => Some(s),
-            Err(e) => {
-                eprint!("{}", e.render(args.color));
-                return ExitCode::from(1);
-            }
-        }
-    } else {
-        None
+    // The unspecialized and band-limited scenes, where a strategy asks.
+    let extra = |asked: bool, specialize: bool, filter: Filter| -> Result<Option<Scene>, ExitCode> {
+        if asked { load(specialize, filter).map(Some) } else { Ok(None) }
     };
-    let bandlimited = if wanted("bandlimited") && args.filter != Filter::Bandlimit {
-        match load_scene_filtered(&args.scene, &text, args.root.as_deref(), true, Filter::Bandlimit) {
-            Ok(s) => Some(s),
-            Err(e) => {
-                eprint!("{}", e.render(args.color));
-                return ExitCode::from(1);
-            }
-        }
-    } else {
-        None
+    let unspecialized = match extra(wanted("filtered-unspecialized"), false, args.filter) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let bandlimited = match extra(wanted("bandlimited") && args.filter != Filter::Bandlimit, true, Filter::Bandlimit) {
+        Ok(s) => s,
+        Err(code) => return code,
     };
     let size = args.size.unwrap_or((specialized.camera.width, specialized.camera.height));
     if let Err(e) = std::fs::create_dir_all(&args.out) {
