@@ -279,6 +279,14 @@ impl Nodes<'_> {
         let e = self.call1(Op::Erfc, a);
         self.mulk(e, 0.5)
     }
+    /// `P(Y > 0)` for `Y ~ N(d, s^2)`: `Phi(d / s)`, with `s` kept off zero
+    /// (a zero deviation gives 0 or 1, and 1/2 for `d = 0`; the rules select
+    /// the plain operation there).
+    pub fn prob(&mut self, d: NodeId, s: NodeId) -> NodeId {
+        let sp = self.positive(s);
+        let z = self.div(d, sp);
+        self.cdf(z)
+    }
     /// The standard normal density, componentwise.
     pub fn pdf(&mut self, z: NodeId) -> NodeId {
         let z2 = self.mul(z, z);
@@ -293,7 +301,6 @@ impl Nodes<'_> {
     /// `E[floor X] - floor(m)` for `X ~ N(m, s^2)`, `fr = fract(m)`, by the
     /// four nearest jumps (for `s <= 0.3` what is left out is below 1e-9).
     fn floor_jumps(&mut self, fr: NodeId, s: NodeId) -> NodeId {
-        let sp = self.positive(s);
         let mut acc: Option<NodeId> = None;
         for (shift, sign) in [(-1.0, 1.0), (-2.0, 1.0), (0.0, -1.0), (1.0, -1.0)] {
             // Jumps above the mean, at floor(m) + 1 and + 2, add P(X >= k);
@@ -306,8 +313,7 @@ impl Nodes<'_> {
                     self.addk(nf, -shift)
                 }
             };
-            let z = self.div(d, sp);
-            let p = self.cdf(z);
+            let p = self.prob(d, s);
             let p = if sign > 0.0 { p } else { self.neg(p) };
             acc = Some(match acc {
                 None => p,
@@ -350,13 +356,10 @@ impl Nodes<'_> {
     /// (u - d)^2` (zero, not `s^2`, for a footprint inside one step, so
     /// that an integer fed on to `mod` or `fract` stays an integer).
     fn jump_variance(&mut self, fr: NodeId, s: NodeId) -> NodeId {
-        let sp = self.positive(s);
         let up = self.addk(fr, -1.0);
-        let zu = self.div(up, sp);
-        let u = self.cdf(zu);
+        let u = self.prob(up, s);
         let nf = self.neg(fr);
-        let zd = self.div(nf, sp);
-        let d = self.cdf(zd);
+        let d = self.prob(nf, s);
         let sum = self.addn(u, d);
         let diff = self.sub(u, d);
         let d2 = self.mul(diff, diff);
@@ -500,11 +503,9 @@ impl Nodes<'_> {
         };
         // The tails.
         let dl = self.sub(lo, m);
-        let zl = self.div(dl, sp);
-        let p_lo = self.cdf(zl);
+        let p_lo = self.prob(dl, s);
         let dh = self.sub(m, hi);
-        let zh = self.div(dh, sp);
-        let p_hi = self.cdf(zh);
+        let p_hi = self.prob(dh, s);
         let f_lo = at(self, lo);
         let f_hi = at(self, hi);
         let pl = self.splat(p_lo, out);

@@ -317,11 +317,9 @@ impl Expander<'_> {
                         let mid = n.addn(lo, hi);
                         let mid = n.mulk(mid, 0.5);
                         let v = n.pick(BinaryOp::Le, means[0], mid, below, above);
-                        let sp = n.positive(s);
-                        let za = n.div(b, sp);
-                        let zb = n.div(a, sp);
-                        let pa = n.cdf(za);
-                        let pb = n.cdf(zb);
+                        // P(lo < X < hi) = P(X > lo) - P(X > hi).
+                        let pa = n.prob(b, s);
+                        let pb = n.prob(a, s);
                         let inside = n.sub(pb, pa);
                         let sd = n.mul(s, inside);
                         let v = if op == Op::Clamp {
@@ -337,9 +335,7 @@ impl Expander<'_> {
                     }
                     Op::Step => {
                         let d = n.sub(means[1], means[0]);
-                        let sp = n.positive(s);
-                        let z = n.div(d, sp);
-                        let p = n.cdf(z);
+                        let p = n.prob(d, s);
                         let sd = n.bernoulli(p);
                         (p, sd)
                     }
@@ -435,9 +431,7 @@ impl Expander<'_> {
                 let mut n = self.nodes(i);
                 // P(a < b) = Phi((b - a) / s); P(a > b) = Phi((a - b) / s).
                 let d = if matches!(cmp, BinaryOp::Lt | BinaryOp::Le) { n.sub(vb, va) } else { n.sub(va, vb) };
-                let sp = n.positive(s);
-                let z = n.div(d, sp);
-                let p = n.cdf(z);
+                let p = n.prob(d, s);
                 let spread = n.bernoulli(p);
                 let p = n.splat(p, ty);
                 let diff = n.sub(acc, rej);
