@@ -192,10 +192,17 @@ fn eval_bits<R: Real>(
     for p in points {
         batch.push(&p.convert::<R>());
     }
-    let mut ws = Workspace::new();
-    let col = surface.eval(&env, &batch, &mut ws);
     let n = points.len();
-    let values = (0..n).map(|i| [0, 1, 2].map(|c| canonical(col.get(c, i, n).to_f64()))).collect();
+    // The point program must give the column interpreter's bits.
+    let mut ws = Workspace::new();
+    let col = surface.eval_points(&env, &batch, &mut ws);
+    let by_point: Vec<[u64; 3]> = (0..n).map(|i| [0, 1, 2].map(|c| canonical(col.get(c, i, n).to_f64()))).collect();
+    let mut ws = Workspace::new();
+    let col = surface.eval_columns(&env, &batch, &mut ws);
+    let values: Vec<[u64; 3]> = (0..n).map(|i| [0, 1, 2].map(|c| canonical(col.get(c, i, n).to_f64()))).collect();
+    if let Some(d) = first_difference(&by_point, &values) {
+        return Err(format!("{}: the point program and the column interpreter differ: {d}", tree.name));
+    }
     let range = (0..n).map(|i| ws.max_abs_at(i, n).to_f64()).collect();
     Ok((values, range))
 }

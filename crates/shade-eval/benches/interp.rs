@@ -16,6 +16,10 @@
 //! `native/N`. Before measuring, the bench asserts that native and
 //! interpreter agree on the grid; otherwise the ratio would mean nothing.
 //!
+//! Group `crossover/NAME` runs the two evaluators (the point program and
+//! the column interpreter) at batches of 1 to 32 points, to place
+//! `POINT_BELOW`, below which `Surface::eval` takes the point program.
+//!
 //! Run: `cargo bench -p shade-eval --bench interp` (all, about 5 minutes);
 //! `cargo bench -p shade-eval --bench interp -- marble/` for one surface.
 
@@ -100,6 +104,39 @@ fn benches(c: &mut Criterion) {
         bench_surface::<f32>(c, ex, &mut cache, "f32");
         bench_surface::<f64>(c, ex, &mut cache, "f64");
     }
+    for name in ["marble", "checkerboard", "bricks"] {
+        bench_crossover::<f32>(c, native::example(&examples, name), &mut cache);
+    }
+}
+
+/// The two evaluators at small batches, to place `POINT_BELOW`: group
+/// `crossover/NAME` has `points/N` (the point program) and `columns/N`
+/// (the column interpreter).
+fn bench_crossover<R: Real>(c: &mut Criterion, ex: &Example, cache: &mut TextureCache) {
+    let env: Env<R> = native::env(&ex.surface, cache);
+    let points = native::grid::<R>(GRID);
+    let mut g = c.benchmark_group(format!("crossover/{}", ex.name()));
+    for n in [1, 2, 4, 8, 16, 32] {
+        let batches = native::batches(&points, n);
+        g.throughput(Throughput::Elements(n as u64));
+        for (label, by_points) in [("points", true), ("columns", false)] {
+            let mut ws = Workspace::new();
+            let mut k = 0;
+            g.bench_function(BenchmarkId::new(label, n), |b| {
+                b.iter(|| {
+                    let batch = &batches[k];
+                    k = (k + 1) % batches.len();
+                    let col = if by_points {
+                        ex.surface.eval_points(&env, black_box(batch), &mut ws)
+                    } else {
+                        ex.surface.eval_columns(&env, black_box(batch), &mut ws)
+                    };
+                    black_box(col);
+                })
+            });
+        }
+    }
+    g.finish();
 }
 
 fn config() -> Criterion {

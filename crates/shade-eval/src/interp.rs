@@ -11,12 +11,19 @@
 
 use std::sync::Arc;
 
-use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp};
+use shade_ir::{Constant, Global, Node, Op, ShadeTree, Type, UnaryOp};
 
-use crate::kernels::mapping::{self, Mat4};
-use crate::kernels::texture::{self, Texture};
-use crate::kernels::vec::{V2, V3, V4};
-use crate::kernels::{Real, noise, noise_simd, pattern, shading};
+use crate::kernels::mapping::Mat4;
+use crate::kernels::texture::Texture;
+use crate::kernels::vec::{V2, V3};
+use crate::kernels::{Real, noise_simd, pattern};
+use crate::ops::{self, Val};
+use crate::point::{BatchPoint, Program};
+
+/// Batches of fewer points than this run the point program
+/// ([`Surface::eval_points`]); the crossover is measured by
+/// `benches/interp.rs` (group `crossover`).
+pub const POINT_BELOW: usize = 8;
 
 /// Inputs of a batch of shading points, one array per global.
 #[derive(Clone, Debug, Default)]
@@ -175,7 +182,49 @@ impl<R: Real> Default for ShadingPoint<R> {
     }
 }
 
+/// One global's values over a batch (`Batch::global_column`).
+pub(crate) enum GlobalColumn<'b, R> {
+    V3(&'b [V3<R>]),
+    V2(&'b [V2<R>]),
+    S(&'b [R]),
+}
+
+impl<R: Real> GlobalColumn<'_, R> {
+    /// The value at point `i`, its components first.
+    #[inline]
+    pub(crate) fn at(&self, i: usize) -> [R; 4] {
+        let z = R::ZERO;
+        match self {
+            GlobalColumn::V3(v) => [v[i].x, v[i].y, v[i].z, z],
+            GlobalColumn::V2(v) => [v[i].x, v[i].y, z, z],
+            GlobalColumn::S(v) => [v[i], z, z, z],
+        }
+    }
+}
+
 impl<R: Real> Batch<R> {
+    /// The array that holds global `g`.
+    pub(crate) fn global_column(&self, g: Global) -> GlobalColumn<'_, R> {
+        use GlobalColumn::{S, V2, V3};
+        match g {
+            Global::P => V3(&self.p),
+            Global::Po => V3(&self.po),
+            Global::N => V3(&self.n),
+            Global::Ng => V3(&self.ng),
+            Global::T => V3(&self.t),
+            Global::B => V3(&self.b),
+            Global::I => V3(&self.i),
+            Global::DPdx => V3(&self.dpdx),
+            Global::DPdy => V3(&self.dpdy),
+            Global::DPdu => V3(&self.dpdu),
+            Global::DPdv => V3(&self.dpdv),
+            Global::Uv => V2(&self.uv),
+            Global::DUvdx => V2(&self.duvdx),
+            Global::DUvdy => V2(&self.duvdy),
+            Global::Time => S(&self.time),
+        }
+    }
+
     /// A batch of the default point ([`ShadingPoint::default`]) moved to
     /// each of `positions` (`P` and `Po`), rounded to `R`.
     pub fn at_positions(positions: &[[f64; 3]]) -> Self {
@@ -339,10 +388,6 @@ impl<R: Real> Col<R> {
         if self.uniform { self.data[c] } else { self.data[c * len + i] }
     }
     #[inline(always)]
-    fn v2(&self, i: usize, len: usize) -> V2<R> {
-        V2::new(self.get(0, i, len), self.get(1, i, len))
-    }
-    #[inline(always)]
     fn v3(&self, i: usize, len: usize) -> V3<R> {
         V3::new(self.get(0, i, len), self.get(1, i, len), self.get(2, i, len))
     }
@@ -365,15 +410,19 @@ pub struct Workspace<R> {
     /// came out uniform then: those are kept while both stay the same.
     kept: Option<(u64, Vec<Constant>)>,
     uniform: Vec<bool>,
+    /// The point program's registers ([`crate::point`]), and the surface
+    /// and parameter values its uniform registers hold.
+    regs: Vec<[R; 4]>,
+    regs_for: Option<(u64, Vec<Constant>)>,
 }
 
 impl<R: Real> Workspace<R> {
     pub fn new() -> Self {
-        Workspace { cols: Vec::new(), kept: None, uniform: Vec::new() }
+        Workspace { cols: Vec::new(), kept: None, uniform: Vec::new(), regs: Vec::new(), regs_for: None }
     }
 
     /// The largest magnitude of any node's value at point `i` of the last
-    /// [`Surface::eval`] (a batch of `len` points): how close the program
+    /// [`Surface::eval_columns`] (a batch of `len` points): how close the program
     /// came to the end of the f32 range there.
     pub fn max_abs_at(&self, i: usize, len: usize) -> R {
         let mut m = R::ZERO;
@@ -402,6 +451,8 @@ pub struct Surface {
     params_only: Vec<bool>,
     /// Tells surfaces apart in a [`Workspace`] shared by several.
     id: u64,
+    /// The tree compiled for one point at a time.
+    program: Program,
 }
 
 /// Per node of `tree`: whether its value depends on constants and
@@ -441,7 +492,9 @@ impl Surface {
         let tree = shade_ir::deriv::expand_filtered(tree, filter);
         shade_ir::verify_expanded(&tree)?;
         let params_only = params_only(&tree);
-        Ok(Surface { tree, params_only, id: NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed) })
+        let program = Program::new(&tree, &params_only);
+        let id = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        Ok(Surface { tree, params_only, id, program })
     }
 
     pub fn tree(&self) -> &ShadeTree {
@@ -454,7 +507,7 @@ impl Surface {
     /// Evaluates the tree into `ws`.
     pub fn octave_demand<R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &mut Workspace<R>) -> Option<f64> {
         let len = batch.len();
-        self.eval(env, batch, ws);
+        self.eval_columns(env, batch, ws);
         let mut most: Option<f64> = None;
         for node in &self.tree.nodes {
             // The tree is expanded: every `fbm` is filtered, with its footprint.
@@ -472,14 +525,59 @@ impl Surface {
     }
 
     /// Evaluates the tree over `batch`; returns the root's column (for a
-    /// surface: reflected radiance, width 3).
+    /// surface: reflected radiance, width 3). Batches of fewer than
+    /// [`POINT_BELOW`] points run the point program one point at a time,
+    /// larger ones the column interpreter ([`Surface::eval_columns`]): the
+    /// same values, bit for bit.
     pub fn eval<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {
+        if batch.len() < POINT_BELOW { self.eval_points(env, batch, ws) } else { self.eval_columns(env, batch, ws) }
+    }
+
+    /// [`Surface::eval`] by the point program, whatever the batch's size.
+    pub fn eval_points<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {
+        let len = batch.len();
+        self.prepare_registers(env, ws);
+        let (root, width) = self.program.root();
+        ws.cols.resize_with(self.tree.nodes.len(), Col::default);
+        // The root's column now holds per-point values: the column
+        // interpreter must not take it for a kept uniform one.
+        ws.kept = None;
+        let mut out = std::mem::take(&mut ws.cols[root]);
+        set_len(&mut out, width, false, len);
+        for i in 0..len {
+            self.program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i });
+            for c in 0..width {
+                out.data[c * len + i] = ws.regs[root][c];
+            }
+        }
+        ws.cols[root] = out;
+        &ws.cols[root]
+    }
+
+    /// The point program's registers sized for this surface, with the
+    /// uniform ones computed for `env`'s parameter values (kept from the
+    /// last call with the same surface and values).
+    fn prepare_registers<R: Real>(&self, env: &Env<R>, ws: &mut Workspace<R>) {
+        let n = self.program.registers();
+        let same = ws.regs_for.as_ref().is_some_and(|(id, p)| *id == self.id && same_values(p, &env.params));
+        if !same || ws.regs.len() != n {
+            ws.regs.clear();
+            ws.regs.resize(n, [R::ZERO; 4]);
+            self.program.run_uniform(&mut ws.regs, env, &self.tree);
+            ws.regs_for = Some((self.id, env.params.clone()));
+        }
+    }
+
+    /// [`Surface::eval`] by the column interpreter, whatever the batch's
+    /// size; afterwards every node's column is in `ws`
+    /// ([`Workspace::max_abs_at`]).
+    pub fn eval_columns<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {
         let len = batch.len();
         let tree = &self.tree;
         ws.cols.resize_with(tree.nodes.len(), Col::default);
         // The columns that depend on parameters only and came out uniform
         // are kept from the last batch of this surface with these values.
-        let keep = ws.kept.as_ref().is_some_and(|(id, p)| *id == self.id && *p == env.params)
+        let keep = ws.kept.as_ref().is_some_and(|(id, p)| *id == self.id && same_values(p, &env.params))
             && ws.uniform.len() == tree.nodes.len();
         if !keep {
             ws.kept = Some((self.id, env.params.clone()));
@@ -499,14 +597,41 @@ impl Surface {
         &ws.cols[tree.root.index()]
     }
 
-    /// Radiance of one point (a convenience over [`Surface::eval`]).
+    /// Radiance of one point, by the point program (the value
+    /// [`Surface::eval`] gives there).
     pub fn shade_point<R: Real>(&self, env: &Env<R>, point: &ShadingPoint<R>) -> [R; 4] {
-        let mut batch = Batch::new();
-        batch.push(point);
         let mut ws = Workspace::new();
-        let col = self.eval(env, &batch, &mut ws);
-        col.comps(0, 1)
+        self.shade_point_in(env, point, &mut ws)
     }
+
+    /// [`Surface::shade_point`] with reusable storage: the registers that
+    /// depend on parameters only are kept while the surface and the
+    /// parameter values stay the same.
+    pub fn shade_point_in<R: Real>(&self, env: &Env<R>, point: &ShadingPoint<R>, ws: &mut Workspace<R>) -> [R; 4] {
+        self.prepare_registers(env, ws);
+        self.program.run_varying(&mut ws.regs, env, &self.tree, point);
+        let (root, width) = self.program.root();
+        let mut v = [R::ZERO; 4];
+        v[..width].copy_from_slice(&ws.regs[root][..width]);
+        v
+    }
+}
+
+/// Whether two lists of parameter values are the same, bit for bit (a
+/// NaN is the same as itself): the key of kept columns and registers,
+/// compared on every batch, so without a call per value.
+#[inline]
+fn same_values(a: &[Constant], b: &[Constant]) -> bool {
+    a.len() == b.len()
+        && a.iter().zip(b).all(|(x, y)| match (x, y) {
+            (Constant::Float(x), Constant::Float(y)) => x.to_bits() == y.to_bits(),
+            (Constant::Int(x), Constant::Int(y)) => x == y,
+            (Constant::Bool(x), Constant::Bool(y)) => x == y,
+            (Constant::Vector { ty: s, c: x }, Constant::Vector { ty: t, c: y }) => {
+                s == t && x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits())
+            }
+            _ => x == y,
+        })
 }
 
 fn set_len<R: Real>(out: &mut Col<R>, width: usize, uniform: bool, len: usize) -> usize {
@@ -528,22 +653,14 @@ fn from_vec<R: Real>(out: &mut Col<R>, width: usize, len: usize, f: impl Fn(usiz
     }
 }
 
-/// The components of a constant and how many there are (at least one: a
-/// static operand reads as a single zero), without allocating.
-fn constant_comps<R: Real>(c: &Constant) -> ([R; 4], usize) {
-    let z = R::ZERO;
-    match *c {
-        Constant::Bool(b) => ([if b { R::ONE } else { z }, z, z, z], 1),
-        Constant::Int(i) => ([R::from_f64(i as f64), z, z, z], 1),
-        Constant::Float(f) => ([R::from_f64(f), z, z, z], 1),
-        Constant::Vector { ty, c } => (c.map(R::from_f64), ty.width().clamp(1, 4)),
-        Constant::Wrap(w) => ([R::from_f64(f64::from(w.code())), z, z, z], 1),
-        Constant::Texture(_) | Constant::Projector(_) => ([z; 4], 1),
-    }
-}
-
 /// Evaluates `f` at every point (or once, when all operands are uniform).
-fn pointwise<R: Real>(out: &mut Col<R>, width: usize, ops: &[&Col<R>], len: usize, f: impl Fn(usize, usize) -> [R; 4]) {
+fn pointwise<R: Real>(
+    out: &mut Col<R>,
+    width: usize,
+    ops: &[&Col<R>],
+    len: usize,
+    mut f: impl FnMut(usize, usize) -> [R; 4],
+) {
     let uniform = ops.iter().all(|c| c.uniform);
     let n = set_len(out, width, uniform, len);
     for i in 0..n {
@@ -605,15 +722,7 @@ fn two<R: Copy, const K: usize>(x: R, y: R) -> [R; K] {
     std::array::from_fn(|k| if k == 0 { x } else { y })
 }
 
-fn wrap_of(c: Option<&Constant>) -> texture::Wrap {
-    match c {
-        Some(Constant::Wrap(shade_ir::Wrap::Clamp)) => texture::Wrap::Clamp,
-        Some(Constant::Wrap(shade_ir::Wrap::Mirror)) => texture::Wrap::Mirror,
-        _ => texture::Wrap::Repeat,
-    }
-}
-
-use shade_math::scalar::{self, sat};
+use shade_math::scalar;
 
 #[allow(clippy::too_many_arguments)]
 fn eval_node<R: Real>(
@@ -626,86 +735,35 @@ fn eval_node<R: Real>(
     len: usize,
     tree: &ShadeTree,
 ) {
-    let w = ty.width().max(if ty == Type::Material { 3 } else { 1 });
+    let w = ops::value_width(ty);
     let col = |id: shade_ir::NodeId| &cols[id.index()];
     match node {
         Node::Const(c) => {
-            let (comps, width) = constant_comps::<R>(c);
+            let (comps, width) = ops::constant_comps::<R>(c);
             set_len(out, width, true, len);
             out.data.copy_from_slice(&comps[..width]);
         }
         Node::Param(p) => {
-            let c = env.params.get(p.index()).copied().unwrap_or_else(|| tree.params[p.index()].default);
-            let (comps, width) = constant_comps::<R>(&c);
+            let v = ops::param_value(*p, w, env, tree);
             set_len(out, w, true, len);
-            for (k, x) in comps.iter().enumerate().take(w.min(width)) {
-                out.data[k] = *x;
-            }
+            out.data.copy_from_slice(&v[..w]);
         }
-        Node::Global(g) => {
-            fn v3<R: Real>(v: &[V3<R>]) -> impl Fn(usize) -> [R; 4] + '_ {
-                move |i| [v[i].x, v[i].y, v[i].z, R::ZERO]
-            }
-            fn v2<R: Real>(v: &[V2<R>]) -> impl Fn(usize) -> [R; 4] + '_ {
-                move |i| [v[i].x, v[i].y, R::ZERO, R::ZERO]
-            }
-            match g {
-                Global::P => from_vec(out, 3, len, v3(&batch.p)),
-                Global::Po => from_vec(out, 3, len, v3(&batch.po)),
-                Global::N => from_vec(out, 3, len, v3(&batch.n)),
-                Global::Ng => from_vec(out, 3, len, v3(&batch.ng)),
-                Global::T => from_vec(out, 3, len, v3(&batch.t)),
-                Global::B => from_vec(out, 3, len, v3(&batch.b)),
-                Global::I => from_vec(out, 3, len, v3(&batch.i)),
-                Global::DPdx => from_vec(out, 3, len, v3(&batch.dpdx)),
-                Global::DPdy => from_vec(out, 3, len, v3(&batch.dpdy)),
-                Global::DPdu => from_vec(out, 3, len, v3(&batch.dpdu)),
-                Global::DPdv => from_vec(out, 3, len, v3(&batch.dpdv)),
-                Global::Uv => from_vec(out, 2, len, v2(&batch.uv)),
-                Global::DUvdx => from_vec(out, 2, len, v2(&batch.duvdx)),
-                Global::DUvdy => from_vec(out, 2, len, v2(&batch.duvdy)),
-                Global::Time => from_vec(out, 1, len, |i| [batch.time[i], R::ZERO, R::ZERO, R::ZERO]),
-            }
-        }
+        Node::Global(g) => match batch.global_column(*g) {
+            GlobalColumn::V3(v) => from_vec(out, 3, len, |i| [v[i].x, v[i].y, v[i].z, R::ZERO]),
+            GlobalColumn::V2(v) => from_vec(out, 2, len, |i| [v[i].x, v[i].y, R::ZERO, R::ZERO]),
+            GlobalColumn::S(v) => from_vec(out, 1, len, |i| [v[i], R::ZERO, R::ZERO, R::ZERO]),
+        },
         Node::Unary(UnaryOp::Neg, a) => componentwise(out, w, [col(*a)], len, |[x]| scalar::neg(x)),
-        Node::Unary(UnaryOp::Not, a) => {
-            componentwise(out, 1, [col(*a)], len, |[x]| if x != R::ZERO { R::ZERO } else { R::ONE })
-        }
+        Node::Unary(UnaryOp::Not, a) => componentwise(out, 1, [col(*a)], len, |[x]| ops::not(x)),
         Node::Binary(op, a, b) => {
-            let operand_ty = tree.types[a.index()];
-            let int = operand_ty == Type::Int;
+            let int = tree.types[a.index()] == Type::Int;
             let (a, b) = (col(*a), col(*b));
-            let bool_of = |x: bool| if x { R::ONE } else { R::ZERO };
-            match op {
-                BinaryOp::Add if int => {
-                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_add(q)))
-                }
-                BinaryOp::Sub if int => {
-                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_sub(q)))
-                }
-                BinaryOp::Mul if int => {
-                    componentwise(out, 1, [a, b], len, |[x, y]| int_op(x, y, |p, q| p.wrapping_mul(q)))
-                }
-                BinaryOp::Div if int => componentwise(out, 1, [a, b], len, |[x, y]| {
-                    int_op(x, y, |p, q| if q == 0 { p } else { p.wrapping_div(q) })
-                }),
-                BinaryOp::Rem if int => componentwise(out, 1, [a, b], len, |[x, y]| {
-                    int_op(x, y, |p, q| if q == 0 { 0 } else { p.wrapping_rem(q) })
-                }),
-                BinaryOp::Add => componentwise(out, w, [a, b], len, |[x, y]| scalar::add(x, y)),
-                BinaryOp::Sub => componentwise(out, w, [a, b], len, |[x, y]| scalar::sub(x, y)),
-                BinaryOp::Mul => componentwise(out, w, [a, b], len, |[x, y]| scalar::mul(x, y)),
-                BinaryOp::Div => componentwise(out, w, [a, b], len, |[x, y]| scalar::div(x, y)),
-                BinaryOp::Rem => componentwise(out, w, [a, b], len, |[x, y]| scalar::rem(x, y)),
-                BinaryOp::Lt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x < y)),
-                BinaryOp::Le => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x <= y)),
-                BinaryOp::Gt => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x > y)),
-                BinaryOp::Ge => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x >= y)),
-                BinaryOp::Eq => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x == y)),
-                BinaryOp::Ne => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != y)),
-                BinaryOp::And => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != R::ZERO && y != R::ZERO)),
-                BinaryOp::Or => componentwise(out, 1, [a, b], len, |[x, y]| bool_of(x != R::ZERO || y != R::ZERO)),
+            macro_rules! cw2 {
+                ($f:expr) => {
+                    componentwise(out, w, [a, b], len, |[x, y]| $f(x, y))
+                };
             }
+            ops::binary_node!(op, int, cw2)
         }
         Node::Select { cond, accept, reject } => {
             let (c, a, b) = (col(*cond), col(*accept), col(*reject));
@@ -722,13 +780,7 @@ fn eval_node<R: Real>(
             let from = tree.types[a.index()];
             let a = col(*a);
             match (from, ty) {
-                (Type::Float, Type::Int) => componentwise(out, 1, [a], len, |[x]| {
-                    if x.is_nan() {
-                        R::ZERO
-                    } else {
-                        x.trunc().clamp(R::from_f64(-2147483648.0), R::from_f64(2147483520.0))
-                    }
-                }),
+                (Type::Float, Type::Int) => componentwise(out, 1, [a], len, |[x]| ops::float_to_int(x)),
                 _ => componentwise(out, w, [a], len, |[x]| x),
             }
         }
@@ -849,11 +901,6 @@ fn batched_fractal<R: Real>(out: &mut Col<R>, a: &[&Col<R>], dim: usize, turbule
     noise_simd::fractal(&p[..dim], &f, &mut out.data).is_ok()
 }
 
-fn int_op<R: Real>(x: R, y: R, f: impl Fn(i32, i32) -> i32) -> R {
-    let to_i = |v: R| v.to_f64().clamp(i32::MIN as f64, i32::MAX as f64) as i32;
-    R::from_f64(f(to_i(x), to_i(y)) as f64)
-}
-
 /// One built-in over the batch. A filtering op ([`Op::is_filtering`]) is
 /// its filtered form here, with the operands of its filtered overload
 /// (footprint included): the tree of a [`Surface`] passed
@@ -872,351 +919,118 @@ fn call<R: Real>(
     len: usize,
     tree: &ShadeTree,
 ) {
-    let _ = batch;
-    macro_rules! cw1 {
-        ($f:expr) => {
+    macro_rules! cw {
+        (1, $f:expr) => {
             componentwise(out, w, [a[0]], len, |[x]| $f(x))
         };
-    }
-    macro_rules! cw2 {
-        ($f:expr) => {
+        (2, $f:expr) => {
             componentwise(out, w, [a[0], a[1]], len, |[x, y]| $f(x, y))
         };
-    }
-    macro_rules! cw3 {
-        ($f:expr) => {
+        (3, $f:expr) => {
             componentwise(out, w, [a[0], a[1], a[2]], len, |[x, y, z]| $f(x, y, z))
         };
     }
-    let r = R::from_f64;
-    match op {
-        Op::Abs => cw1!(scalar::abs),
-        Op::Floor => cw1!(scalar::floor),
-        Op::Ceil => cw1!(scalar::ceil),
-        Op::Fract => cw1!(scalar::fract),
-        Op::Sqrt => cw1!(scalar::sqrt),
-        Op::InverseSqrt => cw1!(scalar::inverse_sqrt),
-        Op::Exp => cw1!(scalar::exp),
-        Op::Exp2 => cw1!(scalar::exp2),
-        Op::Log => cw1!(scalar::log),
-        Op::Log2 => cw1!(scalar::log2),
-        Op::Sin => cw1!(scalar::sin),
-        Op::Cos => cw1!(scalar::cos),
-        Op::Tan => cw1!(scalar::tan),
-        Op::Asin => cw1!(scalar::asin),
-        Op::Acos => cw1!(scalar::acos),
-        Op::Atan => cw1!(scalar::atan),
-        Op::Sign => cw1!(scalar::sign),
-        Op::Radians => cw1!(scalar::radians),
-        Op::Degrees => cw1!(scalar::degrees),
-        Op::Saturate => cw1!(scalar::saturate),
-        Op::Erf => cw1!(scalar::erf),
-        Op::Erfc => cw1!(scalar::erfc),
-        Op::Min => cw2!(scalar::min),
-        Op::Max => cw2!(scalar::max),
-        Op::Pow => cw2!(scalar::pow),
-        Op::Mod => cw2!(scalar::modulo),
-        Op::Step => cw2!(scalar::step),
-        Op::Atan2 => cw2!(scalar::atan2),
-        Op::Clamp => cw3!(scalar::clamp),
-        Op::Mix => cw3!(scalar::mix),
-        Op::Smoothstep => cw3!(scalar::smoothstep),
-        Op::Length | Op::Distance | Op::Dot => {
-            let wa = a[0].width;
-            pointwise(out, 1, a, len, |i, n| {
-                let x = a[0].comps(i, n);
-                let y = if a.len() > 1 { a[1].comps(i, n) } else { [R::ZERO; 4] };
-                let v = match op {
-                    Op::Dot => (0..wa).fold(R::ZERO, |s, k| s + x[k] * y[k]),
-                    Op::Distance => length(&std::array::from_fn::<R, 4, _>(|k| x[k] - y[k])[..wa]),
-                    _ => length(&x[..wa]),
-                };
-                [sat(v), R::ZERO, R::ZERO, R::ZERO]
-            })
-        }
-        Op::Normalize => {
-            let wa = a[0].width;
-            pointwise(out, w, a, len, |i, n| {
-                let x = a[0].comps(i, n);
-                let l = length(&x[..wa]);
-                let m = x[..wa].iter().fold(R::ZERO, |m, v| m.max(v.abs()));
-                if !(m > r(shading::TINY)) || !l.is_finite() {
-                    return [R::ZERO; 4];
-                }
-                let s: [R; 4] = std::array::from_fn(|k| x[k] / m);
-                let ls = length(&s[..wa]);
-                std::array::from_fn(|k| s[k] / ls)
-            })
-        }
-        Op::Cross => pointwise(out, 3, a, len, |i, n| {
-            let c = a[0].v3(i, n).cross(a[1].v3(i, n));
-            [sat(c.x), sat(c.y), sat(c.z), R::ZERO]
-        }),
-        Op::Reflect => pointwise(out, 3, a, len, |i, n| {
-            let v = shading::reflect_unit(a[0].v3(i, n), a[1].v3(i, n));
-            [v.x, v.y, v.z, R::ZERO]
-        }),
-        Op::Luminance => {
-            pointwise(out, 1, a, len, |i, n| [shading::luminance(a[0].v3(i, n)), R::ZERO, R::ZERO, R::ZERO])
-        }
-        Op::Noise | Op::UNoise => {
-            let dim = arg_ty[0].width();
-            let signed = op == Op::Noise;
-            if batched_noise(out, a[0], dim, len) {
-                if !signed {
+    ops::componentwise_builtin!(op, cw, {
+        match op {
+            Op::Noise | Op::UNoise if batched_noise(out, a[0], arg_ty[0].width(), len) => {
+                if op == Op::UNoise {
                     for v in out.data.iter_mut() {
                         *v = R::HALF + R::HALF * *v;
                     }
                 }
-                return;
             }
-            pointwise(out, 1, a, len, |i, n| {
-                let p = a[0].comps(i, n);
-                let v = match dim {
-                    1 => noise::noise1(p[0]),
-                    2 => noise::noise2(p[0], p[1]),
-                    3 => noise::noise3(p[0], p[1], p[2]),
-                    _ => noise::noise4(p[0], p[1], p[2], p[3]),
-                };
-                [if signed { v } else { R::HALF + R::HALF * v }, R::ZERO, R::ZERO, R::ZERO]
-            })
-        }
-        Op::VNoise => pointwise(out, 3, a, len, |i, n| {
-            let p = a[0].v3(i, n);
-            let v = noise::vnoise3(p.x, p.y, p.z);
-            [v[0], v[1], v[2], R::ZERO]
-        }),
-        Op::Fbm | Op::Turbulence => {
-            let dim = arg_ty[0].width();
-            if batched_fractal(out, a, dim, op == Op::Turbulence, len) {
-                return;
+            Op::Fbm | Op::Turbulence if batched_fractal(out, a, arg_ty[0].width(), op == Op::Turbulence, len) => {}
+            Op::Spline => spline(out, ty, a, len),
+            Op::Phong => {
+                // Depends on the point (P, I) even when its inputs are uniform.
+                let n = set_len(out, 3, false, len);
+                for i in 0..n {
+                    let vals: [Val<R>; 5] = std::array::from_fn(|k| a[k].comps(i, n));
+                    let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
+                    let v = ops::phong_at(&vals, batch.p[i], batch.i[i], mask, env);
+                    for (k, x) in v.iter().enumerate().take(3) {
+                        out.data[k * n + i] = *x;
+                    }
+                }
             }
-            pointwise(out, 1, a, len, |i, n| {
-                let p = a[0].comps(i, n);
-                let oct = a[1].get(0, i, n).to_f64().clamp(0.0, 64.0) as i32;
-                let (lac, gain) = (a[2].get(0, i, n), a[3].get(0, i, n));
-                let fp = Some(a[4].get(0, i, n));
-                let v = match (dim, op) {
-                    (3, Op::Fbm) => noise::fbm3(p[0], p[1], p[2], oct, lac, gain, fp),
-                    (3, _) => noise::turbulence3(p[0], p[1], p[2], oct, lac, gain, fp),
-                    (_, Op::Fbm) => noise::fbm4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
-                    _ => noise::turbulence4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
-                };
-                [v, R::ZERO, R::ZERO, R::ZERO]
-            })
-        }
-        Op::Filterwidth => {
-            let wa = a[0].width;
-            pointwise(out, 1, a, len, |i, n| {
-                let (dx, dy) = (a[0].comps(i, n), a[1].comps(i, n));
-                let m = (0..wa).fold(R::ZERO, |m, k| m.max(dx[k].abs() + dy[k].abs()));
-                [sat(m.max(r(1e-6))), R::ZERO, R::ZERO, R::ZERO]
-            })
-        }
-        Op::Checker => {
-            let dim = arg_ty[0].width();
-            pointwise(out, 1, a, len, |i, n| {
-                let p = a[0].comps(i, n);
-                let fw = a[1].comps(i, n);
-                let v = if dim == 2 {
-                    pattern::checker2(p[0], p[1], fw[0], fw[1])
+            _ => {
+                // Operands on the stack for the usual arities.
+                const INLINE: usize = 8;
+                let (mut stack, mut heap) = ([[R::ZERO; 4]; INLINE], Vec::new());
+                let vals: &mut [Val<R>] = if a.len() <= INLINE {
+                    &mut stack[..a.len()]
                 } else {
-                    pattern::checker3(V3::new(p[0], p[1], p[2]), V3::new(fw[0], fw[1], fw[2]))
-                };
-                [v, R::ZERO, R::ZERO, R::ZERO]
-            })
-        }
-        Op::BrickMortar => pointwise(out, 1, a, len, |i, n| {
-            let st = a[0].v2(i, n);
-            let fw = a[2].v2(i, n);
-            [pattern::brick_mortar(st.x, st.y, a[1].get(0, i, n), fw.x, fw.y), R::ZERO, R::ZERO, R::ZERO]
-        }),
-        Op::BrickId => pointwise(out, 2, a, len, |i, n| {
-            let st = a[0].v2(i, n);
-            let (x, y) = pattern::brick_id(st.x, st.y);
-            [x, y, R::ZERO, R::ZERO]
-        }),
-        Op::Spline => {
-            // The knots go into one buffer (on the stack for up to 16), read
-            // once per batch when they are uniform (parameters, constants:
-            // the usual case), else once per point; no allocation per point.
-            const INLINE: usize = 16;
-            let knots = &a[1..];
-            let fixed = knots.iter().all(|c| c.uniform);
-            let uniform = a.iter().all(|c| c.uniform);
-            if ty == Type::Float {
-                let (mut stack, mut heap) = ([R::ZERO; INLINE], Vec::new());
-                let ks: &mut [R] = if knots.len() <= INLINE {
-                    &mut stack[..knots.len()]
-                } else {
-                    heap.resize(knots.len(), R::ZERO);
+                    heap.resize(a.len(), [R::ZERO; 4]);
                     &mut heap
                 };
-                if fixed {
-                    for (k, c) in ks.iter_mut().zip(knots) {
-                        *k = c.data[0];
+                pointwise(out, w, a, len, |i, n| {
+                    for (v, c) in vals.iter_mut().zip(a) {
+                        *v = c.comps(i, n);
                     }
-                }
-                let n = set_len(out, 1, uniform, len);
-                for i in 0..n {
-                    if !fixed {
-                        for (k, c) in ks.iter_mut().zip(knots) {
-                            *k = c.get(0, i, n);
-                        }
-                    }
-                    out.data[i] = pattern::spline(a[0].get(0, i, n), ks);
-                }
-            } else {
-                let (mut stack, mut heap) = ([V3::splat(R::ZERO); INLINE], Vec::new());
-                let ks: &mut [V3<R>] = if knots.len() <= INLINE {
-                    &mut stack[..knots.len()]
-                } else {
-                    heap.resize(knots.len(), V3::splat(R::ZERO));
-                    &mut heap
-                };
-                if fixed {
-                    for (k, c) in ks.iter_mut().zip(knots) {
-                        *k = c.v3(0, 1);
-                    }
-                }
-                let n = set_len(out, 3, uniform, len);
-                for i in 0..n {
-                    if !fixed {
-                        for (k, c) in ks.iter_mut().zip(knots) {
-                            *k = c.v3(i, n);
-                        }
-                    }
-                    let v = pattern::spline3(a[0].get(0, i, n), ks);
-                    out.data[i] = v.x;
-                    out.data[n + i] = v.y;
-                    out.data[2 * n + i] = v.z;
-                }
+                    ops::call_at(op, ty, vals, arg_ty, args, env, tree)
+                })
             }
         }
-        Op::Sample | Op::SampleNormal | Op::SampleData => {
-            let slot = match tree.constant(args[0]) {
-                Some(Constant::Texture(t)) => env.textures.get(t.index()),
-                _ => None,
-            };
-            let tex = slot.and_then(|s| if op == Op::Sample { s.srgb.as_ref() } else { s.linear.as_ref() });
-            let wrap = match (tree.constant(args[2]), tree.node(args[2])) {
-                // A `wrap` parameter: its value is uniform over the batch.
-                (None, Node::Param(p)) => wrap_of(env.params.get(p.index())),
-                (c, _) => wrap_of(c),
-            };
-            let normal = op == Op::SampleNormal;
-            pointwise(out, 3, &a[1..], len, |i, n| {
-                let st = a[1].v2(i, n);
-                let fw = a[3].v2(i, n);
-                let c = match tex {
-                    Some(t) => t.sample(st.x, st.y, fw.x, fw.y, wrap),
-                    // No image bound (a caller that skipped loading): mid grey, flat normal.
-                    None if normal => V4::new(R::HALF, R::HALF, R::ONE, R::ONE),
-                    None => V4::new(R::HALF, R::HALF, R::HALF, R::ONE),
-                };
-                if normal {
-                    let d = texture::decode_normal(V3::new(c.x, c.y, c.z));
-                    [d.x, d.y, d.z, R::ZERO]
-                } else {
-                    [c.x, c.y, c.z, R::ZERO]
-                }
-            })
-        }
-        Op::Planar => pointwise(out, 2, a, len, |i, n| {
-            let v = mapping::planar(a[0].v3(i, n), a[1].v3(i, n), a[2].v3(i, n));
-            [v.x, v.y, R::ZERO, R::ZERO]
-        }),
-        Op::Cylindrical | Op::Spherical => pointwise(out, 2, a, len, |i, n| {
-            let p = a[0].v3(i, n);
-            let v = if op == Op::Cylindrical { mapping::cylindrical(p) } else { mapping::spherical(p) };
-            [v.x, v.y, R::ZERO, R::ZERO]
-        }),
-        Op::Project => {
-            let m = match tree.constant(args[1]) {
-                Some(Constant::Projector(p)) => env.projectors.get(p.index()).copied(),
-                _ => None,
-            };
-            pointwise(out, 3, &a[..1], len, |i, n| match &m {
-                Some(m) => {
-                    let v = mapping::project(m, a[0].v3(i, n));
-                    [v.x, v.y, v.z, R::ZERO]
-                }
-                None => [R::ZERO; 4],
-            })
-        }
-        Op::TangentSpace => pointwise(out, 3, a, len, |i, n| {
-            let v = shading::tangent_space_normal(a[0].v3(i, n), a[1].v3(i, n), a[2].v3(i, n), a[3].v3(i, n));
-            [v.x, v.y, v.z, R::ZERO]
-        }),
-        Op::ObjectSpace => pointwise(out, 3, a, len, |i, n| {
-            let v = shading::object_space_normal(a[0].v3(i, n), a[1].v3(i, n));
-            [v.x, v.y, v.z, R::ZERO]
-        }),
-        Op::Bump => pointwise(out, 3, a, len, |i, n| {
-            let v = shading::bump_uv(
-                a[3].v3(i, n),
-                a[4].v3(i, n),
-                a[5].v3(i, n),
-                a[0].get(0, i, n),
-                a[1].get(0, i, n),
-                a[2].get(0, i, n),
-            );
-            [v.x, v.y, v.z, R::ZERO]
-        }),
-        Op::Phong => {
-            // Depends on the point (P, I) even when its inputs are uniform.
-            let n_pts = set_len(out, 3, false, len);
-            for i in 0..n_pts {
-                let (ka, kd, ks) = (a[0].v3(i, n_pts), a[1].v3(i, n_pts), a[2].v3(i, n_pts));
-                let q = a[3].get(0, i, n_pts);
-                let normal = a[4].v3(i, n_pts);
-                let p = batch.p[i];
-                let v = -batch.i[i];
-                let mut sum = ka * env.ambient;
-                let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
-                for (k, light) in env.lights.iter().enumerate() {
-                    if k < 64 && mask & (1u64 << k) == 0 {
-                        continue;
-                    }
-                    let d = light.position - p;
-                    let r2 = d.dot(d);
-                    sum = sum + shading::phong_light(normal, v, d, ka, kd, ks, q, light.color, r2);
-                }
-                for (k, x) in [sum.x, sum.y, sum.z].into_iter().enumerate() {
-                    out.data[k * n_pts + i] = sat(x);
-                }
-            }
-        }
-        Op::Emission => componentwise(out, 3, [a[0]], len, |[x]| x),
-        Op::AddMaterial => componentwise(out, 3, [a[0], a[1]], len, |[x, y]| sat(x + y)),
-        Op::ScaleMaterial => componentwise(out, 3, [a[0], a[1]], len, |[x, k]| sat(x * k)),
-        Op::MixMaterial => {
-            let uniform = a.iter().all(|c| c.uniform);
-            let n = set_len(out, 3, uniform, len);
-            for k in 0..3 {
-                for i in 0..n {
-                    let t = a[2].get(0, i, n);
-                    let (x, y) = (a[0].get(k, i, n), a[1].get(k, i, n));
-                    // The one `mix` (exact at t = 0 and t = 1, where
-                    // specialization prunes to one side).
-                    out.data[k * n + i] = shade_math::scalar::mix(x, y, t);
-                }
-            }
-        }
-    }
+    })
 }
 
-/// Euclidean length without overflow: scaled by the largest component.
-fn length<R: Real>(v: &[R]) -> R {
-    let m = v.iter().fold(R::ZERO, |m, x| m.max(x.abs()));
-    if !(m > R::ZERO) || !m.is_finite() {
-        return if m.is_finite() { R::ZERO } else { sat(R::MAX) };
+/// `spline` over the batch. The knots go into one buffer (on the stack for
+/// up to 16), read once per batch when they are uniform (parameters,
+/// constants: the usual case), else once per point; no allocation per
+/// point. The same kernels as [`ops::spline_at`].
+fn spline<R: Real>(out: &mut Col<R>, ty: Type, a: &[&Col<R>], len: usize) {
+    const INLINE: usize = 16;
+    let knots = &a[1..];
+    let fixed = knots.iter().all(|c| c.uniform);
+    let uniform = a.iter().all(|c| c.uniform);
+    if ty == Type::Float {
+        let (mut stack, mut heap) = ([R::ZERO; INLINE], Vec::new());
+        let ks: &mut [R] = if knots.len() <= INLINE {
+            &mut stack[..knots.len()]
+        } else {
+            heap.resize(knots.len(), R::ZERO);
+            &mut heap
+        };
+        if fixed {
+            for (k, c) in ks.iter_mut().zip(knots) {
+                *k = c.data[0];
+            }
+        }
+        let n = set_len(out, 1, uniform, len);
+        for i in 0..n {
+            if !fixed {
+                for (k, c) in ks.iter_mut().zip(knots) {
+                    *k = c.get(0, i, n);
+                }
+            }
+            out.data[i] = pattern::spline(a[0].get(0, i, n), ks);
+        }
+    } else {
+        let (mut stack, mut heap) = ([V3::splat(R::ZERO); INLINE], Vec::new());
+        let ks: &mut [V3<R>] = if knots.len() <= INLINE {
+            &mut stack[..knots.len()]
+        } else {
+            heap.resize(knots.len(), V3::splat(R::ZERO));
+            &mut heap
+        };
+        if fixed {
+            for (k, c) in ks.iter_mut().zip(knots) {
+                *k = c.v3(0, 1);
+            }
+        }
+        let n = set_len(out, 3, uniform, len);
+        for i in 0..n {
+            if !fixed {
+                for (k, c) in ks.iter_mut().zip(knots) {
+                    *k = c.v3(i, n);
+                }
+            }
+            let v = pattern::spline3(a[0].get(0, i, n), ks);
+            out.data[i] = v.x;
+            out.data[n + i] = v.y;
+            out.data[2 * n + i] = v.z;
+        }
     }
-    let s = v.iter().fold(R::ZERO, |s, x| {
-        let y = *x / m;
-        s + y * y
-    });
-    sat(m * s.sqrt())
 }
 
 #[cfg(test)]

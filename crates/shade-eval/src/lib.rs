@@ -4,6 +4,8 @@
 pub mod input;
 pub mod interp;
 pub mod kernels;
+mod ops;
+mod point;
 pub mod textures;
 
-pub use interp::{Batch, Col, Env, Light, ShadingPoint, SlotTextures, Surface, Workspace};
+pub use interp::{Batch, Col, Env, Light, POINT_BELOW, ShadingPoint, SlotTextures, Surface, Workspace};

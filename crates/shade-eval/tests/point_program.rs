@@ -1,0 +1,81 @@
+//! The point program (small batches, `Surface::shade_point`) gives bit for
+//! bit what the column interpreter gives: on every example surface, plain
+//! and band-limited (whose trees use most built-ins), in f32 and f64, at
+//! the default parameter values and at moved ones, over points with
+//! footprints. The random programs of `shade-conform`'s differential test
+//! check the same on every program they generate.
+
+#[path = "../benches/native/mod.rs"]
+mod native;
+
+use shade_eval::kernels::Real;
+use shade_eval::textures::TextureCache;
+use shade_eval::{Env, Surface, Workspace};
+use shade_ir::{Constant, Filter, Type};
+
+fn moved<R: Real>(env: &Env<R>) -> Env<R> {
+    let mut e = env.clone();
+    for p in &mut e.params {
+        *p = match *p {
+            Constant::Float(x) => Constant::Float(x * 0.75 + 0.1),
+            Constant::Int(i) => Constant::Int((i - 1).max(1)),
+            Constant::Bool(b) => Constant::Bool(!b),
+            Constant::Vector { ty, c } if ty != Type::Bool => Constant::Vector { ty, c: c.map(|x| x * 0.5 + 0.05) },
+            other => other,
+        };
+    }
+    e
+}
+
+fn bits<R: Real>(x: R) -> u64 {
+    let x = x.to_f64();
+    if x.is_nan() { f64::NAN.to_bits() } else { x.to_bits() }
+}
+
+fn check<R: Real>() {
+    let examples = native::examples();
+    let mut cache = TextureCache::new();
+    // Points with the footprints of a 64-pixel render, and the same points
+    // with footprints 1000 times as large (octaves and filters cut).
+    let mut points = native::grid::<R>(96);
+    for p in points.clone() {
+        let k = R::from_f64(1000.0);
+        points.push(shade_eval::ShadingPoint { dpdx: p.dpdx * k, dpdy: p.dpdy * k, ..p });
+    }
+    let n = points.len();
+    let batch = &native::batches(&points, n)[0];
+    let mut compared = 0;
+    let mut shared = Workspace::new();
+    for ex in &examples {
+        for filter in [Filter::Footprint, Filter::Bandlimit] {
+            let surface = Surface::with_filter(ex.surface.tree(), filter).expect("verified");
+            let base = native::env::<R>(&surface, &mut cache);
+            for env in [base.clone(), moved(&base)] {
+                let want = surface.eval_columns(&env, batch, &mut Workspace::new()).clone();
+                let got = surface.eval_points(&env, batch, &mut shared).clone();
+                assert_eq!(got.width, want.width, "{}", ex.file);
+                for i in 0..n {
+                    let one = surface.shade_point_in(&env, &points[i], &mut shared);
+                    for c in 0..want.width {
+                        let w = want.get(c, i, n);
+                        let what = || format!("{} ({filter:?}) point {i} component {c}: column {w}", ex.file);
+                        assert_eq!(bits(got.get(c, i, n)), bits(w), "{}, point program {}", what(), got.get(c, i, n));
+                        assert_eq!(bits(one[c]), bits(w), "{}, shade_point {}", what(), one[c]);
+                        compared += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(compared > 10_000, "{compared}");
+}
+
+#[test]
+fn point_program_matches_columns_f32() {
+    check::<f32>();
+}
+
+#[test]
+fn point_program_matches_columns_f64() {
+    check::<f64>();
+}
