@@ -17,7 +17,7 @@ use crate::kernels::mapping::Mat4;
 use crate::kernels::texture::Texture;
 use crate::kernels::vec::{V2, V3};
 use crate::kernels::{Real, noise_simd, pattern};
-use crate::ops::{self, Val};
+use crate::ops;
 use crate::point::{BatchPoint, Program};
 
 /// Batches of fewer points than this run the point program
@@ -451,8 +451,9 @@ pub struct Surface {
     params_only: Vec<bool>,
     /// Tells surfaces apart in a [`Workspace`] shared by several.
     id: u64,
-    /// The tree compiled for one point at a time.
-    program: Program,
+    /// The tree compiled for one point at a time, in each precision.
+    program32: Program<f32>,
+    program64: Program<f64>,
 }
 
 /// Per node of `tree`: whether its value depends on constants and
@@ -492,13 +493,19 @@ impl Surface {
         let tree = shade_ir::deriv::expand_filtered(tree, filter);
         shade_ir::verify_expanded(&tree)?;
         let params_only = params_only(&tree);
-        let program = Program::new(&tree, &params_only);
+        let (program32, program64) = (Program::new(&tree, &params_only), Program::new(&tree, &params_only));
         let id = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        Ok(Surface { tree, params_only, id, program })
+        Ok(Surface { tree, params_only, id, program32, program64 })
     }
 
     pub fn tree(&self) -> &ShadeTree {
         &self.tree
+    }
+
+    /// The point program in precision `R` (f32 or f64, the two `Real`s).
+    fn program<R: Real>(&self) -> &Program<R> {
+        let any: [&dyn std::any::Any; 2] = [&self.program32, &self.program64];
+        any.into_iter().find_map(|p| p.downcast_ref::<Program<R>>()).expect("a `Real` is f32 or f64")
     }
 
     /// The most octaves any `fbm` of the tree takes over `batch`
@@ -537,20 +544,23 @@ impl Surface {
     pub fn eval_points<'w, R: Real>(&self, env: &Env<R>, batch: &Batch<R>, ws: &'w mut Workspace<R>) -> &'w Col<R> {
         let len = batch.len();
         self.prepare_registers(env, ws);
-        let (root, width) = self.program.root();
-        ws.cols.resize_with(self.tree.nodes.len(), Col::default);
+        let program = self.program::<R>();
+        let (root, width) = program.root();
+        if ws.cols.len() != self.tree.nodes.len() {
+            ws.cols.resize_with(self.tree.nodes.len(), Col::default);
+        }
         // The root's column now holds per-point values: the column
         // interpreter must not take it for a kept uniform one.
         ws.kept = None;
-        let mut out = std::mem::take(&mut ws.cols[root]);
-        set_len(&mut out, width, false, len);
+        let out = &mut ws.cols[root];
+        set_len(out, width, false, len);
         for i in 0..len {
-            self.program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i });
-            for c in 0..width {
-                out.data[c * len + i] = ws.regs[root][c];
+            program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i });
+            let v = ws.regs[root];
+            for (c, x) in v.iter().enumerate().take(width) {
+                out.data[c * len + i] = *x;
             }
         }
-        ws.cols[root] = out;
         &ws.cols[root]
     }
 
@@ -558,12 +568,12 @@ impl Surface {
     /// uniform ones computed for `env`'s parameter values (kept from the
     /// last call with the same surface and values).
     fn prepare_registers<R: Real>(&self, env: &Env<R>, ws: &mut Workspace<R>) {
-        let n = self.program.registers();
+        let n = self.program::<R>().registers();
         let same = ws.regs_for.as_ref().is_some_and(|(id, p)| *id == self.id && same_values(p, &env.params));
         if !same || ws.regs.len() != n {
             ws.regs.clear();
             ws.regs.resize(n, [R::ZERO; 4]);
-            self.program.run_uniform(&mut ws.regs, env, &self.tree);
+            self.program::<R>().run_uniform(&mut ws.regs, env, &self.tree);
             ws.regs_for = Some((self.id, env.params.clone()));
         }
     }
@@ -609,8 +619,8 @@ impl Surface {
     /// parameter values stay the same.
     pub fn shade_point_in<R: Real>(&self, env: &Env<R>, point: &ShadingPoint<R>, ws: &mut Workspace<R>) -> [R; 4] {
         self.prepare_registers(env, ws);
-        self.program.run_varying(&mut ws.regs, env, &self.tree, point);
-        let (root, width) = self.program.root();
+        self.program::<R>().run_varying(&mut ws.regs, env, &self.tree, point);
+        let (root, width) = self.program::<R>().root();
         let mut v = [R::ZERO; 4];
         v[..width].copy_from_slice(&ws.regs[root][..width]);
         v
@@ -945,31 +955,14 @@ fn call<R: Real>(
                 // Depends on the point (P, I) even when its inputs are uniform.
                 let n = set_len(out, 3, false, len);
                 for i in 0..n {
-                    let vals: [Val<R>; 5] = std::array::from_fn(|k| a[k].comps(i, n));
                     let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
-                    let v = ops::phong_at(&vals, batch.p[i], batch.i[i], mask, env);
+                    let v = ops::phong_at(|k| a[k].comps(i, n), batch.p[i], batch.i[i], mask, env);
                     for (k, x) in v.iter().enumerate().take(3) {
                         out.data[k * n + i] = *x;
                     }
                 }
             }
-            _ => {
-                // Operands on the stack for the usual arities.
-                const INLINE: usize = 8;
-                let (mut stack, mut heap) = ([[R::ZERO; 4]; INLINE], Vec::new());
-                let vals: &mut [Val<R>] = if a.len() <= INLINE {
-                    &mut stack[..a.len()]
-                } else {
-                    heap.resize(a.len(), [R::ZERO; 4]);
-                    &mut heap
-                };
-                pointwise(out, w, a, len, |i, n| {
-                    for (v, c) in vals.iter_mut().zip(a) {
-                        *v = c.comps(i, n);
-                    }
-                    ops::call_at(op, ty, vals, arg_ty, args, env, tree)
-                })
-            }
+            _ => pointwise(out, w, a, len, |i, n| ops::call_at(op, ty, |k| a[k].comps(i, n), arg_ty, args, env, tree)),
         }
     })
 }
@@ -977,7 +970,7 @@ fn call<R: Real>(
 /// `spline` over the batch. The knots go into one buffer (on the stack for
 /// up to 16), read once per batch when they are uniform (parameters,
 /// constants: the usual case), else once per point; no allocation per
-/// point. The same kernels as [`ops::spline_at`].
+/// point. The kernels of [`ops::spline_at`].
 fn spline<R: Real>(out: &mut Col<R>, ty: Type, a: &[&Col<R>], len: usize) {
     const INLINE: usize = 16;
     let knots = &a[1..];

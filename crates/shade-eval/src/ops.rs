@@ -246,12 +246,13 @@ pub(crate) fn projector_of<R: Real>(args: &[NodeId], env: &Env<R>, tree: &ShadeT
     }
 }
 
-/// `phong(ka, kd, ks, q, n)` (operands `a`) at the point `p` seen along
-/// `i`, lit by the lights of `env` that `visible` marks (bit k: light k;
-/// lights past the 64th always).
-pub(crate) fn phong_at<R: Real>(a: &[Val<R>], p: V3<R>, i: V3<R>, visible: u64, env: &Env<R>) -> Val<R> {
-    let (ka, kd, ks) = (v3(&a[0]), v3(&a[1]), v3(&a[2]));
-    let (q, normal) = (a[3][0], v3(&a[4]));
+/// `phong(ka, kd, ks, q, n)` (operand `k` read by `a(k)`) at the point `p`
+/// seen along `i`, lit by the lights of `env` that `visible` marks (bit k:
+/// light k; lights past the 64th always).
+#[inline]
+pub(crate) fn phong_at<R: Real>(a: impl Fn(usize) -> Val<R>, p: V3<R>, i: V3<R>, visible: u64, env: &Env<R>) -> Val<R> {
+    let (ka, kd, ks) = (v3(&a(0)), v3(&a(1)), v3(&a(2)));
+    let (q, normal) = (a(3)[0], v3(&a(4)));
     let v = -i;
     let mut sum = ka * env.ambient;
     for (k, light) in env.lights.iter().enumerate() {
@@ -278,14 +279,14 @@ pub(crate) fn noise_at<R: Real>(p: &Val<R>, dim: usize, signed: bool) -> R {
 }
 
 /// A built-in that is neither componentwise ([`componentwise_builtin!`])
-/// nor `phong`, at one point: `a` holds the operands' values, `arg_ty`
-/// their types, `args` their nodes (for the constant slots: texture,
+/// nor `phong`, at one point: `a(k)` reads operand k's value, `arg_ty`
+/// holds the operands' types, `args` their nodes (for the constant slots: texture,
 /// wrap, projector). Filtering ops take their filtered operands (the tree
 /// is expanded).
 pub(crate) fn call_at<R: Real>(
     op: Op,
     ty: Type,
-    a: &[Val<R>],
+    a: impl Fn(usize) -> Val<R>,
     arg_ty: &[Type],
     args: &[NodeId],
     env: &Env<R>,
@@ -295,8 +296,8 @@ pub(crate) fn call_at<R: Real>(
     match op {
         Op::Length | Op::Distance | Op::Dot => {
             let wa = arg_ty[0].width();
-            let x = a[0];
-            let y = if a.len() > 1 { a[1] } else { [R::ZERO; 4] };
+            let x = a(0);
+            let y = if arg_ty.len() > 1 { a(1) } else { [R::ZERO; 4] };
             let v = match op {
                 Op::Dot => (0..wa).fold(R::ZERO, |s, k| s + x[k] * y[k]),
                 Op::Distance => length(&std::array::from_fn::<R, 4, _>(|k| x[k] - y[k])[..wa]),
@@ -306,7 +307,7 @@ pub(crate) fn call_at<R: Real>(
         }
         Op::Normalize => {
             let wa = arg_ty[0].width();
-            let x = a[0];
+            let x = a(0);
             let l = length(&x[..wa]);
             let m = x[..wa].iter().fold(R::ZERO, |m, v| m.max(v.abs()));
             if !(m > r(shading::TINY)) || !l.is_finite() {
@@ -317,36 +318,25 @@ pub(crate) fn call_at<R: Real>(
             std::array::from_fn(|k| s[k] / ls)
         }
         Op::Cross => {
-            let c = v3(&a[0]).cross(v3(&a[1]));
+            let c = v3(&a(0)).cross(v3(&a(1)));
             [sat(c.x), sat(c.y), sat(c.z), R::ZERO]
         }
-        Op::Reflect => of3(shading::reflect_unit(v3(&a[0]), v3(&a[1]))),
-        Op::Luminance => of1(shading::luminance(v3(&a[0]))),
-        Op::Noise | Op::UNoise => of1(noise_at(&a[0], arg_ty[0].width(), op == Op::Noise)),
+        Op::Reflect => of3(shading::reflect_unit(v3(&a(0)), v3(&a(1)))),
+        Op::Luminance => of1(shading::luminance(v3(&a(0)))),
+        Op::Noise | Op::UNoise => of1(noise_at(&a(0), arg_ty[0].width(), op == Op::Noise)),
         Op::VNoise => {
-            let v = noise::vnoise3(a[0][0], a[0][1], a[0][2]);
+            let v = noise::vnoise3(a(0)[0], a(0)[1], a(0)[2]);
             [v[0], v[1], v[2], R::ZERO]
         }
-        Op::Fbm | Op::Turbulence => {
-            let p = a[0];
-            let oct = a[1][0].to_f64().clamp(0.0, 64.0) as i32;
-            let (lac, gain) = (a[2][0], a[3][0]);
-            let fp = Some(a[4][0]);
-            of1(match (arg_ty[0].width(), op) {
-                (3, Op::Fbm) => noise::fbm3(p[0], p[1], p[2], oct, lac, gain, fp),
-                (3, _) => noise::turbulence3(p[0], p[1], p[2], oct, lac, gain, fp),
-                (_, Op::Fbm) => noise::fbm4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
-                _ => noise::turbulence4(p[0], p[1], p[2], p[3], oct, lac, gain, fp),
-            })
-        }
+        Op::Fbm | Op::Turbulence => of1(fractal_at(op, arg_ty[0].width(), &a(0), a(1)[0], a(2)[0], a(3)[0], a(4)[0])),
         Op::Filterwidth => {
             let wa = arg_ty[0].width();
-            let (dx, dy) = (a[0], a[1]);
+            let (dx, dy) = (a(0), a(1));
             let m = (0..wa).fold(R::ZERO, |m, k| m.max(dx[k].abs() + dy[k].abs()));
             of1(sat(m.max(r(1e-6))))
         }
         Op::Checker => {
-            let (p, fw) = (a[0], a[1]);
+            let (p, fw) = (a(0), a(1));
             of1(if arg_ty[0].width() == 2 {
                 pattern::checker2(p[0], p[1], fw[0], fw[1])
             } else {
@@ -354,75 +344,99 @@ pub(crate) fn call_at<R: Real>(
             })
         }
         Op::BrickMortar => {
-            let (st, fw) = (v2(&a[0]), v2(&a[2]));
-            of1(pattern::brick_mortar(st.x, st.y, a[1][0], fw.x, fw.y))
+            let (st, fw) = (v2(&a(0)), v2(&a(2)));
+            of1(pattern::brick_mortar(st.x, st.y, a(1)[0], fw.x, fw.y))
         }
         Op::BrickId => {
-            let st = v2(&a[0]);
+            let st = v2(&a(0));
             let (x, y) = pattern::brick_id(st.x, st.y);
             of2(V2::new(x, y))
         }
-        Op::Spline => spline_at(ty, a[0][0], &a[1..]),
+        Op::Spline => spline_at(ty, a(0)[0], arg_ty.len() - 1, |j| a(1 + j)),
         Op::MixMaterial => {
             // The one `mix` (exact at t = 0 and t = 1, where specialization
             // prunes to one side), by the float `t`.
-            let t = a[2][0];
+            let t = a(2)[0];
             [
-                scalar::mix(a[0][0], a[1][0], t),
-                scalar::mix(a[0][1], a[1][1], t),
-                scalar::mix(a[0][2], a[1][2], t),
+                scalar::mix(a(0)[0], a(1)[0], t),
+                scalar::mix(a(0)[1], a(1)[1], t),
+                scalar::mix(a(0)[2], a(1)[2], t),
                 R::ZERO,
             ]
         }
         Op::Sample | Op::SampleNormal | Op::SampleData => {
             let (tex, wrap) = texture_of(op, args, env, tree);
-            sample_at(tex, wrap, op == Op::SampleNormal, v2(&a[1]), v2(&a[3]))
+            sample_at(tex, wrap, op == Op::SampleNormal, v2(&a(1)), v2(&a(3)))
         }
-        Op::Planar => of2(mapping::planar(v3(&a[0]), v3(&a[1]), v3(&a[2]))),
-        Op::Cylindrical => of2(mapping::cylindrical(v3(&a[0]))),
-        Op::Spherical => of2(mapping::spherical(v3(&a[0]))),
+        Op::Planar => of2(mapping::planar(v3(&a(0)), v3(&a(1)), v3(&a(2)))),
+        Op::Cylindrical => of2(mapping::cylindrical(v3(&a(0)))),
+        Op::Spherical => of2(mapping::spherical(v3(&a(0)))),
         Op::Project => match projector_of(args, env, tree) {
-            Some(m) => of3(mapping::project(&m, v3(&a[0]))),
+            Some(m) => of3(mapping::project(&m, v3(&a(0)))),
             None => [R::ZERO; 4],
         },
-        Op::TangentSpace => of3(shading::tangent_space_normal(v3(&a[0]), v3(&a[1]), v3(&a[2]), v3(&a[3]))),
-        Op::ObjectSpace => of3(shading::object_space_normal(v3(&a[0]), v3(&a[1]))),
-        Op::Bump => of3(shading::bump_uv(v3(&a[3]), v3(&a[4]), v3(&a[5]), a[0][0], a[1][0], a[2][0])),
+        Op::TangentSpace => of3(shading::tangent_space_normal(v3(&a(0)), v3(&a(1)), v3(&a(2)), v3(&a(3)))),
+        Op::ObjectSpace => of3(shading::object_space_normal(v3(&a(0)), v3(&a(1)))),
+        Op::Bump => of3(shading::bump_uv(v3(&a(3)), v3(&a(4)), v3(&a(5)), a(0)[0], a(1)[0], a(2)[0])),
         // The componentwise ones and `phong` have their own paths; a
         // filtering op is always filtered in an expanded tree.
         _ => unreachable!("`{}` is not evaluated by `call_at`", op.name()),
     }
 }
 
-/// `spline(x, knots...)` of floats (`ty` float) or colours.
-pub(crate) fn spline_at<R: Real>(ty: Type, x: R, knots: &[Val<R>]) -> Val<R> {
+/// `spline(x, knots...)` of floats (`ty` float) or colours, with `n`
+/// knots, knot `j` read by `knot(j)`.
+#[inline]
+pub(crate) fn spline_at<R: Real>(ty: Type, x: R, n: usize, knot: impl Fn(usize) -> Val<R>) -> Val<R> {
     // The knots on the stack for up to 16 (the usual case), else on the heap.
     const INLINE: usize = 16;
     if ty == Type::Float {
-        let mut stack = [R::ZERO; INLINE];
-        let heap: Vec<R>;
-        let ks: &[R] = if knots.len() <= INLINE {
-            for (k, v) in stack.iter_mut().zip(knots) {
-                *k = v[0];
+        let (mut stack, heap): ([R; INLINE], Vec<R>);
+        let ks: &[R] = if n <= INLINE {
+            stack = [R::ZERO; INLINE];
+            for (j, k) in stack.iter_mut().enumerate().take(n) {
+                *k = knot(j)[0];
             }
-            &stack[..knots.len()]
+            &stack[..n]
         } else {
-            heap = knots.iter().map(|v| v[0]).collect();
+            heap = (0..n).map(|j| knot(j)[0]).collect();
             &heap
         };
         of1(pattern::spline(x, ks))
     } else {
-        let mut stack = [V3::splat(R::ZERO); INLINE];
-        let heap: Vec<V3<R>>;
-        let ks: &[V3<R>] = if knots.len() <= INLINE {
-            for (k, v) in stack.iter_mut().zip(knots) {
-                *k = v3(v);
+        let (mut stack, heap): ([V3<R>; INLINE], Vec<V3<R>>);
+        let ks: &[V3<R>] = if n <= INLINE {
+            stack = [V3::splat(R::ZERO); INLINE];
+            for (j, k) in stack.iter_mut().enumerate().take(n) {
+                *k = v3(&knot(j));
             }
-            &stack[..knots.len()]
+            &stack[..n]
         } else {
-            heap = knots.iter().map(v3).collect();
+            heap = (0..n).map(|j| v3(&knot(j))).collect();
             &heap
         };
         of3(pattern::spline3(x, ks))
+    }
+}
+
+/// `fbm` or `turbulence` (`op`) of a point of `dim` components (3 or 4),
+/// with its octaves, lacunarity, gain and footprint.
+#[inline]
+pub(crate) fn fractal_at<R: Real>(
+    op: Op,
+    dim: usize,
+    p: &Val<R>,
+    octaves: R,
+    lacunarity: R,
+    gain: R,
+    footprint: R,
+) -> R {
+    let oct = octaves.to_f64().clamp(0.0, 64.0) as i32;
+    let fp = Some(footprint);
+    match (dim, op) {
+        (3, Op::Fbm) => noise::fbm3(p[0], p[1], p[2], oct, lacunarity, gain, fp),
+        (3, _) => noise::turbulence3(p[0], p[1], p[2], oct, lacunarity, gain, fp),
+        (_, Op::Fbm) => noise::fbm4(p[0], p[1], p[2], p[3], oct, lacunarity, gain, fp),
+        _ => noise::turbulence4(p[0], p[1], p[2], p[3], oct, lacunarity, gain, fp),
     }
 }

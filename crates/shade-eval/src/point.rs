@@ -12,7 +12,9 @@
 //! computes in the column interpreter, by the same functions (`ops.rs`),
 //! so the two give the same bits (the test `point_program_matches_columns`).
 
-use shade_ir::{BinaryOp, Global, Node, NodeId, Op, ParamId, ShadeTree, Swizzle, Type, UnaryOp};
+use std::sync::Arc;
+
+use shade_ir::{Global, Node, NodeId, Op, ShadeTree, Type, UnaryOp};
 
 use crate::interp::{Batch, Env, ShadingPoint};
 use crate::kernels::Real;
@@ -21,7 +23,7 @@ use crate::ops::{self, Val};
 use shade_math::scalar;
 
 /// Where a point's globals come from.
-pub(crate) trait PointSource<R> {
+pub(crate) trait PointSource<R>: Sync {
     fn global(&self, g: Global) -> Val<R>;
     /// Bit k set: light k reaches the point.
     fn visible(&self) -> u64;
@@ -52,93 +54,56 @@ impl<R: Real> PointSource<R> for BatchPoint<'_, R> {
     }
 }
 
-#[derive(Clone, Copy, Debug)]
-enum Kind {
-    Const,
-    Param(ParamId),
-    Global(Global),
-    Neg,
-    Not,
-    ToInt,
-    Copy,
-    Binary(BinaryOp, bool),
-    Select,
-    Splat,
-    Compose,
-    Swizzle(Swizzle),
-    Builtin(Op, Type),
+/// What a step reads besides the registers.
+pub(crate) struct Ctx<'a, R> {
+    pub env: &'a Env<R>,
+    pub tree: &'a ShadeTree,
+    pub point: &'a dyn PointSource<R>,
 }
 
-/// One node: its register (`out`, the node's index), its value's width,
-/// and its operands, `args[start..start + len]` of the program.
-#[derive(Clone, Copy, Debug)]
-struct Instr {
-    out: u32,
-    w: u8,
-    kind: Kind,
-    start: u32,
-    len: u32,
-}
+/// One node, compiled: reads its operands' registers, writes its own.
+type Step<R> = Arc<dyn Fn(&mut [Val<R>], &Ctx<'_, R>) + Send + Sync>;
 
-/// A surface's tree compiled for one point at a time.
-#[derive(Clone, Debug)]
-pub(crate) struct Program {
+/// A surface's tree compiled for one point at a time, in precision `R`.
+#[derive(Clone)]
+pub(crate) struct Program<R> {
     /// The nodes that depend on constants and parameters only.
-    uniform: Vec<Instr>,
-    /// The others, in the tree's order.
-    varying: Vec<Instr>,
-    /// Operand registers, and (in step) their nodes, types and widths.
-    args: Vec<u32>,
-    arg_nodes: Vec<NodeId>,
-    arg_types: Vec<Type>,
-    arg_widths: Vec<u8>,
+    uniform: Vec<Step<R>>,
+    /// The others but the globals, in the tree's order.
+    varying: Vec<Step<R>>,
+    /// The globals the tree reads, and their registers: loaded at each
+    /// point before the steps run.
+    globals: Vec<(usize, Global)>,
     root: usize,
     root_width: usize,
     nodes: usize,
 }
 
-impl Program {
+impl<R> std::fmt::Debug for Program<R> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Program {{ {} uniform and {} varying steps }}", self.uniform.len(), self.varying.len())
+    }
+}
+
+impl<R: Real> Program<R> {
     /// Compiles an expanded, verified tree; `params_only[k]`: node k
     /// depends on constants and parameters only.
-    pub(crate) fn new(tree: &ShadeTree, params_only: &[bool]) -> Program {
+    pub(crate) fn new(tree: &ShadeTree, params_only: &[bool]) -> Program<R> {
         let mut p = Program {
             uniform: Vec::new(),
             varying: Vec::new(),
-            args: Vec::new(),
-            arg_nodes: Vec::new(),
-            arg_types: Vec::new(),
-            arg_widths: Vec::new(),
+            globals: Vec::new(),
             root: tree.root.index(),
             root_width: ops::value_width(tree.types[tree.root.index()]),
             nodes: tree.nodes.len(),
         };
         for (k, node) in tree.nodes.iter().enumerate() {
-            let ty = tree.types[k];
-            let one = |a: &NodeId| std::slice::from_ref(a).to_vec();
-            let (kind, operands): (Kind, Vec<NodeId>) = match node {
-                Node::Const(_) => (Kind::Const, Vec::new()),
-                Node::Param(q) => (Kind::Param(*q), Vec::new()),
-                Node::Global(g) => (Kind::Global(*g), Vec::new()),
-                Node::Unary(UnaryOp::Neg, a) => (Kind::Neg, one(a)),
-                Node::Unary(UnaryOp::Not, a) => (Kind::Not, one(a)),
-                Node::Binary(op, a, b) => (Kind::Binary(*op, tree.types[a.index()] == Type::Int), vec![*a, *b]),
-                Node::Select { cond, accept, reject } => (Kind::Select, vec![*cond, *accept, *reject]),
-                Node::Convert(a) if tree.types[a.index()] == Type::Float && ty == Type::Int => (Kind::ToInt, one(a)),
-                Node::Convert(a) => (Kind::Copy, one(a)),
-                Node::Splat(a) => (Kind::Splat, one(a)),
-                Node::Compose(parts) => (Kind::Compose, parts.clone()),
-                Node::Swizzle(a, s) => (Kind::Swizzle(*s), one(a)),
-                Node::Call(op, args) | Node::Filtered(op, args) => (Kind::Builtin(*op, ty), args.clone()),
-            };
-            let start = p.args.len() as u32;
-            for a in &operands {
-                p.args.push(a.index() as u32);
-                p.arg_nodes.push(*a);
-                p.arg_types.push(tree.types[a.index()]);
-                p.arg_widths.push(ops::value_width(tree.types[a.index()]) as u8);
+            if let Node::Global(g) = node {
+                p.globals.push((k, *g));
+                continue;
             }
-            let ins = Instr { out: k as u32, w: ops::value_width(ty) as u8, kind, start, len: operands.len() as u32 };
-            if params_only[k] { p.uniform.push(ins) } else { p.varying.push(ins) }
+            let step = compile::<R>(tree, k, node);
+            if params_only[k] { p.uniform.push(step) } else { p.varying.push(step) }
         }
         p
     }
@@ -152,180 +117,224 @@ impl Program {
     }
 
     /// Computes the registers of the nodes that depend on parameters only.
-    pub(crate) fn run_uniform<R: Real>(&self, regs: &mut [Val<R>], env: &Env<R>, tree: &ShadeTree) {
-        // No instruction of this list reads the point.
+    pub(crate) fn run_uniform(&self, regs: &mut [Val<R>], env: &Env<R>, tree: &ShadeTree) {
+        // No step of this list reads the point.
         let nowhere = ShadingPoint::<R>::default();
-        self.run(&self.uniform, regs, env, tree, &nowhere);
+        let ctx = Ctx { env, tree, point: &nowhere };
+        for step in &self.uniform {
+            step(regs, &ctx);
+        }
     }
 
     /// Computes the other registers at one point; the root's is the result.
-    pub(crate) fn run_varying<R: Real>(
-        &self,
-        regs: &mut [Val<R>],
-        env: &Env<R>,
-        tree: &ShadeTree,
-        point: &impl PointSource<R>,
-    ) {
-        self.run(&self.varying, regs, env, tree, point);
-    }
-
-    fn run<R: Real>(
-        &self,
-        list: &[Instr],
-        regs: &mut [Val<R>],
-        env: &Env<R>,
-        tree: &ShadeTree,
-        point: &impl PointSource<R>,
-    ) {
-        for ins in list {
-            let (start, len) = (ins.start as usize, ins.len as usize);
-            let args = &self.args[start..start + len];
-            let reg = |k: usize| regs[args[k] as usize];
-            let arg = |k: usize| args[k] as usize;
-            let (w, out) = (ins.w as usize, ins.out as usize);
-            // The componentwise kinds write their register component by
-            // component (`continue`); the others make a whole value.
-            let v: Val<R> = match ins.kind {
-                Kind::Const => match &tree.nodes[ins.out as usize] {
-                    Node::Const(c) => {
-                        let (mut comps, width) = ops::constant_comps::<R>(c);
-                        comps[width..].fill(R::ZERO);
-                        comps
-                    }
-                    _ => [R::ZERO; 4],
-                },
-                Kind::Param(q) => ops::param_value(q, w, env, tree),
-                Kind::Global(g) => point.global(g),
-                Kind::Neg => {
-                    map1(regs, out, w, arg(0), scalar::neg);
-                    continue;
-                }
-                Kind::Not => {
-                    map1(regs, out, 1, arg(0), ops::not);
-                    continue;
-                }
-                Kind::ToInt => {
-                    map1(regs, out, 1, arg(0), ops::float_to_int);
-                    continue;
-                }
-                Kind::Copy => {
-                    map1(regs, out, w, arg(0), ops::identity);
-                    continue;
-                }
-                Kind::Binary(op, int) => {
-                    let (x, y) = (arg(0), arg(1));
-                    macro_rules! m {
-                        ($f:expr) => {
-                            map2(regs, out, w, x, y, $f)
-                        };
-                    }
-                    ops::binary_node!(op, int, m);
-                    continue;
-                }
-                Kind::Select => {
-                    let pick = regs[arg(0)][0] != R::ZERO;
-                    map1(regs, out, w, if pick { arg(1) } else { arg(2) }, ops::identity);
-                    continue;
-                }
-                Kind::Splat => {
-                    let x = regs[arg(0)][0];
-                    for c in 0..w.min(4) {
-                        regs[out][c] = x;
-                    }
-                    continue;
-                }
-                Kind::Compose => {
-                    let mut v = [R::ZERO; 4];
-                    let mut c = 0;
-                    for (k, &a) in args.iter().enumerate() {
-                        let part = regs[a as usize];
-                        for x in part.iter().take(self.arg_widths[start + k] as usize) {
-                            if c < 4 {
-                                v[c] = *x;
-                            }
-                            c += 1;
-                        }
-                    }
-                    v
-                }
-                Kind::Swizzle(s) => {
-                    let a = reg(0);
-                    let mut v = [R::ZERO; 4];
-                    for (k, &src) in s.indices().iter().enumerate() {
-                        v[k] = a[src as usize & 3];
-                    }
-                    v
-                }
-                Kind::Builtin(op, ty) => {
-                    macro_rules! m {
-                        (1, $f:expr) => {{
-                            map1(regs, out, w, arg(0), $f);
-                            continue;
-                        }};
-                        (2, $f:expr) => {{
-                            map2(regs, out, w, arg(0), arg(1), $f);
-                            continue;
-                        }};
-                        (3, $f:expr) => {{
-                            map3(regs, out, w, [arg(0), arg(1), arg(2)], $f);
-                            continue;
-                        }};
-                    }
-                    ops::componentwise_builtin!(op, m, {
-                        // Operands on the stack for the usual arities.
-                        const INLINE: usize = 8;
-                        let (stack, heap): ([Val<R>; INLINE], Vec<Val<R>>);
-                        let vals: &[Val<R>] = if len <= INLINE {
-                            stack = std::array::from_fn(|k| if k < len { reg(k) } else { [R::ZERO; 4] });
-                            &stack[..len]
-                        } else {
-                            heap = args.iter().map(|&a| regs[a as usize]).collect();
-                            &heap
-                        };
-                        if op == Op::Phong {
-                            let (p, i) = (point.global(Global::P), point.global(Global::I));
-                            let at = |v: Val<R>| V3::new(v[0], v[1], v[2]);
-                            ops::phong_at(vals, at(p), at(i), point.visible(), env)
-                        } else {
-                            let arg_ty = &self.arg_types[start..start + len];
-                            let nodes = &self.arg_nodes[start..start + len];
-                            ops::call_at(op, ty, vals, arg_ty, nodes, env, tree)
-                        }
-                    })
-                }
-            };
-            for (r, x) in regs[out].iter_mut().zip(v) {
-                *r = x;
-            }
+    pub(crate) fn run_varying(&self, regs: &mut [Val<R>], env: &Env<R>, tree: &ShadeTree, point: &impl PointSource<R>) {
+        for &(k, g) in &self.globals {
+            regs[k] = point.global(g);
+        }
+        let ctx = Ctx { env, tree, point };
+        for step in &self.varying {
+            step(regs, &ctx);
         }
     }
 }
 
-// Componentwise results are written a component at a time, and read so
-// by the next componentwise node: a whole register built on the stack and
-// stored at once stalls the load that follows (a failed store forward per
-// node).
-
+/// Every step reads and writes whole registers (one 16- or 32-byte move):
+/// a register written in parts and read whole, or the reverse, stalls the
+/// load (a failed store forward), at every node.
 #[inline(always)]
-fn map1<R: Real>(regs: &mut [Val<R>], out: usize, w: usize, a: usize, f: impl Fn(R) -> R) {
-    for c in 0..w.min(4) {
-        let x = regs[a][c];
-        regs[out][c] = f(x);
+fn put<R: Real>(reg: &mut Val<R>, v: Val<R>) {
+    *reg = v;
+}
+
+fn compile<R: Real>(tree: &ShadeTree, k: usize, node: &Node) -> Step<R> {
+    let ty = tree.types[k];
+    let w = ops::value_width(ty);
+    let out = k;
+    let z = R::ZERO;
+    let ix = |a: &NodeId| a.index();
+    match node {
+        Node::Const(c) => {
+            let (mut v, width) = ops::constant_comps::<R>(c);
+            v[width..].fill(R::ZERO);
+            Arc::new(move |r, _| put(&mut r[out], v))
+        }
+        Node::Param(q) => {
+            let q = *q;
+            Arc::new(move |r, cx| put(&mut r[out], ops::param_value(q, w, cx.env, cx.tree)))
+        }
+        // Loaded by `run_varying` before the steps.
+        Node::Global(_) => Arc::new(|_, _| {}),
+        Node::Unary(UnaryOp::Neg, a) => map1(out, w, ix(a), scalar::neg),
+        Node::Unary(UnaryOp::Not, a) => map1(out, 1, ix(a), ops::not),
+        Node::Convert(a) if tree.types[a.index()] == Type::Float && ty == Type::Int => {
+            map1(out, 1, ix(a), ops::float_to_int)
+        }
+        Node::Convert(a) => map1(out, w, ix(a), ops::identity),
+        Node::Binary(op, a, b) => {
+            let int = tree.types[a.index()] == Type::Int;
+            let (a, b) = (ix(a), ix(b));
+            macro_rules! m {
+                ($f:expr) => {
+                    map2(out, w, a, b, $f)
+                };
+            }
+            ops::binary_node!(op, int, m)
+        }
+        Node::Select { cond, accept, reject } => {
+            let (c, a, b) = (ix(cond), ix(accept), ix(reject));
+            // Both sides have the node's width (unused components zero).
+            Arc::new(move |r, _| {
+                let from = if r[c][0] != R::ZERO { a } else { b };
+                r[out] = r[from];
+            })
+        }
+        Node::Splat(a) => {
+            let a = ix(a);
+            Arc::new(move |r, _| {
+                let x = r[a][0];
+                r[out] = std::array::from_fn(|j| if j < w { x } else { R::ZERO });
+            })
+        }
+        Node::Compose(parts) => {
+            // (register, component) of each component of the result.
+            let mut from = Vec::new();
+            for p in parts {
+                for j in 0..ops::value_width(tree.types[p.index()]) {
+                    from.push((p.index(), j));
+                }
+            }
+            from.truncate(4);
+            Arc::new(move |r, _| {
+                let mut v = [R::ZERO; 4];
+                for (j, &(p, c)) in from.iter().enumerate() {
+                    v[j] = r[p][c];
+                }
+                r[out] = v;
+            })
+        }
+        Node::Swizzle(a, s) => {
+            let (a, s) = (ix(a), *s);
+            Arc::new(move |r, _| {
+                let a = r[a];
+                let mut v = [R::ZERO; 4];
+                for (j, &src) in s.indices().iter().enumerate() {
+                    v[j] = a[src as usize & 3];
+                }
+                r[out] = v;
+            })
+        }
+        Node::Call(op, args) | Node::Filtered(op, args) => {
+            let op = *op;
+            let regs: Vec<usize> = args.iter().map(ix).collect();
+            macro_rules! m {
+                (1, $f:expr) => {
+                    map1(out, w, regs[0], $f)
+                };
+                (2, $f:expr) => {
+                    map2(out, w, regs[0], regs[1], $f)
+                };
+                (3, $f:expr) => {
+                    map3(out, w, [regs[0], regs[1], regs[2]], $f)
+                };
+            }
+            ops::componentwise_builtin!(op, m, {
+                match op {
+                    // The usual heavy built-ins read their operands' registers
+                    // directly; the rest through `call_at`.
+                    Op::Fbm | Op::Turbulence => {
+                        let dim = tree.types[args[0].index()].width();
+                        let [p, o, l, g, f] = [0, 1, 2, 3, 4].map(|j| regs[j]);
+                        Arc::new(move |r, _| {
+                            r[out] = [ops::fractal_at(op, dim, &r[p], r[o][0], r[l][0], r[g][0], r[f][0]), z, z, z];
+                        })
+                    }
+                    Op::Spline => {
+                        let (x, knots) = (regs[0], regs[1..].to_vec());
+                        Arc::new(move |r, _| r[out] = ops::spline_at(ty, r[x][0], knots.len(), |j| r[knots[j]]))
+                    }
+                    Op::Phong => Arc::new(move |r, cx| {
+                        let at = |v: Val<R>| V3::new(v[0], v[1], v[2]);
+                        let (p, i) = (cx.point.global(Global::P), cx.point.global(Global::I));
+                        r[out] = ops::phong_at(|k| r[regs[k]], at(p), at(i), cx.point.visible(), cx.env);
+                    }),
+                    _ => {
+                        let arg_ty: Vec<Type> = args.iter().map(|a| tree.types[a.index()]).collect();
+                        let nodes = args.clone();
+                        Arc::new(move |r, cx| {
+                            r[out] = ops::call_at(op, ty, |j| r[regs[j]], &arg_ty, &nodes, cx.env, cx.tree);
+                        })
+                    }
+                }
+            })
+        }
     }
 }
 
-#[inline(always)]
-fn map2<R: Real>(regs: &mut [Val<R>], out: usize, w: usize, a: usize, b: usize, f: impl Fn(R, R) -> R) {
-    for c in 0..w.min(4) {
-        let (x, y) = (regs[a][c], regs[b][c]);
-        regs[out][c] = f(x, y);
+// The componentwise steps, one closure per width.
+
+fn map1<R: Real>(out: usize, w: usize, a: usize, f: impl Fn(R) -> R + Copy + Send + Sync + 'static) -> Step<R> {
+    let z = R::ZERO;
+    match w {
+        1 => Arc::new(move |r, _| {
+            let x = r[a];
+            r[out] = [f(x[0]), z, z, z];
+        }),
+        2 => Arc::new(move |r, _| {
+            let x = r[a];
+            r[out] = [f(x[0]), f(x[1]), z, z];
+        }),
+        3 => Arc::new(move |r, _| {
+            let x = r[a];
+            r[out] = [f(x[0]), f(x[1]), f(x[2]), z];
+        }),
+        _ => Arc::new(move |r, _| {
+            let x = r[a];
+            r[out] = x.map(f);
+        }),
     }
 }
 
-#[inline(always)]
-fn map3<R: Real>(regs: &mut [Val<R>], out: usize, w: usize, a: [usize; 3], f: impl Fn(R, R, R) -> R) {
-    for c in 0..w.min(4) {
-        let (x, y, z) = (regs[a[0]][c], regs[a[1]][c], regs[a[2]][c]);
-        regs[out][c] = f(x, y, z);
+fn map2<R: Real>(
+    out: usize,
+    w: usize,
+    a: usize,
+    b: usize,
+    f: impl Fn(R, R) -> R + Copy + Send + Sync + 'static,
+) -> Step<R> {
+    let z = R::ZERO;
+    match w {
+        1 => Arc::new(move |r, _| {
+            let (x, y) = (r[a], r[b]);
+            r[out] = [f(x[0], y[0]), z, z, z];
+        }),
+        2 => Arc::new(move |r, _| {
+            let (x, y) = (r[a], r[b]);
+            r[out] = [f(x[0], y[0]), f(x[1], y[1]), z, z];
+        }),
+        3 => Arc::new(move |r, _| {
+            let (x, y) = (r[a], r[b]);
+            r[out] = [f(x[0], y[0]), f(x[1], y[1]), f(x[2], y[2]), z];
+        }),
+        _ => Arc::new(move |r, _| {
+            let (x, y) = (r[a], r[b]);
+            r[out] = std::array::from_fn(|j| f(x[j], y[j]));
+        }),
     }
+}
+
+fn map3<R: Real>(
+    out: usize,
+    w: usize,
+    a: [usize; 3],
+    f: impl Fn(R, R, R) -> R + Copy + Send + Sync + 'static,
+) -> Step<R> {
+    let z = R::ZERO;
+    Arc::new(move |r, _| {
+        let (x, y, v) = (r[a[0]], r[a[1]], r[a[2]]);
+        let mut o = [z; 4];
+        for j in 0..w.min(4) {
+            o[j] = f(x[j], y[j], v[j]);
+        }
+        r[out] = o;
+    })
 }
