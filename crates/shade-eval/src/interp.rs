@@ -951,18 +951,49 @@ fn call<R: Real>(
             }
             Op::Fbm | Op::Turbulence if batched_fractal(out, a, arg_ty[0].width(), op == Op::Turbulence, len) => {}
             Op::Spline => spline(out, ty, a, len),
+            Op::MixMaterial => {
+                // `ops::call_at`'s `mix_material` a component at a time: the
+                // same `mix` by the float `t`.
+                let uniform = a.iter().all(|c| c.uniform);
+                let n = set_len(out, 3, uniform, len);
+                for k in 0..3 {
+                    for i in 0..n {
+                        let t = a[2].get(0, i, n);
+                        out.data[k * n + i] = scalar::mix(a[0].get(k, i, n), a[1].get(k, i, n), t);
+                    }
+                }
+            }
             Op::Phong => {
                 // Depends on the point (P, I) even when its inputs are uniform.
                 let n = set_len(out, 3, false, len);
                 for i in 0..n {
                     let mask = batch.visible.get(i).copied().unwrap_or(u64::MAX);
-                    let v = ops::phong_at(|k| a[k].comps(i, n), batch.p[i], batch.i[i], mask, env);
+                    let (ka, kd, ks, q, normal) =
+                        (a[0].v3(i, n), a[1].v3(i, n), a[2].v3(i, n), a[3].get(0, i, n), a[4].v3(i, n));
+                    let v = ops::phong_at(ka, kd, ks, q, normal, batch.p[i], batch.i[i], mask, env);
                     for (k, x) in v.iter().enumerate().take(3) {
                         out.data[k * n + i] = *x;
                     }
                 }
             }
-            _ => pointwise(out, w, a, len, |i, n| ops::call_at(op, ty, |k| a[k].comps(i, n), arg_ty, args, env, tree)),
+            _ => {
+                macro_rules! at {
+                    ($op:expr) => {{
+                        let bound = ops::bind($op, args, env, tree);
+                        pointwise(out, w, a, len, |i, n| {
+                            ops::call_at(
+                                $op,
+                                ty,
+                                #[inline(always)]
+                                |k| a[k].comps(i, n),
+                                arg_ty,
+                                &bound,
+                            )
+                        })
+                    }};
+                }
+                ops::call_at_op!(op, at, unreachable!("`{}` has no evaluation over columns", op.name()))
+            }
         }
     })
 }

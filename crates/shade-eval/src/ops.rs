@@ -161,7 +161,7 @@ fn v2<R: Real>(v: &Val<R>) -> V2<R> {
     V2::new(v[0], v[1])
 }
 
-fn v3<R: Real>(v: &Val<R>) -> V3<R> {
+pub(crate) fn v3<R: Real>(v: &Val<R>) -> V3<R> {
     V3::new(v[0], v[1], v[2])
 }
 
@@ -239,20 +239,51 @@ pub(crate) fn sample_at<R: Real>(
 }
 
 /// The matrix a `project` call applies (`None`: no projector bound).
-pub(crate) fn projector_of<R: Real>(args: &[NodeId], env: &Env<R>, tree: &ShadeTree) -> Option<mapping::Mat4<R>> {
+fn projector_of<R: Real>(args: &[NodeId], env: &Env<R>, tree: &ShadeTree) -> Option<mapping::Mat4<R>> {
     match tree.constant(args[1]) {
         Some(Constant::Projector(p)) => env.projectors.get(p.index()).copied(),
         _ => None,
     }
 }
 
-/// `phong(ka, kd, ks, q, n)` (operand `k` read by `a(k)`) at the point `p`
-/// seen along `i`, lit by the lights of `env` that `visible` marks (bit k:
-/// light k; lights past the 64th always).
+/// What a call reads from the environment besides its operands: the image
+/// and wrap mode of a texture lookup, the matrix of `project`. The same at
+/// every point, so found once per batch.
+pub(crate) struct Bound<'e, R> {
+    texture: Option<&'e Texture>,
+    wrap: texture::Wrap,
+    projector: Option<mapping::Mat4<R>>,
+}
+
+/// The [`Bound`] of a call of `op` with operand nodes `args`.
+#[inline(always)]
+pub(crate) fn bind<'e, R: Real>(op: Op, args: &[NodeId], env: &'e Env<R>, tree: &ShadeTree) -> Bound<'e, R> {
+    match op {
+        Op::Sample | Op::SampleNormal | Op::SampleData => {
+            let (texture, wrap) = texture_of(op, args, env, tree);
+            Bound { texture, wrap, projector: None }
+        }
+        Op::Project => Bound { texture: None, wrap: texture::Wrap::Repeat, projector: projector_of(args, env, tree) },
+        _ => Bound { texture: None, wrap: texture::Wrap::Repeat, projector: None },
+    }
+}
+
+/// `phong(ka, kd, ks, q, n)` at the point `p` seen along `i`, lit by the
+/// lights of `env` that `visible` marks (bit k: light k; lights past the
+/// 64th always).
+#[allow(clippy::too_many_arguments)]
 #[inline]
-pub(crate) fn phong_at<R: Real>(a: impl Fn(usize) -> Val<R>, p: V3<R>, i: V3<R>, visible: u64, env: &Env<R>) -> Val<R> {
-    let (ka, kd, ks) = (v3(&a(0)), v3(&a(1)), v3(&a(2)));
-    let (q, normal) = (a(3)[0], v3(&a(4)));
+pub(crate) fn phong_at<R: Real>(
+    ka: V3<R>,
+    kd: V3<R>,
+    ks: V3<R>,
+    q: R,
+    normal: V3<R>,
+    p: V3<R>,
+    i: V3<R>,
+    visible: u64,
+    env: &Env<R>,
+) -> Val<R> {
     let v = -i;
     let mut sum = ka * env.ambient;
     for (k, light) in env.lights.iter().enumerate() {
@@ -278,19 +309,59 @@ pub(crate) fn noise_at<R: Real>(p: &Val<R>, dim: usize, signed: bool) -> R {
     if signed { v } else { R::HALF + R::HALF * v }
 }
 
+/// The built-ins of [`call_at`]: `$m!(op)` with the op matched as a
+/// constant, so that the inlined `call_at` folds to that op's code (no
+/// match per point), `$other` for every other op.
+macro_rules! call_at_op {
+    ($op:expr, $m:ident, $other:expr) => {
+        match $op {
+            Op::Length => $m!(Op::Length),
+            Op::Distance => $m!(Op::Distance),
+            Op::Dot => $m!(Op::Dot),
+            Op::Normalize => $m!(Op::Normalize),
+            Op::Cross => $m!(Op::Cross),
+            Op::Reflect => $m!(Op::Reflect),
+            Op::Luminance => $m!(Op::Luminance),
+            Op::Noise => $m!(Op::Noise),
+            Op::UNoise => $m!(Op::UNoise),
+            Op::VNoise => $m!(Op::VNoise),
+            Op::Fbm => $m!(Op::Fbm),
+            Op::Turbulence => $m!(Op::Turbulence),
+            Op::Filterwidth => $m!(Op::Filterwidth),
+            Op::Checker => $m!(Op::Checker),
+            Op::BrickMortar => $m!(Op::BrickMortar),
+            Op::BrickId => $m!(Op::BrickId),
+            Op::Spline => $m!(Op::Spline),
+            Op::MixMaterial => $m!(Op::MixMaterial),
+            Op::Sample => $m!(Op::Sample),
+            Op::SampleNormal => $m!(Op::SampleNormal),
+            Op::SampleData => $m!(Op::SampleData),
+            Op::Planar => $m!(Op::Planar),
+            Op::Cylindrical => $m!(Op::Cylindrical),
+            Op::Spherical => $m!(Op::Spherical),
+            Op::Project => $m!(Op::Project),
+            Op::TangentSpace => $m!(Op::TangentSpace),
+            Op::ObjectSpace => $m!(Op::ObjectSpace),
+            Op::Bump => $m!(Op::Bump),
+            _ => $other,
+        }
+    };
+}
+pub(crate) use call_at_op;
+
 /// A built-in that is neither componentwise ([`componentwise_builtin!`])
 /// nor `phong`, at one point: `a(k)` reads operand k's value, `arg_ty`
 /// holds the operands' types, `args` their nodes (for the constant slots: texture,
 /// wrap, projector). Filtering ops take their filtered operands (the tree
-/// is expanded).
+/// is expanded). Called with a constant `op` ([`call_at_op!`]), it folds
+/// to that op's code.
+#[inline(always)]
 pub(crate) fn call_at<R: Real>(
     op: Op,
     ty: Type,
     a: impl Fn(usize) -> Val<R>,
     arg_ty: &[Type],
-    args: &[NodeId],
-    env: &Env<R>,
-    tree: &ShadeTree,
+    bound: &Bound<'_, R>,
 ) -> Val<R> {
     let r = R::from_f64;
     match op {
@@ -365,14 +436,13 @@ pub(crate) fn call_at<R: Real>(
             ]
         }
         Op::Sample | Op::SampleNormal | Op::SampleData => {
-            let (tex, wrap) = texture_of(op, args, env, tree);
-            sample_at(tex, wrap, op == Op::SampleNormal, v2(&a(1)), v2(&a(3)))
+            sample_at(bound.texture, bound.wrap, op == Op::SampleNormal, v2(&a(1)), v2(&a(3)))
         }
         Op::Planar => of2(mapping::planar(v3(&a(0)), v3(&a(1)), v3(&a(2)))),
         Op::Cylindrical => of2(mapping::cylindrical(v3(&a(0)))),
         Op::Spherical => of2(mapping::spherical(v3(&a(0)))),
-        Op::Project => match projector_of(args, env, tree) {
-            Some(m) => of3(mapping::project(&m, v3(&a(0)))),
+        Op::Project => match &bound.projector {
+            Some(m) => of3(mapping::project(m, v3(&a(0)))),
             None => [R::ZERO; 4],
         },
         Op::TangentSpace => of3(shading::tangent_space_normal(v3(&a(0)), v3(&a(1)), v3(&a(2)), v3(&a(3)))),

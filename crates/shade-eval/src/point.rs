@@ -255,14 +255,22 @@ fn compile<R: Real>(tree: &ShadeTree, k: usize, node: &Node) -> Step<R> {
                     Op::Phong => Arc::new(move |r, cx| {
                         let at = |v: Val<R>| V3::new(v[0], v[1], v[2]);
                         let (p, i) = (cx.point.global(Global::P), cx.point.global(Global::I));
-                        r[out] = ops::phong_at(|k| r[regs[k]], at(p), at(i), cx.point.visible(), cx.env);
+                        let v = |k: usize| ops::v3(&r[regs[k]]);
+                        let (q, visible) = (r[regs[3]][0], cx.point.visible());
+                        r[out] = ops::phong_at(v(0), v(1), v(2), q, v(4), at(p), at(i), visible, cx.env);
                     }),
                     _ => {
                         let arg_ty: Vec<Type> = args.iter().map(|a| tree.types[a.index()]).collect();
                         let nodes = args.clone();
-                        Arc::new(move |r, cx| {
-                            r[out] = ops::call_at(op, ty, |j| r[regs[j]], &arg_ty, &nodes, cx.env, cx.tree);
-                        })
+                        macro_rules! at {
+                            ($op:expr) => {
+                                Arc::new(move |r, cx| {
+                                    let bound = ops::bind($op, &nodes, cx.env, cx.tree);
+                                    r[out] = ops::call_at($op, ty, |j| r[regs[j]], &arg_ty, &bound);
+                                })
+                            };
+                        }
+                        ops::call_at_op!(op, at, unreachable!("`{}` has no point evaluation", op.name()))
                     }
                 }
             })
