@@ -23,7 +23,7 @@ use crate::point::{BatchPoint, Program};
 /// Batches of fewer points than this run the point program
 /// ([`Surface::eval_points`]); the crossover is measured by
 /// `benches/interp.rs` (group `crossover`).
-pub const POINT_BELOW: usize = 8;
+pub const POINT_BELOW: usize = 4;
 
 /// Inputs of a batch of shading points, one array per global.
 #[derive(Clone, Debug, Default)]
