@@ -10,22 +10,6 @@ mod native;
 use shade_eval::kernels::Real;
 use shade_eval::textures::TextureCache;
 use shade_eval::{Env, Workspace};
-use shade_ir::{Constant, Type};
-
-/// The parameters of `env` moved: every number scaled, every bool flipped.
-fn moved<R: Real>(env: &Env<R>) -> Env<R> {
-    let mut e = env.clone();
-    for p in &mut e.params {
-        *p = match *p {
-            Constant::Float(x) => Constant::Float(x * 0.75 + 0.1),
-            Constant::Int(i) => Constant::Int((i - 1).max(1)),
-            Constant::Bool(b) => Constant::Bool(!b),
-            Constant::Vector { ty, c } if ty != Type::Bool => Constant::Vector { ty, c: c.map(|x| x * 0.5 + 0.05) },
-            other => other,
-        };
-    }
-    e
-}
 
 fn check<R: Real>() {
     let examples = native::examples();
@@ -35,7 +19,7 @@ fn check<R: Real>() {
         .iter()
         .map(|ex| {
             let e = native::env::<R>(&ex.surface, &mut cache);
-            let m = moved(&e);
+            let m = native::moved(&e);
             [e, m]
         })
         .collect();

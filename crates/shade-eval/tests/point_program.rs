@@ -10,22 +10,8 @@ mod native;
 
 use shade_eval::kernels::Real;
 use shade_eval::textures::TextureCache;
-use shade_eval::{Env, Surface, Workspace};
-use shade_ir::{Constant, Filter, Type};
-
-fn moved<R: Real>(env: &Env<R>) -> Env<R> {
-    let mut e = env.clone();
-    for p in &mut e.params {
-        *p = match *p {
-            Constant::Float(x) => Constant::Float(x * 0.75 + 0.1),
-            Constant::Int(i) => Constant::Int((i - 1).max(1)),
-            Constant::Bool(b) => Constant::Bool(!b),
-            Constant::Vector { ty, c } if ty != Type::Bool => Constant::Vector { ty, c: c.map(|x| x * 0.5 + 0.05) },
-            other => other,
-        };
-    }
-    e
-}
+use shade_eval::{Surface, Workspace};
+use shade_ir::Filter;
 
 fn bits<R: Real>(x: R) -> u64 {
     let x = x.to_f64();
@@ -50,7 +36,7 @@ fn check<R: Real>() {
         for filter in [Filter::Footprint, Filter::Bandlimit] {
             let surface = Surface::with_filter(ex.surface.tree(), filter).expect("verified");
             let base = native::env::<R>(&surface, &mut cache);
-            for env in [base.clone(), moved(&base)] {
+            for env in [base.clone(), native::moved(&base)] {
                 let want = surface.eval_columns(&env, batch, &mut Workspace::new()).clone();
                 let got = surface.eval_points(&env, batch, &mut shared).clone();
                 assert_eq!(got.width, want.width, "{}", ex.file);

@@ -470,3 +470,20 @@ pub fn max_difference<R: Real>(
 pub fn tolerance<R: Real>() -> f64 {
     512.0 * R::EPSILON.to_f64()
 }
+
+/// The parameters of `env` moved: every number scaled, every bool flipped.
+#[allow(dead_code)] // the tests' (kept_columns.rs, point_program.rs), not the bench's
+pub fn moved<R: Real>(env: &Env<R>) -> Env<R> {
+    use shade_ir::{Constant, Type};
+    let mut e = env.clone();
+    for p in &mut e.params {
+        *p = match *p {
+            Constant::Float(x) => Constant::Float(x * 0.75 + 0.1),
+            Constant::Int(i) => Constant::Int((i - 1).max(1)),
+            Constant::Bool(b) => Constant::Bool(!b),
+            Constant::Vector { ty, c } if ty != Type::Bool => Constant::Vector { ty, c: c.map(|x| x * 0.5 + 0.05) },
+            other => other,
+        };
+    }
+    e
+}
