@@ -546,12 +546,16 @@ impl Surface {
         self.prepare_registers(env, ws);
         let program = self.program::<R>();
         let (root, width) = program.root();
-        if ws.cols.len() != self.tree.nodes.len() {
-            ws.cols.resize_with(self.tree.nodes.len(), Col::default);
-        }
         // The root's column now holds per-point values: the column
-        // interpreter must not take it for a kept uniform one.
-        ws.kept = None;
+        // interpreter must not take it for a kept uniform one. Its other
+        // kept columns stay when they are this surface's and in place.
+        let ours = ws.kept.as_ref().is_some_and(|(id, _)| *id == self.id);
+        if ws.cols.len() != self.tree.nodes.len() || !ours {
+            ws.cols.resize_with(self.tree.nodes.len(), Col::default);
+            ws.kept = None;
+        } else if let Some(u) = ws.uniform.get_mut(root) {
+            *u = false;
+        }
         let out = &mut ws.cols[root];
         set_len(out, width, false, len);
         for i in 0..len {

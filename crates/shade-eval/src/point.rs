@@ -1,16 +1,19 @@
-//! The point program: a surface's expanded tree as a flat list of
-//! instructions over one point's registers.
+//! The point program: a surface's expanded tree compiled for one point
+//! at a time.
 //!
 //! The column interpreter (`interp.rs`) spends its per-node costs (a
 //! column to size, a match on the node, the uniform bookkeeping) once per
 //! batch; for a batch of one point (`Surface::shade_point`, silhouettes,
 //! small objects) they are most of the time. Here the tree is compiled once,
-//! when the surface is made, into instructions that name their operands'
-//! registers: a register is one value, up to four components on the stack.
-//! The nodes that depend on parameters only run when the parameter values
-//! change; the rest run per point. Each instruction computes what its node
-//! computes in the column interpreter, by the same functions (`ops.rs`),
-//! so the two give the same bits (the test `point_program_matches_columns`).
+//! when the surface is made (in f32 and in f64), into one closure per node
+//! that reads its operands' registers and writes its own: a register is one
+//! value, four components. A closure is specialized on the operation and
+//! the width, so running a node costs one indirect call. The nodes that
+//! depend on parameters only run when the parameter values change; the
+//! globals are loaded once per point; the rest run per point. Each closure
+//! computes what its node computes in the column interpreter, by the same
+//! functions (`ops.rs`), so the two give the same bits (the test
+//! `point_program_matches_columns`).
 
 use std::sync::Arc;
 
@@ -138,13 +141,9 @@ impl<R: Real> Program<R> {
     }
 }
 
-/// Every step reads and writes whole registers (one 16- or 32-byte move):
-/// a register written in parts and read whole, or the reverse, stalls the
-/// load (a failed store forward), at every node.
-#[inline(always)]
-fn put<R: Real>(reg: &mut Val<R>, v: Val<R>) {
-    *reg = v;
-}
+// Every step reads and writes whole registers (one 16- or 32-byte move):
+// a register written in parts and read whole, or the reverse, stalls the
+// load (a failed store forward), at every node.
 
 fn compile<R: Real>(tree: &ShadeTree, k: usize, node: &Node) -> Step<R> {
     let ty = tree.types[k];
@@ -156,13 +155,13 @@ fn compile<R: Real>(tree: &ShadeTree, k: usize, node: &Node) -> Step<R> {
         Node::Const(c) => {
             let (mut v, width) = ops::constant_comps::<R>(c);
             v[width..].fill(R::ZERO);
-            Arc::new(move |r, _| put(&mut r[out], v))
+            Arc::new(move |r, _| r[out] = v)
         }
         Node::Param(q) => {
             let q = *q;
-            Arc::new(move |r, cx| put(&mut r[out], ops::param_value(q, w, cx.env, cx.tree)))
+            Arc::new(move |r, cx| r[out] = ops::param_value(q, w, cx.env, cx.tree))
         }
-        // Loaded by `run_varying` before the steps.
+        // `Program::new` loads globals itself (`run_varying`).
         Node::Global(_) => Arc::new(|_, _| {}),
         Node::Unary(UnaryOp::Neg, a) => map1(out, w, ix(a), scalar::neg),
         Node::Unary(UnaryOp::Not, a) => map1(out, 1, ix(a), ops::not),

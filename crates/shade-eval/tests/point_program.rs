@@ -2,7 +2,9 @@
 //! bit what the column interpreter gives: on every example surface, plain
 //! and band-limited (whose trees use most built-ins), in f32 and f64, at
 //! the default parameter values and at moved ones, over points with
-//! footprints. The random programs of `shade-conform`'s differential test
+//! footprints, and in a workspace shared with the column interpreter
+//! (whose kept columns the point program must not spoil). The random
+//! programs of `shade-conform`'s differential test
 //! check the same on every program they generate.
 
 #[path = "../benches/native/mod.rs"]
@@ -38,6 +40,11 @@ fn check<R: Real>() {
             let base = native::env::<R>(&surface, &mut cache);
             for env in [base.clone(), native::moved(&base)] {
                 let want = surface.eval_columns(&env, batch, &mut Workspace::new()).clone();
+                // Columns kept in the shared workspace, then the point program
+                // on 3 points over it, then the columns again with those kept.
+                surface.eval_columns(&env, batch, &mut shared);
+                surface.eval_points(&env, &native::batches(&points[..3], 3)[0], &mut shared);
+                let again = surface.eval_columns(&env, batch, &mut shared).clone();
                 let got = surface.eval_points(&env, batch, &mut shared).clone();
                 assert_eq!(got.width, want.width, "{}", ex.file);
                 for i in 0..n {
@@ -47,6 +54,8 @@ fn check<R: Real>() {
                         let what = || format!("{} ({filter:?}) point {i} component {c}: column {w}", ex.file);
                         assert_eq!(bits(got.get(c, i, n)), bits(w), "{}, point program {}", what(), got.get(c, i, n));
                         assert_eq!(bits(one[c]), bits(w), "{}, shade_point {}", what(), one[c]);
+                        let a = again.get(c, i, n);
+                        assert_eq!(bits(a), bits(w), "{}, columns after the point program {}", what(), a);
                         compared += 1;
                     }
                 }
