@@ -5,12 +5,15 @@
 //! module (`Entry::None`); the ray caster in `raycast.wgsl` (camera, stratified
 //! samples, spheres, planes and triangle meshes through the CPU's BVH,
 //! ray differentials, shadow rays, accumulation) is appended to naga's text,
-//! followed by a generated `rc_shade` that switches on the object's surface
-//! and calls its `shade_<surface>`. Resources are bound as
+//! followed by generated code (`dispatch`): the loops over the scene's
+//! objects, with only the intersection code of the shapes it has, and an
+//! `rc_shade` that switches on the object's surface and calls its
+//! `shade_<surface>`. Resources are bound as
 //! docs/wgsl-interface.md says; the ray caster's own buffers are group 3.
 //! The geometry is f32 here and f64 on the CPU, so silhouettes can differ;
 //! elsewhere the two agree to the WGSL built-ins' accuracy (docs/accuracy.md).
 
+mod dispatch;
 pub mod parity;
 pub mod plan;
 
@@ -172,7 +175,10 @@ fn build_module(scene: &Scene, share_alike: bool) -> Result<SceneModule, Error> 
     };
     wgsl.push('\n');
     wgsl.push_str(RAYCAST_WGSL);
-    wgsl.push_str("\n// Generated: the surface of each object.\nfn rc_shade(surface: u32, input: ShadeInput) -> vec3<f32> {\n    switch surface {\n");
+    wgsl.push('\n');
+    let kinds: Vec<plan::ObjectKind> = scene.objects.iter().map(|o| plan::ObjectKind::of(&o.shape)).collect();
+    wgsl.push_str(&dispatch::intersect_wgsl(&kinds));
+    wgsl.push('\n');
     // Objects that shade alike (same surface tree, parameters, projectors
     // and textures) share one case and one call: a SIMD device runs every
     // case that some lane of a group takes, so a case per object costs a
@@ -193,15 +199,9 @@ fn build_module(scene: &Scene, share_alike: bool) -> Result<SceneModule, Error> 
             }
         }
     }
-    for (first, ks) in &cases {
-        let selectors: Vec<String> = ks.iter().map(|k| format!("{k}u")).collect();
-        wgsl.push_str(&format!(
-            "        case {}: {{\n            return {}(input).xyz;\n        }}\n",
-            selectors.join(", "),
-            output.surfaces[*first].function
-        ));
-    }
-    wgsl.push_str("        default: {\n            return vec3<f32>(0.0);\n        }\n    }\n}\n");
+    let cases: Vec<(String, Vec<usize>)> =
+        cases.into_iter().map(|(first, ks)| (output.surfaces[first].function.clone(), ks)).collect();
+    wgsl.push_str(&dispatch::shade_wgsl(&cases));
     Ok(SceneModule { wgsl, output })
 }
 

@@ -392,6 +392,35 @@ fn projector(scene: &Scene, name: &str) -> Option<shade_eval::kernels::mapping::
     })
 }
 
+/// How the ray caster intersects an object: `RcObject::kind` in
+/// raycast.wgsl, and which intersection code the scene module holds
+/// (crate::dispatch).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ObjectKind {
+    Sphere = 0,
+    Plane = 1,
+    /// A triangle mesh through its BVH.
+    Mesh = 2,
+    /// A mesh without triangles: never hit.
+    EmptyMesh = 3,
+}
+
+impl ObjectKind {
+    pub fn of(shape: &Shape) -> ObjectKind {
+        match shape {
+            Shape::Sphere { .. } => ObjectKind::Sphere,
+            Shape::Plane { .. } => ObjectKind::Plane,
+            Shape::Mesh(m) if m.triangle_count() == 0 => ObjectKind::EmptyMesh,
+            Shape::Mesh(_) => ObjectKind::Mesh,
+        }
+    }
+
+    /// The value of `RcObject::kind`.
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+}
+
 /// The scene's geometry as the ray caster's buffers (raycast.wgsl layouts).
 pub(crate) struct Flat {
     pub objects: Vec<u8>,
@@ -406,18 +435,19 @@ pub(crate) fn flatten(scene: &Scene) -> Flat {
         Flat { objects: Vec::new(), vertices: Vec::new(), triangles: Vec::new(), nodes: Vec::new(), order: Vec::new() };
     let (mut vbase, mut tbase, mut nbase, mut obase) = (0u32, 0u32, 0u32, 0u32);
     for (k, o) in scene.objects.iter().enumerate() {
-        let (kind, root, vecs): (u32, u32, [(DVec3, f32); 4]) = match &o.shape {
+        let kind = ObjectKind::of(&o.shape);
+        let (root, vecs): (u32, [(DVec3, f32); 4]) = match &o.shape {
             Shape::Sphere { center, radius } => {
-                (0, 0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
+                (0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
             }
             Shape::Plane { point, normal, u, v, scale } => {
-                (1, 0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
+                (0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
             }
             Shape::Mesh(m) => {
                 let nodes = m.bvh_nodes();
                 let zero = [(DVec3::ZERO, 0.0); 4];
-                if nodes.is_empty() {
-                    (3, 0, zero)
+                if kind == ObjectKind::EmptyMesh {
+                    (0, zero)
                 } else {
                     for i in 0..m.positions.len() {
                         push_v4(&mut f.vertices, m.positions[i], m.uvs[i].x as f32);
@@ -450,11 +480,11 @@ pub(crate) fn flatten(scene: &Scene) -> Flat {
                     tbase += m.indices.len() as u32;
                     nbase += nodes.len() as u32;
                     obase += m.bvh_order().len() as u32;
-                    (2, root, zero)
+                    (root, zero)
                 }
             }
         };
-        f.objects.extend(kind.to_le_bytes());
+        f.objects.extend(kind.code().to_le_bytes());
         f.objects.extend((k as u32).to_le_bytes());
         f.objects.extend(root.to_le_bytes());
         f.objects.extend(0u32.to_le_bytes());

@@ -1,8 +1,12 @@
 // The GPU ray caster: appended after the surfaces' module (naga's WGSL),
-// which defines ShadeInput and the shade_<surface> functions. A generated
-// function `rc_shade(surface: u32, input: ShadeInput) -> vec3<f32>` follows
-// this text. Everything here mirrors crates/shade-render (render.rs,
-// geometry.rs) operation for operation, in f32.
+// which defines ShadeInput and the shade_<surface> functions. Generated
+// functions follow this text (crates/shade-gpu/src/dispatch.rs):
+// `rc_nearest(o, d, hit: ptr<function, RcHit>) -> u32` and
+// `rc_occluded(o, d, t_max) -> bool`, the loops over the scene's objects,
+// and `rc_shade(surface: u32, input: ShadeInput) -> vec3<f32>`. Everything
+// here mirrors crates/shade-render (render.rs, geometry.rs) operation for
+// operation, in f32, except that only the nearest hit of a ray gets a hit
+// record (the same values).
 
 struct RcCamera {
     position: vec3<f32>,
@@ -173,14 +177,16 @@ fn rc_hash01(seed: vec2<u32>) -> f32 {
 
 // ---- Intersection (geometry.rs). ----
 
-fn rc_sphere(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max: f32, hit: ptr<function, RcHit>) -> bool {
+// The sphere's hit distance below t_max, or -1 where the ray misses it
+// (geometry.rs: sphere, up to its hit record).
+fn rc_sphere_t(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
     let oc = o - center;
     let a = dot(d, d);
     let half_b = dot(oc, d);
     let l = oc - d * (half_b / a);
     let disc = radius * radius - dot(l, l);
     if disc < 0.0 {
-        return false;
+        return -1.0;
     }
     let c = dot(oc, oc) - radius * radius;
     let q = -(half_b + select(-1.0, 1.0, half_b >= 0.0) * sqrt(a * disc));
@@ -199,8 +205,17 @@ fn rc_sphere(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max: 
     let eps = RC_T_MIN * max(scale, 1.0);
     let t = select(t1, t0, t0 > eps);
     if !(t > eps && t < t_max) {
-        return false;
+        return -1.0;
     }
+    return t;
+}
+
+// The sphere's hit record at distance t (geometry.rs: sphere, from its hit
+// point on). Only the nearest hit of a ray gets one: its trigonometry is
+// the most of an intersection's cost, and a SIMD group of invocations would
+// otherwise run it for every sphere that any of its rays hits.
+fn rc_sphere_hit(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t: f32) -> RcHit {
+    let scale = max(abs(radius), 1e-30);
     let p = o + d * t;
     let local = (p - center) / scale;
     let n = rc_normalize_or(local, vec3<f32>(0.0, 1.0, 0.0));
@@ -209,40 +224,46 @@ fn rc_sphere(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max: 
     let theta = acos(clamp(n.y, -1.0, 1.0));
     let v = 1.0 - theta / RC_PI;
     let sin_t = sin(theta);
-    (*hit).t = t;
-    (*hit).p = p;
-    (*hit).po = p - center;
-    (*hit).ng = n;
-    (*hit).n = n;
-    (*hit).uv = vec2<f32>(u, v);
-    (*hit).dpdu = vec3<f32>(cos(phi), 0.0, -sin(phi)) * (scale * sin_t * RC_TAU);
-    (*hit).dpdv = vec3<f32>(cos(theta) * sin(phi), -sin_t, cos(theta) * cos(phi)) * (-scale * RC_PI);
-    return true;
+    var hit: RcHit;
+    hit.t = t;
+    hit.p = p;
+    hit.po = p - center;
+    hit.ng = n;
+    hit.n = n;
+    hit.uv = vec2<f32>(u, v);
+    hit.dpdu = vec3<f32>(cos(phi), 0.0, -sin(phi)) * (scale * sin_t * RC_TAU);
+    hit.dpdv = vec3<f32>(cos(theta) * sin(phi), -sin_t, cos(theta) * cos(phi)) * (-scale * RC_PI);
+    return hit;
 }
 
-fn rc_plane(obj: RcObject, o: vec3<f32>, d: vec3<f32>, t_max: f32, hit: ptr<function, RcHit>) -> bool {
-    let point = obj.a.xyz;
+// The plane's hit distance below t_max, or -1.
+fn rc_plane_t(obj: RcObject, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
     let normal = obj.b.xyz;
     let denom = dot(normal, d);
     if denom == 0.0 {
-        return false;
+        return -1.0;
     }
-    let t = dot(point - o, normal) / denom;
+    let t = dot(obj.a.xyz - o, normal) / denom;
     if !(t > RC_T_MIN && t < t_max) {
-        return false;
+        return -1.0;
     }
+    return t;
+}
+
+fn rc_plane_hit(obj: RcObject, o: vec3<f32>, d: vec3<f32>, t: f32) -> RcHit {
     let p = o + d * t;
-    let rel = p - point;
+    let rel = p - obj.a.xyz;
     let scale = obj.a.w;
-    (*hit).t = t;
-    (*hit).p = p;
-    (*hit).po = p;
-    (*hit).ng = normal;
-    (*hit).n = normal;
-    (*hit).uv = vec2<f32>(dot(rel, obj.c.xyz), dot(rel, obj.d.xyz)) / scale;
-    (*hit).dpdu = obj.c.xyz * scale;
-    (*hit).dpdv = obj.d.xyz * scale;
-    return true;
+    var hit: RcHit;
+    hit.t = t;
+    hit.p = p;
+    hit.po = p;
+    hit.ng = obj.b.xyz;
+    hit.n = obj.b.xyz;
+    hit.uv = vec2<f32>(dot(rel, obj.c.xyz), dot(rel, obj.d.xyz)) / scale;
+    hit.dpdu = obj.c.xyz * scale;
+    hit.dpdv = obj.d.xyz * scale;
+    return hit;
 }
 
 fn rc_slab(node: RcNode, o: vec3<f32>, inv: vec3<f32>, t_max: f32) -> bool {
@@ -359,59 +380,6 @@ fn rc_mesh_hit(o: vec3<f32>, d: vec3<f32>, found: vec3<f32>, index: u32) -> RcHi
     h.dpdu = dpdu;
     h.dpdv = dpdv;
     return h;
-}
-
-// The nearest hit over all objects (render.rs: nearest); the object's index
-// or RC_NONE.
-fn rc_nearest(o: vec3<f32>, d: vec3<f32>, hit: ptr<function, RcHit>) -> u32 {
-    var t = 3.4e38;
-    var best = RC_NONE;
-    for (var k = 0u; k < rc_camera.object_count; k++) {
-        let obj = rc_objects[k];
-        var h: RcHit;
-        var ok = false;
-        if obj.kind == 0u {
-            ok = rc_sphere(obj.a.xyz, obj.a.w, o, d, t, &h);
-        } else if obj.kind == 1u {
-            ok = rc_plane(obj, o, d, t, &h);
-        } else if obj.kind == 2u {
-            var f: vec3<f32>;
-            var tri: u32;
-            if rc_mesh(obj.root, o, d, t, false, &f, &tri) {
-                h = rc_mesh_hit(o, d, f, tri);
-                ok = true;
-            }
-        }
-        if ok {
-            t = h.t;
-            best = k;
-            *hit = h;
-        }
-    }
-    return best;
-}
-
-fn rc_occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {
-    for (var k = 0u; k < rc_camera.object_count; k++) {
-        let obj = rc_objects[k];
-        var h: RcHit;
-        if obj.kind == 0u {
-            if rc_sphere(obj.a.xyz, obj.a.w, o, d, t_max, &h) {
-                return true;
-            }
-        } else if obj.kind == 1u {
-            if rc_plane(obj, o, d, t_max, &h) {
-                return true;
-            }
-        } else if obj.kind == 2u {
-            var f: vec3<f32>;
-            var tri: u32;
-            if rc_mesh(obj.root, o, d, t_max, true, &f, &tri) {
-                return true;
-            }
-        }
-    }
-    return false;
 }
 
 // ---- Shading points (render.rs: shading_point). ----
