@@ -58,7 +58,7 @@ fn nearest_test(kind: ObjectKind, k: &str) -> String {
         }
         ObjectKind::Mesh => format!(
             "var f: vec3<f32>;\nvar tri: u32;\n\
-             if rc_mesh(rc_objects[{k}].root, o, d, t, false, &f, &tri) {{\n    \
+             if rc_mesh(rc_objects[{k}].root, rc_objects[{k}].end, o, d, t, false, &f, &tri) {{\n    \
              t = f.x;\n    best = {k};\n    mesh_found = f;\n    mesh_tri = tri;\n}}\n"
         ),
         ObjectKind::EmptyMesh => String::new(),
@@ -74,7 +74,7 @@ fn occluded_test(kind: ObjectKind, k: &str) -> String {
         ObjectKind::Plane => format!("if rc_plane_t(rc_objects[{k}], o, d, t_max) > 0.0 {{\n    return true;\n}}\n"),
         ObjectKind::Mesh => format!(
             "var f: vec3<f32>;\nvar tri: u32;\n\
-             if rc_mesh(rc_objects[{k}].root, o, d, t_max, true, &f, &tri) {{\n    return true;\n}}\n"
+             if rc_mesh(rc_objects[{k}].root, rc_objects[{k}].end, o, d, t_max, true, &f, &tri) {{\n    return true;\n}}\n"
         ),
         ObjectKind::EmptyMesh => String::new(),
     }
@@ -138,7 +138,8 @@ pub fn intersect_wgsl(kinds: &[ObjectKind]) -> String {
     let mut present: Vec<ObjectKind> = runs(kinds).iter().map(|r| r.kind).collect();
     present.sort_by_key(|k| k.code());
     present.dedup();
-    let mut s = String::from(
+    let mut s = String::new();
+    s.push_str(
         "// Generated: the nearest hit over the scene's objects (render.rs: nearest);\n\
          // the object's index or RC_NONE.\n\
          fn rc_nearest(o: vec3<f32>, d: vec3<f32>, hit: ptr<function, RcHit>) -> u32 {\n    \
@@ -212,7 +213,7 @@ mod tests {
         assert!(spheres.contains("for (var k = 0u; k < 15u; k++)"));
         assert!(!spheres.contains("rc_mesh") && !spheres.contains("rc_plane"));
         let mixed = intersect_wgsl(&[Sphere, Mesh]);
-        assert!(mixed.contains("rc_objects[0u]") && mixed.contains("rc_objects[1u].root"));
+        assert!(mixed.contains("rc_objects[0u]") && mixed.contains("rc_objects[1u].root, rc_objects[1u].end"));
         assert!(!mixed.contains("for (var k") && !mixed.contains("rc_plane"));
     }
 

@@ -421,6 +421,40 @@ impl ObjectKind {
     }
 }
 
+/// A mesh's BVH nodes (`Mesh::bvh_nodes`: root first, an inner node's
+/// children at `start` and `start + 1`) in the order the CPU's traversal
+/// visits them when nothing is culled (the second child first), each inner
+/// node's `start` replaced by where its subtree ends in that order: so a
+/// traversal needs no stack (the next node is the following one, or past
+/// a culled inner node's subtree), and it tests triangles in the CPU's
+/// order, which decides between hits at the same distance.
+fn threaded(nodes: &[(DVec3, DVec3, u32, u32)]) -> Vec<(DVec3, DVec3, u32, u32)> {
+    let mut out = Vec::with_capacity(nodes.len());
+    // (node, the index of its entry in `out` once placed): a node is
+    // placed when popped, and its end is fixed when its subtree is done.
+    enum Step {
+        Visit(usize),
+        End(usize),
+    }
+    let mut steps = if nodes.is_empty() { Vec::new() } else { vec![Step::Visit(0)] };
+    while let Some(step) = steps.pop() {
+        match step {
+            Step::Visit(k) => {
+                let (lo, hi, start, count) = nodes[k];
+                let at = out.len();
+                out.push((lo, hi, start, count));
+                if count == 0 {
+                    steps.push(Step::End(at));
+                    steps.push(Step::Visit(start as usize));
+                    steps.push(Step::Visit(start as usize + 1));
+                }
+            }
+            Step::End(at) => out[at].2 = out.len() as u32,
+        }
+    }
+    out
+}
+
 /// The scene's geometry as the ray caster's buffers (raycast.wgsl layouts).
 pub(crate) struct Flat {
     pub objects: Vec<u8>,
@@ -436,18 +470,18 @@ pub(crate) fn flatten(scene: &Scene) -> Flat {
     let (mut vbase, mut tbase, mut nbase, mut obase) = (0u32, 0u32, 0u32, 0u32);
     for (k, o) in scene.objects.iter().enumerate() {
         let kind = ObjectKind::of(&o.shape);
-        let (root, vecs): (u32, [(DVec3, f32); 4]) = match &o.shape {
+        let (root, end, vecs): (u32, u32, [(DVec3, f32); 4]) = match &o.shape {
             Shape::Sphere { center, radius } => {
-                (0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
+                (0, 0, [(*center, *radius as f32), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0), (DVec3::ZERO, 0.0)])
             }
             Shape::Plane { point, normal, u, v, scale } => {
-                (0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
+                (0, 0, [(*point, *scale as f32), (*normal, 0.0), (*u, 0.0), (*v, 0.0)])
             }
             Shape::Mesh(m) => {
-                let nodes = m.bvh_nodes();
+                let nodes = threaded(&m.bvh_nodes());
                 let zero = [(DVec3::ZERO, 0.0); 4];
                 if kind == ObjectKind::EmptyMesh {
-                    (0, zero)
+                    (0, 0, zero)
                 } else {
                     for i in 0..m.positions.len() {
                         push_v4(&mut f.vertices, m.positions[i], m.uvs[i].x as f32);
@@ -480,17 +514,107 @@ pub(crate) fn flatten(scene: &Scene) -> Flat {
                     tbase += m.indices.len() as u32;
                     nbase += nodes.len() as u32;
                     obase += m.bvh_order().len() as u32;
-                    (root, zero)
+                    (root, nbase, zero)
                 }
             }
         };
         f.objects.extend(kind.code().to_le_bytes());
         f.objects.extend((k as u32).to_le_bytes());
         f.objects.extend(root.to_le_bytes());
-        f.objects.extend(0u32.to_le_bytes());
+        f.objects.extend(end.to_le_bytes());
         for (v, w) in vecs {
             push_v4(&mut f.objects, v, w);
         }
     }
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec2;
+    use shade_render::geometry::Mesh;
+
+    /// A strip of `n` triangles with scattered sizes, so the BVH is deep
+    /// and uneven.
+    fn strip(n: u32) -> Mesh {
+        let mut positions = Vec::new();
+        let mut indices = Vec::new();
+        for i in 0..n {
+            let x = f64::from(i) + f64::from((i * 7919) % 13) * 0.1;
+            let s = 0.2 + f64::from((i * 104729) % 7) * 0.1;
+            let b = positions.len() as u32;
+            positions.extend([
+                DVec3::new(x, 0.0, 0.0),
+                DVec3::new(x + s, 0.0, 0.0),
+                DVec3::new(x, s, f64::from(i % 3)),
+            ]);
+            indices.push([b, b + 1, b + 2]);
+        }
+        let k = positions.len();
+        Mesh::new(positions.clone(), positions, Vec::new(), vec![DVec2::ZERO; k], indices)
+    }
+
+    /// The CPU's traversal (geometry.rs: Mesh::intersect, a stack popping
+    /// the second child first), culling the nodes `cull` says: the leaves
+    /// it reaches, as (start, count).
+    fn stack_order(nodes: &[(DVec3, DVec3, u32, u32)], cull: &dyn Fn(DVec3, DVec3) -> bool) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        let mut stack = vec![0u32];
+        while let Some(k) = stack.pop() {
+            let (lo, hi, start, count) = nodes[k as usize];
+            if cull(lo, hi) {
+                continue;
+            }
+            if count > 0 {
+                out.push((start, count));
+            } else {
+                stack.push(start);
+                stack.push(start + 1);
+            }
+        }
+        out
+    }
+
+    /// The stackless walk of raycast.wgsl's rc_mesh over threaded nodes.
+    fn threaded_order(nodes: &[(DVec3, DVec3, u32, u32)], cull: &dyn Fn(DVec3, DVec3) -> bool) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        let mut at = 0usize;
+        while at < nodes.len() {
+            let (lo, hi, start, count) = nodes[at];
+            if cull(lo, hi) {
+                at = if count > 0 { at + 1 } else { start as usize };
+                continue;
+            }
+            if count > 0 {
+                out.push((start, count));
+            }
+            at += 1;
+        }
+        out
+    }
+
+    #[test]
+    fn threaded_nodes_walk_the_leaves_in_the_cpu_order() {
+        for n in [1, 2, 5, 12, 100, 1000] {
+            let m = strip(n);
+            let nodes = m.bvh_nodes();
+            let t = threaded(&nodes);
+            assert_eq!(t.len(), nodes.len());
+            // Every leaf once, with nothing culled, then with boxes culled
+            // by where they lie (as a ray's slab test culls them).
+            let culls: [&dyn Fn(DVec3, DVec3) -> bool; 4] = [
+                &|_, _| false,
+                &|lo, _| lo.x > f64::from(n) * 0.5,
+                &|lo, hi| (lo.x + hi.x) as u64 % 3 == 1,
+                &|_, hi| hi.z < 1.5,
+            ];
+            for (c, cull) in culls.iter().enumerate() {
+                let want = stack_order(&nodes, cull);
+                assert_eq!(threaded_order(&t, cull), want, "{n} triangles, cull {c}");
+            }
+            let all: u32 = stack_order(&nodes, &|_, _| false).iter().map(|l| l.1).sum();
+            assert_eq!(all, n);
+        }
+    }
 }

@@ -38,13 +38,13 @@ struct RcCamera {
 }
 
 // kind 0: sphere (a = center, radius); 1: plane (a = point, scale;
-// b = normal; c = u; d = v); 2: mesh (root = its first BVH node); 3: an
-// empty mesh (never hit).
+// b = normal; c = u; d = v); 2: mesh (its BVH nodes are root .. end); 3:
+// an empty mesh (never hit).
 struct RcObject {
     kind: u32,
     surface: u32,
     root: u32,
-    pad: u32,
+    end: u32,
     a: vec4<f32>,
     b: vec4<f32>,
     c: vec4<f32>,
@@ -68,8 +68,8 @@ struct RcTriangle {
     fv: vec4<f32>,
 }
 
-// Leaf (count > 0): triangles order[start .. start + count]; inner: children
-// start and start + 1.
+// Leaf (count > 0): triangles order[start .. start + count]; inner: its
+// subtree follows it and ends before node start (plan.rs: threaded).
 struct RcNode {
     lo: vec3<f32>,
     start: u32,
@@ -313,23 +313,23 @@ fn rc_safe_inv(x: f32) -> f32 {
     return 1.0 / select(x, s, abs(x) < 1e-30);
 }
 
-// The nearest triangle of the mesh whose BVH starts at `root`:
-// (t, b1, b2) in *best and the triangle in *best_tri; any: stop at the
-// first hit.
+// The nearest triangle of the mesh whose BVH nodes are root .. end (in
+// the order of plan.rs: threaded): (t, b1, b2) in *best and the triangle in
+// *best_tri; any: stop at the first hit. The same triangles in the same
+// order as the CPU's traversal with its stack.
 fn rc_mesh(
-    root: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32, any: bool, best: ptr<function, vec3<f32>>,
+    root: u32, end: u32, o: vec3<f32>, d: vec3<f32>, t_max: f32, any: bool, best: ptr<function, vec3<f32>>,
     best_tri: ptr<function, u32>,
 ) -> bool {
     let inv = vec3<f32>(rc_safe_inv(d.x), rc_safe_inv(d.y), rc_safe_inv(d.z));
-    var stack: array<u32, 64>;
-    var sp = 1u;
-    stack[0] = root;
     var t_best = t_max;
     var found = false;
-    while sp > 0u {
-        sp -= 1u;
-        let node = rc_nodes[stack[sp]];
+    var at = root;
+    while at < end {
+        let node = rc_nodes[at];
         if !rc_slab(node, o, inv, t_best) {
+            // Past the node's subtree: its end, or the next node after a leaf.
+            at = select(node.start, at + 1u, node.count > 0u);
             continue;
         }
         if node.count > 0u {
@@ -346,11 +346,8 @@ fn rc_mesh(
                     }
                 }
             }
-        } else if sp + 2u <= 64u {
-            stack[sp] = node.start;
-            stack[sp + 1u] = node.start + 1u;
-            sp += 2u;
         }
+        at += 1u;
     }
     return found;
 }
