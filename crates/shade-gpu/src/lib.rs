@@ -775,5 +775,6 @@ mod tests {
         assert_eq!(f.vertices.len() % 80, 0);
         assert_eq!(f.triangles.len() % 48, 0);
         assert_eq!(f.nodes.len() % 32, 0);
+        assert_eq!(f.leaves.len() % 48, 0);
     }
 }

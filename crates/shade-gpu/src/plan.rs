@@ -342,7 +342,7 @@ pub fn plan(scene: &Scene, opts: &RenderOptions, m: &SceneModule) -> Result<Plan
         ("rc_vertices", PlanResource::Storage(sized(flat.vertices, 80))),
         ("rc_triangles", PlanResource::Storage(sized(flat.triangles, 48))),
         ("rc_nodes", PlanResource::Storage(sized(flat.nodes, 32))),
-        ("rc_order", PlanResource::Storage(sized(flat.order, 4))),
+        ("rc_leaves", PlanResource::Storage(sized(flat.leaves, 48))),
         ("rc_lights", PlanResource::Storage(sized(light_bytes(scene), 32))),
         ("rc_output", PlanResource::Output(16 * w as u64 * h as u64)),
     ];
@@ -461,12 +461,19 @@ pub(crate) struct Flat {
     pub vertices: Vec<u8>,
     pub triangles: Vec<u8>,
     pub nodes: Vec<u8>,
-    pub order: Vec<u8>,
+    /// Per triangle in BVH leaf order: its corners, with its index in the
+    /// first's w (a triangle test reads nothing else).
+    pub leaves: Vec<u8>,
 }
 
 pub(crate) fn flatten(scene: &Scene) -> Flat {
-    let mut f =
-        Flat { objects: Vec::new(), vertices: Vec::new(), triangles: Vec::new(), nodes: Vec::new(), order: Vec::new() };
+    let mut f = Flat {
+        objects: Vec::new(),
+        vertices: Vec::new(),
+        triangles: Vec::new(),
+        nodes: Vec::new(),
+        leaves: Vec::new(),
+    };
     let (mut vbase, mut tbase, mut nbase, mut obase) = (0u32, 0u32, 0u32, 0u32);
     for (k, o) in scene.objects.iter().enumerate() {
         let kind = ObjectKind::of(&o.shape);
@@ -506,8 +513,12 @@ pub(crate) fn flatten(scene: &Scene) -> Flat {
                         push_v3(&mut f.nodes, *hi);
                         f.nodes.extend(count.to_le_bytes());
                     }
-                    for t in m.bvh_order() {
-                        f.order.extend((tbase + t).to_le_bytes());
+                    for &t in m.bvh_order() {
+                        let [a, b, c] = m.indices[t as usize].map(|i| m.positions[i as usize]);
+                        push_v3(&mut f.leaves, a);
+                        f.leaves.extend((tbase + t).to_le_bytes());
+                        push_v4(&mut f.leaves, b, 0.0);
+                        push_v4(&mut f.leaves, c, 0.0);
                     }
                     let root = nbase;
                     vbase += m.positions.len() as u32;

@@ -68,13 +68,22 @@ struct RcTriangle {
     fv: vec4<f32>,
 }
 
-// Leaf (count > 0): triangles order[start .. start + count]; inner: its
+// Leaf (count > 0): triangles rc_leaves[start .. start + count]; inner: its
 // subtree follows it and ends before node start (plan.rs: threaded).
 struct RcNode {
     lo: vec3<f32>,
     start: u32,
     hi: vec3<f32>,
     count: u32,
+}
+
+// A triangle in BVH leaf order: its corners (the world positions of its
+// vertices) and its index into rc_triangles.
+struct RcLeaf {
+    a: vec3<f32>,
+    tri: u32,
+    b: vec3<f32>,
+    c: vec3<f32>,
 }
 
 struct RcLight {
@@ -87,7 +96,7 @@ struct RcLight {
 @group(3) @binding(2) var<storage, read> rc_vertices: array<RcVertex>;
 @group(3) @binding(3) var<storage, read> rc_triangles: array<RcTriangle>;
 @group(3) @binding(4) var<storage, read> rc_nodes: array<RcNode>;
-@group(3) @binding(5) var<storage, read> rc_order: array<u32>;
+@group(3) @binding(5) var<storage, read> rc_leaves: array<RcLeaf>;
 @group(3) @binding(6) var<storage, read> rc_lights: array<RcLight>;
 // Per pixel: linear radiance and the index of the object the first sample
 // hit (as f32; -1 for the background).
@@ -278,10 +287,7 @@ fn rc_slab(node: RcNode, o: vec3<f32>, inv: vec3<f32>, t_max: f32) -> bool {
 }
 
 // Möller-Trumbore: (t, b1, b2) in *out.
-fn rc_triangle(tri: RcTriangle, o: vec3<f32>, d: vec3<f32>, t_max: f32, out: ptr<function, vec3<f32>>) -> bool {
-    let a = rc_vertices[tri.v.x].p.xyz;
-    let b = rc_vertices[tri.v.y].p.xyz;
-    let c = rc_vertices[tri.v.z].p.xyz;
+fn rc_triangle(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>, o: vec3<f32>, d: vec3<f32>, t_max: f32, out: ptr<function, vec3<f32>>) -> bool {
     let e1 = b - a;
     let e2 = c - a;
     let pv = cross(d, e2);
@@ -334,12 +340,12 @@ fn rc_mesh(
         }
         if node.count > 0u {
             for (var k = 0u; k < node.count; k++) {
-                let tri = rc_order[node.start + k];
+                let leaf = node.start + k;
                 var r: vec3<f32>;
-                if rc_triangle(rc_triangles[tri], o, d, t_best, &r) {
+                if rc_triangle(rc_leaves[leaf].a, rc_leaves[leaf].b, rc_leaves[leaf].c, o, d, t_best, &r) {
                     t_best = r.x;
                     *best = r;
-                    *best_tri = tri;
+                    *best_tri = rc_leaves[leaf].tri;
                     found = true;
                     if any {
                         return true;
