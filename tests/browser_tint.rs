@@ -234,6 +234,7 @@ fn job(program: &Program, env: &Env<f32>, points: &[ShadingPoint<f32>]) -> Job {
                 let row_major: Vec<f32> = m.iter().flatten().copied().collect();
                 ResourceKind::Uniform(names.iter().flat_map(|_| shade_job::f32_bytes(&row_major)).collect())
             }
+            Resource::PermTable => ResourceKind::Uniform(shade_wgsl::perm_table_bytes()),
             Resource::ParamBlocks { .. } => panic!("the default layout has a block per surface"),
             Resource::Params { size, .. } => {
                 let mut bytes = vec![0u8; *size as usize];

@@ -338,6 +338,33 @@ fn only_the_needed_builtins_are_emitted() {
 }
 
 #[test]
+fn a_uniform_permutation_table_is_bound_and_holds_perlins_table() {
+    let layout = shade_wgsl::Layout { perm_table: shade_wgsl::PermTable::Uniform, ..Default::default() };
+    let options = Options { layout, entry: Entry::Compute, ..Default::default() };
+    // Perlin's table, from the interpreter's kernels: the one the CPU uses.
+    let want: Vec<u8> =
+        shade_eval::kernels::noise::PERMUTATION.iter().flat_map(|&p| u32::from(p).to_le_bytes()).collect();
+    assert_eq!(shade_wgsl::perm_table_bytes(), want);
+    let checked = check_text("surface n(float s = 2.0) { return emission(color(fbm(P * s, 3))); }");
+    let out = shade_wgsl::compile(&checked.program, &options).unwrap_or_else(|e| panic!("{e}"));
+    let text = out.code.text().unwrap();
+    assert!(!text.contains("SH_PERM") && text.contains("sh_perm_table"), "{text}");
+    reparse(text, "n");
+    let table: Vec<&shade_wgsl::Binding> =
+        out.bindings.iter().filter(|b| b.resource == shade_wgsl::Resource::PermTable).collect();
+    assert_eq!(table.len(), 1);
+    assert_eq!((table[0].group, table[0].binding, table[0].name.as_str()), (0, 3, "sh_perm_table"));
+    assert!(out.surfaces[0].bindings.iter().any(|b| b.resource == shade_wgsl::Resource::PermTable));
+    // Moved with the scene group; absent where nothing reads noise.
+    let moved = Options { layout: shade_wgsl::Layout { scene_group: 3, ..options.layout.clone() }, ..options.clone() };
+    let out = shade_wgsl::compile(&checked.program, &moved).unwrap_or_else(|e| panic!("{e}"));
+    assert!(out.bindings.iter().any(|b| b.resource == shade_wgsl::Resource::PermTable && b.group == 3));
+    let flat = check_text("surface f(color c = color(0.5)) { return emission(c); }");
+    let out = shade_wgsl::compile(&flat.program, &options).unwrap_or_else(|e| panic!("{e}"));
+    assert!(out.bindings.iter().all(|b| b.resource != shade_wgsl::Resource::PermTable));
+}
+
+#[test]
 fn the_library_items_instantiate_and_validate() {
     // Every item for every type it is written for, in one module.
     let keys: BTreeSet<shade_wgsl::library::Key> = shade_wgsl::library::all_keys()

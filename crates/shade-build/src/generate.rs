@@ -338,6 +338,7 @@ pub fn module(info: &Info, structs: &[StructLayout], options: &Options) -> Resul
             ResourceInfo::Scene => "SCENE",
             ResourceInfo::Lights => "LIGHTS",
             ResourceInfo::Projectors { .. } => "PROJECTORS",
+            ResourceInfo::PermTable => "PERM_TABLE",
             ResourceInfo::Inputs => "INPUTS",
             ResourceInfo::Outputs => "OUTPUTS",
             _ => continue,
@@ -347,6 +348,16 @@ pub fn module(info: &Info, structs: &[StructLayout], options: &Options) -> Resul
             "/// The binding of `{}` (group {}).\npub const {what}_BINDING: u32 = {};",
             b.name, b.group, b.binding
         );
+        if let ResourceInfo::PermTable = b.resource {
+            let bytes: Vec<String> = shade_wgsl::perm_table_bytes().iter().map(|x| x.to_string()).collect();
+            let _ = writeln!(
+                out,
+                "/// The bytes of `{}`: Perlin's permutation, four u32 a 16-byte vector.\npub const PERM_TABLE_BYTES: [u8; {}] = [{}];",
+                b.name,
+                bytes.len(),
+                bytes.join(", ")
+            );
+        }
         if let ResourceInfo::Projectors { names } = &b.resource {
             let list: Vec<String> = names.iter().map(|n| str_lit(n)).collect();
             let _ = writeln!(
@@ -563,7 +574,12 @@ fn wgpu_module(out: &mut String, info: &Info, options: &Options) {
     let scene: Vec<&shade_info::BindingInfo> = info
         .bindings
         .iter()
-        .filter(|b| matches!(b.resource, ResourceInfo::Scene | ResourceInfo::Lights | ResourceInfo::Projectors { .. }))
+        .filter(|b| {
+            matches!(
+                b.resource,
+                ResourceInfo::Scene | ResourceInfo::Lights | ResourceInfo::Projectors { .. } | ResourceInfo::PermTable
+            )
+        })
         .collect();
     if !scene.is_empty() {
         let _ = writeln!(
@@ -583,6 +599,7 @@ fn wgpu_module(out: &mut String, info: &Info, options: &Options) {
             let e = match b.resource {
                 ResourceInfo::Lights => storage(b.binding, true),
                 ResourceInfo::Scene => uniform(b.binding, 32),
+                ResourceInfo::PermTable => uniform(b.binding, 1024),
                 _ => uniform(b.binding, 64),
             };
             let _ = writeln!(out, "            {e},");
@@ -699,6 +716,7 @@ fn scene_field(r: &ResourceInfo) -> (&'static str, &'static str) {
     match r {
         ResourceInfo::Scene => ("scene", "`sh_scene`: a uniform buffer of one `Scene` (32 bytes)."),
         ResourceInfo::Lights => ("lights", "`sh_lights`: a storage buffer of at least one `Light` (32 bytes each)."),
+        ResourceInfo::PermTable => ("perm_table", "`sh_perm_table`: a uniform buffer of `super::PERM_TABLE_BYTES`."),
         _ => ("projectors", "`sh_projectors`: a uniform buffer of one 4x4 f32 matrix per name of `PROJECTORS`."),
     }
 }

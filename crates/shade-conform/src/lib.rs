@@ -294,6 +294,7 @@ pub fn build_job(probe: &Probe, pts: &[ShadingPoint<f32>]) -> Result<(Job, usize
                 }
                 ResourceKind::Storage { data: bytes, read_only: true }
             }
+            shade_wgsl::Resource::PermTable => ResourceKind::Uniform(shade_wgsl::perm_table_bytes()),
             shade_wgsl::Resource::Projectors(names) => {
                 let mut bytes = vec![0u8; 64 * names.len()];
                 for (k, name) in names.iter().enumerate() {

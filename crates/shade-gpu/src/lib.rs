@@ -107,11 +107,17 @@ fn object_surface_name(k: usize, name: &str) -> String {
     format!("obj{k}_{name}")
 }
 
-/// How the scene's surfaces are compiled: no entry points, and every
-/// object's parameters in one uniform buffer, so that a scene of any number
-/// of objects binds the same few buffers (see [`limits`]).
+/// How the scene's surfaces are compiled: no entry points, every object's
+/// parameters in one uniform buffer, so that a scene of any number of
+/// objects binds the same few buffers (see [`limits`]), and Perlin's table
+/// in a uniform buffer (on llvmpipe a private array, read one SIMD lane at
+/// a time, made the noise scenes 2 to 3 times slower).
 pub fn module_options() -> Options {
-    let layout = shade_wgsl::Layout { params: shade_wgsl::ParamBlocks::Packed, ..Default::default() };
+    let layout = shade_wgsl::Layout {
+        params: shade_wgsl::ParamBlocks::Packed,
+        perm_table: shade_wgsl::PermTable::Uniform,
+        ..Default::default()
+    };
     Options { entry: Entry::None, layout, ..Default::default() }
 }
 

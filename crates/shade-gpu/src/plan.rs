@@ -270,6 +270,7 @@ pub fn plan(scene: &Scene, opts: &RenderOptions, m: &SceneModule) -> Result<Plan
         let (label, resource) = match &b.resource {
             Resource::Scene => ("sh_scene".to_string(), PlanResource::Uniform(scene_bytes(scene, &scene.camera, opts))),
             Resource::Lights => ("sh_lights".to_string(), PlanResource::Storage(sized(light_bytes(scene), 32))),
+            Resource::PermTable => ("sh_perm_table".to_string(), PlanResource::Uniform(shade_wgsl::perm_table_bytes())),
             Resource::Projectors(names) => {
                 let mut bytes = Vec::new();
                 for name in names {

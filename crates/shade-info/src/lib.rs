@@ -238,6 +238,10 @@ pub enum ResourceInfo {
     Lights,
     /// `var<uniform> sh_projectors: array<mat4x4<f32>, N>`, one per name.
     Projectors { names: Vec<String> },
+    /// `var<uniform> sh_perm_table: array<vec4<u32>, 64>`: Perlin's
+    /// permutation (`shade_wgsl::perm_table_bytes`), with the uniform
+    /// permutation table layout.
+    PermTable,
     /// `var<uniform> params_<surface>: Params_<surface>` of `size` bytes.
     Params { surface: String, size: u32 },
     /// `var<uniform> sh_params: Params` of `size` bytes: every surface's
@@ -256,6 +260,7 @@ impl From<&shade_wgsl::Binding> for BindingInfo {
         let resource = match &b.resource {
             Resource::Scene => ResourceInfo::Scene,
             Resource::Lights => ResourceInfo::Lights,
+            Resource::PermTable => ResourceInfo::PermTable,
             Resource::Projectors(names) => ResourceInfo::Projectors { names: names.clone() },
             Resource::Params { surface, size } => ResourceInfo::Params { surface: surface.clone(), size: *size },
             Resource::ParamBlocks { blocks, size } => ResourceInfo::ParamBlocks {

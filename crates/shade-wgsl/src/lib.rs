@@ -17,6 +17,8 @@
 //! `docs/wgsl-interface.md`. This is the only crate that names naga.
 
 pub mod library;
+
+pub use library::perm_table_bytes;
 mod lower;
 
 use std::collections::BTreeSet;
@@ -173,6 +175,22 @@ pub struct Layout {
     pub prefix: String,
     /// One uniform block per surface, or all of them in one.
     pub params: ParamBlocks,
+    /// Where noise reads Perlin's permutation table.
+    pub perm_table: PermTable,
+}
+
+/// Where the noise built-ins read Perlin's permutation table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PermTable {
+    /// A `var<private>` array in the module: nothing to bind.
+    #[default]
+    Private,
+    /// `var<uniform> sh_perm_table: array<vec4<u32>, 64>` at binding 3 of
+    /// the scene group ([`Resource::PermTable`]), whose bytes are
+    /// [`perm_table_bytes`]. The same values; much faster where invocations
+    /// run as the SIMD lanes of a CPU (Mesa's llvmpipe), which reads a
+    /// private array one lane at a time.
+    Uniform,
 }
 
 /// Where the surfaces' parameters go.
@@ -209,6 +227,7 @@ impl Default for Layout {
             first_surface_binding: 0,
             prefix: String::new(),
             params: ParamBlocks::PerSurface,
+            perm_table: PermTable::Private,
         }
     }
 }
@@ -294,6 +313,9 @@ pub enum Resource {
     Projectors(Vec<String>),
     /// A surface's uniform parameters (`Params_<surface>`), `size` bytes.
     Params { surface: String, size: u32 },
+    /// `var<uniform> sh_perm_table: array<vec4<u32>, 64>`: Perlin's
+    /// permutation, [`perm_table_bytes`] ([`PermTable::Uniform`]).
+    PermTable,
     /// Every surface's parameters in one uniform block
     /// ([`ParamBlocks::Packed`]), `size` bytes: each surface's block at its
     /// offset.

@@ -154,9 +154,40 @@ fn instantiate(key: &Key) -> Option<Instance> {
 /// the number of functions it defines. `Err` names a key the library does
 /// not have (a compiler bug).
 pub fn closure(roots: &BTreeSet<Key>) -> Result<(String, usize), String> {
+    closure_with(roots, &[])
+}
+
+/// The item that stands for `perm` with a uniform permutation table
+/// (`PermTable::Uniform`): `(perm, perm_uniform)`.
+pub const PERM_UNIFORM: (&str, &str) = ("perm", "perm_uniform");
+
+/// Whether the closure of `roots` holds the plain item `item`.
+pub fn uses(roots: &BTreeSet<Key>, item: &str) -> bool {
+    let mut seen: BTreeSet<Key> = BTreeSet::new();
+    let mut todo: Vec<Key> = roots.iter().cloned().collect();
+    while let Some(key) = todo.pop() {
+        if key.0 == item {
+            return true;
+        }
+        if seen.insert(key.clone())
+            && let Some(inst) = instantiate(&key)
+        {
+            todo.extend(inst.uses);
+        }
+    }
+    false
+}
+
+/// [`closure`] with items replaced: `(key, by)` puts item `by` wherever
+/// `key` is used ([`PERM_UNIFORM`]).
+pub fn closure_with(roots: &BTreeSet<Key>, replace: &[(&str, &str)]) -> Result<(String, usize), String> {
     let mut done: BTreeMap<Key, Instance> = BTreeMap::new();
     let mut todo: Vec<Key> = roots.iter().cloned().collect();
     while let Some(key) = todo.pop() {
+        let key = match replace.iter().find(|(k, _)| *k == key.0) {
+            Some((_, by)) => Key::plain(by),
+            None => key,
+        };
         if done.contains_key(&key) {
             continue;
         }
@@ -176,10 +207,11 @@ pub fn closure(roots: &BTreeSet<Key>) -> Result<(String, usize), String> {
 }
 
 /// Every key the library can instantiate (each template for every float
-/// type; splines for 4 to 8 knots), for tests.
+/// type; splines for 4 to 8 knots), for tests; not the items that replace
+/// others (`perm_uniform` defines `sh_perm` as `perm` does).
 pub fn all_keys() -> Vec<Key> {
     let mut keys = Vec::new();
-    for item in &library().items {
+    for item in library().items.iter().filter(|i| i.base != PERM_UNIFORM.1) {
         match item.param.as_deref() {
             None => keys.push(Key(item.base.clone())),
             Some("T") => keys.extend(FLOAT_TYPES.iter().map(|t| Key::typed(&item.base, t.0))),
@@ -192,4 +224,19 @@ pub fn all_keys() -> Vec<Key> {
         }
     }
     keys
+}
+
+/// Perlin's permutation as `perm_uniform`'s `sh_perm_table` holds it: 256
+/// little-endian u32, four to a 16-byte vector. Read from the library's
+/// `perm` item, the one copy of the table on the WGSL side.
+pub fn perm_table_bytes() -> Vec<u8> {
+    let item = library().items.iter().find(|i| i.base == "perm" && i.param.is_none());
+    let body = item.map(|i| i.body.as_str()).unwrap_or_default();
+    let start = body.find("array<u32, 256>(").map_or(body.len(), |k| k + "array<u32, 256>(".len());
+    let end = body[start..].find(')').map_or(body.len(), |k| start + k);
+    body[start..end]
+        .split(',')
+        .filter_map(|w| w.trim().strip_suffix('u')?.parse::<u32>().ok())
+        .flat_map(u32::to_le_bytes)
+        .collect()
 }

@@ -31,6 +31,20 @@ fn sh_perm(i: u32) -> u32 {
     return SH_PERM[i & 255u];
 }
 
+//@ perm_uniform
+// The same table in a uniform buffer the host binds, four entries a vector
+// (Layout::perm_table, PermTable::Uniform; its bytes:
+// shade_wgsl::perm_table_bytes): where invocations run as the SIMD lanes of
+// a CPU (llvmpipe), a private array is read one lane at a time and a
+// uniform one in a single gather.
+@group(0) @binding(3)
+var<uniform> sh_perm_table: array<vec4<u32>, 64>;
+
+fn sh_perm(i: u32) -> u32 {
+    let j = i & 255u;
+    return sh_perm_table[j >> 2u][j & 3u];
+}
+
 //@ lattice
 // Index (0..=255) of the lattice cell whose corner is xi = floor(x), computed
 // in float: exact for every finite xi.

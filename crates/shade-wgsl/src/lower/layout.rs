@@ -254,6 +254,7 @@ pub(super) fn describe(r: &Resource) -> String {
     match r {
         Resource::Scene => "Scene (uniform)".into(),
         Resource::Lights => "array<Light> (storage, read)".into(),
+        Resource::PermTable => "array<vec4<u32>, 64> (uniform): Perlin's permutation".into(),
         Resource::Projectors(names) => format!("array<mat4x4<f32>, {}> (uniform): {}", names.len(), names.join(", ")),
         Resource::Params { surface, size } => {
             format!("{} (uniform, {size} bytes)", written_name(&format!("Params_{surface}")))

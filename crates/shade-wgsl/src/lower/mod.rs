@@ -13,12 +13,12 @@ use shade_ir::{BinaryOp, Constant, Global, Node, Op, ShadeTree, Type, UnaryOp, W
 
 use crate::library::{self, Key};
 use crate::{
-    Binding, Entry, Error, Footprint, Layout, ParamBlock, ParamBlocks, ParamLayout, Resource, SurfaceStats, internal,
-    written_name,
+    Binding, Entry, Error, Footprint, Layout, ParamBlock, ParamBlocks, ParamLayout, PermTable, Resource, SurfaceStats,
+    internal, written_name,
 };
 
 /// Scene-wide resources: `sh_scene` (binding 0), `sh_lights` (1),
-/// `sh_projectors` (2).
+/// `sh_projectors` (2), `sh_perm_table` (3, with [`PermTable::Uniform`]).
 pub const GROUP_SCENE: u32 = 0;
 /// Each surface's uniform block and textures, numbered on across surfaces.
 pub const GROUP_SURFACE: u32 = 1;
@@ -61,7 +61,11 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
     for n in &all_needs {
         keys.extend(n.keys.iter().cloned());
     }
-    let (text, _) = library::closure(&keys).map_err(|m| internal(None, m))?;
+    let replace: &[(&str, &str)] = match layout.perm_table {
+        PermTable::Private => &[],
+        PermTable::Uniform => &[library::PERM_UNIFORM],
+    };
+    let (text, _) = library::closure_with(&keys, replace).map_err(|m| internal(None, m))?;
     let mut module = naga::front::wgsl::parse_str(&text)
         .map_err(|e| internal(None, format!("the built-in library does not parse: {}", e.emit_to_string(&text))))?;
     let functions: BTreeMap<String, Handle<Function>> =
@@ -75,6 +79,16 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
     }
     if all_needs.iter().any(|n| n.phong) {
         bindings.push(Binding { group: GROUP_SCENE, binding: 1, name: "sh_lights".into(), resource: Resource::Lights });
+    }
+    let perm_table =
+        (layout.perm_table == PermTable::Uniform && library::uses(&keys, library::PERM_UNIFORM.0)).then(|| Binding {
+            group: GROUP_SCENE,
+            binding: 3,
+            name: "sh_perm_table".into(),
+            resource: Resource::PermTable,
+        });
+    if let Some(b) = &perm_table {
+        bindings.push(b.clone());
     }
     // Projectors, by name, in order of first use.
     let mut projector_names: Vec<String> = Vec::new();
@@ -145,6 +159,9 @@ pub fn build(trees: &[ShadeTree], entry: Entry, footprint: Footprint, layout: &L
             surface_bindings.push(bindings[1].clone());
         }
         if let Some(b) = bindings.iter().find(|b| n.project && matches!(b.resource, Resource::Projectors(_))) {
+            surface_bindings.push(b.clone());
+        }
+        if let Some(b) = perm_table.as_ref().filter(|_| library::uses(&n.keys, library::PERM_UNIFORM.0)) {
             surface_bindings.push(b.clone());
         }
         // The uniform block (its own, or its member of the packed one).
