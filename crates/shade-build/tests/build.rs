@@ -177,3 +177,24 @@ fn specialization_removes_the_parameter_from_the_struct() {
     let marble = g.info.surface("marble").expect("marble");
     assert!(marble.params.iter().all(|p| p.name != "scale"));
 }
+
+#[test]
+fn a_uniform_permutation_table_is_in_the_scene_group_with_its_bytes() {
+    let out = scratch("perm");
+    std::fs::write(out.join("n.shade"), "surface n(float s = 2.0) { return emission(color(noise(P * s))); }\n")
+        .expect("write");
+    let layout = shade_wgsl::Layout { perm_table: shade_wgsl::PermTable::Uniform, ..Default::default() };
+    let b = Build::new().root(&out).file(out.join("n.shade")).layout(layout).out_dir(&out);
+    #[cfg(feature = "wgpu")]
+    let b = b.wgpu(true);
+    let g = b.compile().unwrap_or_else(|e| panic!("{e}"));
+    let rust = std::fs::read_to_string(&g.rust).expect("rust");
+    assert!(rust.contains("pub const PERM_TABLE_BINDING: u32 = 3;"), "{rust}");
+    let bytes: Vec<String> = shade_wgsl::perm_table_bytes().iter().map(|b| b.to_string()).collect();
+    assert!(rust.contains(&format!("pub const PERM_TABLE_BYTES: [u8; 1024] = [{}];", bytes.join(", "))), "{rust}");
+    #[cfg(feature = "wgpu")]
+    assert!(rust.contains("pub perm_table: &'a ::wgpu::Buffer,"), "{rust}");
+    let wgsl = std::fs::read_to_string(&g.code).expect("wgsl");
+    assert!(wgsl.contains("var<uniform> sh_perm_table: array<vec4<u32>, 64>"), "{wgsl}");
+    assert!(!wgsl.contains("SH_PERM"), "{wgsl}");
+}

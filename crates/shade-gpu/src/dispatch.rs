@@ -43,6 +43,14 @@ fn runs(kinds: &[ObjectKind]) -> Vec<Run> {
     out
 }
 
+/// The kinds the runs hold, each once, in code order.
+fn kinds_present(runs: &[Run]) -> Vec<ObjectKind> {
+    let mut present: Vec<ObjectKind> = runs.iter().map(|r| r.kind).collect();
+    present.sort_by_key(|k| k.code());
+    present.dedup();
+    present
+}
+
 /// The statements that test object `k` (a WGSL expression) for the nearest
 /// hit: they lower `t` and set `best` on a hit.
 fn nearest_test(kind: ObjectKind, k: &str) -> String {
@@ -99,11 +107,8 @@ fn loops(kinds: &[ObjectKind], test: fn(ObjectKind, &str) -> String) -> String {
     let runs = runs(kinds);
     let mut out = String::new();
     if runs.len() > MAX_RUNS {
-        let mut present: Vec<ObjectKind> = runs.iter().map(|r| r.kind).collect();
-        present.sort_by_key(|k| k.code());
-        present.dedup();
         let mut body = String::new();
-        for (i, kind) in present.iter().enumerate() {
+        for (i, kind) in kinds_present(&runs).iter().enumerate() {
             let open = if i == 0 { "if" } else { "} else if" };
             body.push_str(&format!("{open} rc_objects[k].kind == {}u {{\n", kind.code()));
             body.push_str(&indent(&test(*kind, "k"), 1));
@@ -135,11 +140,8 @@ fn loops(kinds: &[ObjectKind], test: fn(ObjectKind, &str) -> String) -> String {
 /// per object hit) and `rc_occluded` (any hit before `t_max`) for objects
 /// of these kinds, in this order.
 pub fn intersect_wgsl(kinds: &[ObjectKind]) -> String {
-    let mut present: Vec<ObjectKind> = runs(kinds).iter().map(|r| r.kind).collect();
-    present.sort_by_key(|k| k.code());
-    present.dedup();
-    let mut s = String::new();
-    s.push_str(
+    let present = kinds_present(&runs(kinds));
+    let mut s = String::from(
         "// Generated: the nearest hit over the scene's objects (render.rs: nearest);\n\
          // the object's index or RC_NONE.\n\
          fn rc_nearest(o: vec3<f32>, d: vec3<f32>, hit: ptr<function, RcHit>) -> u32 {\n    \
