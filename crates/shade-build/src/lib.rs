@@ -206,7 +206,8 @@ impl Build {
         self.layout = layout;
         self
     }
-    /// The group of the scene resources (`sh_scene`, `sh_lights`, `sh_projectors`).
+    /// The group of the scene resources (`sh_scene`, `sh_lights`, `sh_projectors`,
+    /// `sh_perm_table`).
     pub fn scene_group(mut self, group: u32) -> Build {
         self.layout.scene_group = group;
         self

@@ -43,6 +43,16 @@ fn runs(kinds: &[ObjectKind]) -> Vec<Run> {
     out
 }
 
+/// A kind's name in the generated code's comments and constants.
+fn kind_name(kind: ObjectKind) -> &'static str {
+    match kind {
+        ObjectKind::Sphere => "sphere",
+        ObjectKind::Plane => "plane",
+        ObjectKind::Mesh => "mesh",
+        ObjectKind::EmptyMesh => "empty_mesh",
+    }
+}
+
 /// The kinds the runs hold, each once, in code order.
 fn kinds_present(runs: &[Run]) -> Vec<ObjectKind> {
     let mut present: Vec<ObjectKind> = runs.iter().map(|r| r.kind).collect();
@@ -110,7 +120,7 @@ fn loops(kinds: &[ObjectKind], test: fn(ObjectKind, &str) -> String) -> String {
         let mut body = String::new();
         for (i, kind) in kinds_present(&runs).iter().enumerate() {
             let open = if i == 0 { "if" } else { "} else if" };
-            body.push_str(&format!("{open} rc_objects[k].kind == {}u {{\n", kind.code()));
+            body.push_str(&format!("{open} rc_objects[k].kind == RC_KIND_{} {{\n", kind_name(*kind).to_uppercase()));
             body.push_str(&indent(&test(*kind, "k"), 1));
         }
         body.push_str("}\n");
@@ -120,7 +130,7 @@ fn loops(kinds: &[ObjectKind], test: fn(ObjectKind, &str) -> String) -> String {
         return out;
     }
     for r in runs {
-        let kind = format!("{:?}", r.kind).to_lowercase();
+        let kind = kind_name(r.kind);
         if r.end == r.start + 1 {
             out.push_str(&format!("    // object {}: {kind}\n", r.start));
             out.push_str("    {\n");
@@ -141,7 +151,12 @@ fn loops(kinds: &[ObjectKind], test: fn(ObjectKind, &str) -> String) -> String {
 /// of these kinds, in this order.
 pub fn intersect_wgsl(kinds: &[ObjectKind]) -> String {
     let present = kinds_present(&runs(kinds));
-    let mut s = String::from(
+    let mut s = String::from("// Generated: the values of RcObject::kind (plan.rs: ObjectKind).\n");
+    for kind in ObjectKind::ALL {
+        s.push_str(&format!("const RC_KIND_{}: u32 = {}u;\n", kind_name(kind).to_uppercase(), kind.code()));
+    }
+    s.push('\n');
+    s.push_str(
         "// Generated: the nearest hit over the scene's objects (render.rs: nearest);\n\
          // the object's index or RC_NONE.\n\
          fn rc_nearest(o: vec3<f32>, d: vec3<f32>, hit: ptr<function, RcHit>) -> u32 {\n    \
@@ -160,8 +175,8 @@ pub fn intersect_wgsl(kinds: &[ObjectKind]) -> String {
             for (i, kind) in present.iter().enumerate() {
                 let open = if i == 0 { "        if" } else { " else if" };
                 s.push_str(&format!(
-                    "{open} kind == {}u {{\n            *hit = {};\n        }}",
-                    kind.code(),
+                    "{open} kind == RC_KIND_{} {{\n            *hit = {};\n        }}",
+                    kind_name(*kind).to_uppercase(),
                     record(*kind)
                 ));
             }
@@ -224,6 +239,6 @@ mod tests {
         let kinds: Vec<ObjectKind> = (0..2 * MAX_RUNS + 2).map(|k| if k % 2 == 0 { Sphere } else { Plane }).collect();
         let s = intersect_wgsl(&kinds);
         assert_eq!(s.matches("for (var k = 0u;").count(), 2, "{s}");
-        assert!(s.contains("rc_objects[k].kind == 0u") && !s.contains("rc_mesh"));
+        assert!(s.contains("rc_objects[k].kind == RC_KIND_SPHERE") && !s.contains("rc_mesh("));
     }
 }

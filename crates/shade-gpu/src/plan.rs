@@ -407,6 +407,8 @@ pub enum ObjectKind {
 }
 
 impl ObjectKind {
+    pub const ALL: [ObjectKind; 4] = [ObjectKind::Sphere, ObjectKind::Plane, ObjectKind::Mesh, ObjectKind::EmptyMesh];
+
     pub fn of(shape: &Shape) -> ObjectKind {
         match shape {
             Shape::Sphere { .. } => ObjectKind::Sphere,

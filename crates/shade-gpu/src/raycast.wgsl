@@ -37,7 +37,8 @@ struct RcCamera {
     sample_count: u32,
 }
 
-// kind 0: sphere (a = center, radius); 1: plane (a = point, scale;
+// kind (RC_KIND_*, generated from plan.rs: ObjectKind) 0: sphere
+// (a = center, radius); 1: plane (a = point, scale;
 // b = normal; c = u; d = v); 2: mesh (its BVH nodes are root .. end); 3:
 // an empty mesh (never hit).
 struct RcObject {
@@ -456,7 +457,7 @@ fn rc_shading_input(o: vec3<f32>, d: vec3<f32>, hit: RcHit, object: u32) -> Shad
         // misses the sphere when -cos < sqrt(1 - (r / (r + 1e-7 scale))^2)).
         let origin = hit.p + ng * (1e-5 * scale);
         var graze = 0.0;
-        if rc_objects[object].kind == 0u {
+        if rc_objects[object].kind == RC_KIND_SPHERE {
             // 1 - (r / (r + d))^2 is 2 d / r to first order (f32 would lose it).
             let r = abs(rc_objects[object].a.w);
             graze = sqrt(2e-7 * scale / max(r, 1e-30));

@@ -161,7 +161,8 @@ pub struct Options {
 /// ```
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Layout {
-    /// The group of `sh_scene`, `sh_lights` and `sh_projectors` (bindings 0, 1, 2).
+    /// The group of `sh_scene`, `sh_lights`, `sh_projectors` and `sh_perm_table`
+    /// (bindings 0, 1, 2, 3).
     pub scene_group: u32,
     /// The group of the surfaces' uniform blocks and textures.
     pub surface_group: u32,
