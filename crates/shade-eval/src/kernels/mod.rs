@@ -6,6 +6,8 @@ pub use shade_math::Real;
 
 pub mod mapping;
 pub mod noise;
+#[cfg(target_arch = "x86_64")]
+mod noise_avx512;
 pub mod noise_simd;
 pub mod pattern;
 pub mod shading;

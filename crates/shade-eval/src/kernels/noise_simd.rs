@@ -415,6 +415,36 @@ pub fn octaves_of<R: Real>(v: R) -> i32 {
     v.to_f64().clamp(0.0, MAX_OCTAVES as f64) as i32
 }
 
+/// What the scalar `fractal` computes before its octave loop, for point
+/// `i`.
+pub(super) struct LaneSetup<R> {
+    pub(super) lacunarity: R,
+    pub(super) gain: R,
+    /// The weight of the octave after the whole ones.
+    pub(super) fade_last: R,
+    /// The octave count, clamped to `0..=MAX_OCTAVES`.
+    pub(super) max: i32,
+    /// The whole octaves the footprint keeps.
+    pub(super) full: i32,
+}
+
+impl<R: Real> LaneSetup<R> {
+    #[inline(always)]
+    pub(super) fn of(f: &Fractal<'_, R>, i: usize) -> Self {
+        let octaves = octaves_of(at(f.octaves, i));
+        let lacunarity = at(f.lacunarity, i);
+        let n = fbm_octave_count(octaves, lacunarity, f.footprint.map(|s| at(s, i)));
+        let whole = n.floor();
+        LaneSetup {
+            lacunarity,
+            gain: at(f.gain, i),
+            fade_last: smoothstep(R::from_f64(0.3), R::from_f64(0.7), n - whole),
+            max: octaves.clamp(0, MAX_OCTAVES),
+            full: whole.to_f64() as i32,
+        }
+    }
+}
+
 /// The scalar `fractal` over one chunk (at most [`CHUNK`] points), octave
 /// by octave: each point's terms, amplitudes and frequencies are the
 /// scalar loop's, in its order.
@@ -433,15 +463,8 @@ fn fractal_chunk<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, base
     let mut live = [false; CHUNK];
     let mut top = 0;
     for j in 0..m {
-        let i = base + j;
-        let octaves = octaves_of(at(f.octaves, i));
-        lac[j] = at(f.lacunarity, i);
-        gain[j] = at(f.gain, i);
-        max[j] = octaves.clamp(0, MAX_OCTAVES);
-        let n = fbm_octave_count(octaves, lac[j], f.footprint.map(|s| at(s, i)));
-        let whole = n.floor();
-        full[j] = whole.to_f64() as i32;
-        fade_last[j] = smoothstep(R::from_f64(0.3), R::from_f64(0.7), n - whole);
+        let s = LaneSetup::of(f, base + j);
+        (lac[j], gain[j], fade_last[j], max[j], full[j]) = (s.lacunarity, s.gain, s.fade_last, s.max, s.full);
         live[j] = true;
         top = top.max(max[j]);
     }
@@ -584,6 +607,21 @@ fn usable(isa: Isa) -> Isa {
     }
 }
 
+/// Runs a hand-written AVX-512 kernel where this target has them; false
+/// when it has none or the kernel did not run.
+#[inline(always)]
+fn hand_written(kernel: impl FnOnce() -> bool) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        kernel()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = kernel;
+        false
+    }
+}
+
 fn check_lengths<R>(p: &[&[R]], n: usize) -> Result<(), BatchError> {
     if !(1..=4).contains(&p.len()) {
         return Err(BatchError::Dimension(p.len()));
@@ -613,7 +651,15 @@ pub fn noise_with<R: Real>(isa: Isa, p: &[&[R]], out: &mut [R]) -> Result<(), Ba
             match usable(isa) {
                 Isa::Scalar => noise_points::<R, $d>(q, out),
                 Isa::Avx2 => noise_impl::avx2::<R, $d>(q, out),
-                Isa::Avx512 => noise_impl::avx512::<R, $d>(q, out),
+                Isa::Avx512 => {
+                    if !($d == 3
+                        && hand_written(|| {
+                            super::noise_avx512::noise3_batch(std::array::from_fn(|c| q[c.min(q.len() - 1)]), out)
+                        }))
+                    {
+                        noise_impl::avx512::<R, $d>(q, out)
+                    }
+                }
             }
         }};
     }
@@ -654,7 +700,15 @@ pub fn fractal_with<R: Real>(isa: Isa, p: &[&[R]], f: &Fractal<'_, R>, out: &mut
             match usable(isa) {
                 Isa::Scalar => fractal_points::<R, $d>(q, f, out),
                 Isa::Avx2 => fractal_impl::avx2::<R, $d>(q, f, out),
-                Isa::Avx512 => fractal_impl::avx512::<R, $d>(q, f, out),
+                Isa::Avx512 => {
+                    if !($d == 3
+                        && hand_written(|| {
+                            super::noise_avx512::fractal3_batch(std::array::from_fn(|c| q[c.min(q.len() - 1)]), f, out)
+                        }))
+                    {
+                        fractal_impl::avx512::<R, $d>(q, f, out)
+                    }
+                }
             }
         }};
     }
