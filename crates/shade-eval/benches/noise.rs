@@ -52,17 +52,12 @@ fn batch_noise<R: shade_eval::kernels::Real>(isa: Isa, cols: &[Vec<R>; 3], out: 
     }
 }
 
-fn batch_fbm<R: shade_eval::kernels::Real>(isa: Isa, cols: &[Vec<R>; 3], footprint: Option<R>, out: &mut [R]) -> R {
+/// 6-octave fBm over the columns; `footprint`: none, one for all points,
+/// or one per point.
+fn batch_fbm<R: shade_eval::kernels::Real>(isa: Isa, cols: &[Vec<R>; 3], footprint: Option<&[R]>, out: &mut [R]) -> R {
     let p = [cols[0].as_slice(), cols[1].as_slice(), cols[2].as_slice()];
     let (octaves, lacunarity, gain) = ([R::from_f64(6.0)], [R::TWO], [R::HALF]);
-    let fp = footprint.map(|f| [f]);
-    let f = Fractal {
-        octaves: &octaves,
-        lacunarity: &lacunarity,
-        gain: &gain,
-        footprint: fp.as_ref().map(|f| &f[..]),
-        turbulent: false,
-    };
+    let f = Fractal { octaves: &octaves, lacunarity: &lacunarity, gain: &gain, footprint, turbulent: false };
     match noise_simd::fractal_with(isa, &p, &f, out) {
         Ok(()) => out.iter().fold(R::ZERO, |s, &v| s + v),
         Err(_) => R::ZERO,
@@ -124,11 +119,17 @@ fn bench_fbm(c: &mut Criterion) {
     });
     let (c32, c64) = (columns(&p32), columns(&p64));
     let (mut o32, mut o64) = (vec![0f32; POINTS], vec![0f64; POINTS]);
+    // Footprints as a renderer's differentials give them: one per point,
+    // all small enough to keep the 6 octaves (the same work as without).
+    let per_point: Vec<f32> = (0..POINTS).map(|i| 1e-6 * (1.0 + (i % 17) as f32 / 17.0)).collect();
     for (name, isa) in [("batch", Isa::detect()), ("batch scalar", Isa::Scalar)] {
         g.bench_function(format!("shadec f32 {name}"), |b| b.iter(|| batch_fbm(isa, black_box(&c32), None, &mut o32)));
         g.bench_function(format!("shadec f64 {name}"), |b| b.iter(|| batch_fbm(isa, black_box(&c64), None, &mut o64)));
         g.bench_function(format!("shadec f32 {name} with footprint"), |b| {
-            b.iter(|| batch_fbm(isa, black_box(&c32), Some(1e-6), &mut o32))
+            b.iter(|| batch_fbm(isa, black_box(&c32), Some(&[1e-6]), &mut o32))
+        });
+        g.bench_function(format!("shadec f32 {name} with per-point footprints"), |b| {
+            b.iter(|| batch_fbm(isa, black_box(&c32), Some(&per_point), &mut o32))
         });
     }
     g.bench_function("noise-rs Fbm<Perlin> f64", |b| {
