@@ -508,9 +508,15 @@ pub fn fbm_octave_count<R: Real>(octaves: i32, lacunarity: R, footprint: Option<
     if footprint <= R::ZERO {
         return max;
     }
-    let log_lacunarity = if lacunarity.is_finite() && lacunarity > R::ONE { lacunarity.log2() } else { R::ONE };
-    let n = (-R::ONE - footprint.log2() * R::HALF) / log_lacunarity;
+    let n = (-R::ONE - footprint.log2() * R::HALF) / octave_base(lacunarity);
     if n.is_nan() { R::ZERO } else { n.clamp(R::ZERO, max) }
+}
+
+/// `log2(lacunarity)`, the divisor of [`fbm_octave_count`]'s formula, or 1
+/// (base 2) for a lacunarity that is not a finite number above 1.
+#[inline]
+pub fn octave_base<R: Real>(lacunarity: R) -> R {
+    if lacunarity.is_finite() && lacunarity > R::ONE { lacunarity.log2() } else { R::ONE }
 }
 
 /// Shared octave loop. `noise_at(frequency)` evaluates the base noise at

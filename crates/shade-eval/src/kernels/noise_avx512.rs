@@ -27,7 +27,7 @@
 use std::arch::x86_64::*;
 
 use super::Real;
-use super::noise::{GRADIENTS_F32, GRADIENTS_F64, P, TURBULENCE_MEAN};
+use super::noise::{GRADIENTS_F32, GRADIENTS_F64, P, TURBULENCE_MEAN, octave_base};
 use super::noise_simd::{Fractal, LaneSetup};
 
 /// Perlin's permutation of 0..=255 in four registers of 64 bytes.
@@ -125,6 +125,7 @@ trait Lanes: Copy {
     unsafe fn add(self, b: Self) -> Self;
     unsafe fn sub(self, b: Self) -> Self;
     unsafe fn mul(self, b: Self) -> Self;
+    unsafe fn div(self, b: Self) -> Self;
     /// `self * b + c` rounded once.
     unsafe fn fma(self, b: Self, c: Self) -> Self;
     unsafe fn floor(self) -> Self;
@@ -136,6 +137,8 @@ trait Lanes: Copy {
     unsafe fn le(self, b: Self) -> u16;
     unsafe fn gt(self, b: Self) -> u16;
     unsafe fn ge(self, b: Self) -> u16;
+    unsafe fn eq(self, b: Self) -> u16;
+    unsafe fn nan(self) -> u16;
     /// NaN or infinite lanes.
     unsafe fn non_finite(self) -> u16;
     /// `a` where `m`, else `b`.
@@ -146,6 +149,9 @@ trait Lanes: Copy {
     /// 256, it gives the "integer indefinite" `0x80..0`, whose low byte is 0
     /// too.
     unsafe fn index(self) -> __m512i;
+    /// Lanes in the `i32` range, truncated, in 32-bit lanes (lane `i` to
+    /// lane `i`).
+    unsafe fn to_i32(self) -> __m512i;
     /// The 8 corner hashes of 3-D cells ([`Perm::corners32`]) in integer
     /// lanes as wide as `Self`'s.
     unsafe fn corners(perm: &Perm, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8];
@@ -198,6 +204,11 @@ impl Lanes for __m512 {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn div(self, b: __m512) -> __m512 {
+        _mm512_div_ps(self, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn fma(self, b: __m512, c: __m512) -> __m512 {
         _mm512_fmadd_ps(self, b, c)
     }
@@ -243,6 +254,17 @@ impl Lanes for __m512 {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn eq(self, b: __m512) -> u16 {
+        _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(self, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn nan(self) -> u16 {
+        // Quiet and signalling NaN.
+        _mm512_fpclass_ps_mask::<0x81>(self)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn non_finite(self) -> u16 {
         // Quiet NaN, +inf, -inf, signalling NaN.
         _mm512_fpclass_ps_mask::<0x99>(self)
@@ -255,6 +277,11 @@ impl Lanes for __m512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn index(self) -> __m512i {
+        _mm512_cvttps_epi32(self)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn to_i32(self) -> __m512i {
         _mm512_cvttps_epi32(self)
     }
     #[inline]
@@ -312,6 +339,11 @@ impl Lanes for __m512d {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn div(self, b: __m512d) -> __m512d {
+        _mm512_div_pd(self, b)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn fma(self, b: __m512d, c: __m512d) -> __m512d {
         _mm512_fmadd_pd(self, b, c)
     }
@@ -357,6 +389,17 @@ impl Lanes for __m512d {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn eq(self, b: __m512d) -> u16 {
+        _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self, b) as u16
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn nan(self) -> u16 {
+        // Quiet and signalling NaN.
+        _mm512_fpclass_pd_mask::<0x81>(self) as u16
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn non_finite(self) -> u16 {
         _mm512_fpclass_pd_mask::<0x99>(self) as u16
     }
@@ -369,6 +412,11 @@ impl Lanes for __m512d {
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn index(self) -> __m512i {
         _mm512_cvttpd_epi64(self)
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn to_i32(self) -> __m512i {
+        _mm512_zextsi256_si512(_mm512_cvttpd_epi32(self))
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
@@ -555,6 +603,7 @@ unsafe fn fractal3<L: Lanes>(k: &Consts<L>, p: [L; 3], s: &Octaves<L>, turbulent
 }
 
 /// The per-lane set-up of a fractal sum ([`LaneSetup`]) as registers.
+#[derive(Clone, Copy)]
 struct Octaves<L: Lanes> {
     lacunarity: L,
     gain: L,
@@ -596,6 +645,58 @@ impl<L: Lanes> Octaves<L> {
     }
 }
 
+/// The set-up of a fractal sum whose octave count, lacunarity and gain are
+/// the same for every point and whose footprint is not: `LaneSetup::of`
+/// in vector operations, but for the logarithm of the footprint, which is
+/// the scalar `log2` of each lane.
+struct PerFootprint<L: Lanes> {
+    /// The set-up without a footprint (octave limit, lacunarity, gain).
+    plain: Octaves<L>,
+    /// `log2(lacunarity)`, or 1 ([`octave_base`]).
+    base: L::R,
+}
+
+impl<L: Lanes> PerFootprint<L> {
+    fn new(f: &Fractal<'_, L::R>) -> Option<Self> {
+        let uniform = f.octaves.len() == 1 && f.lacunarity.len() == 1 && f.gain.len() == 1;
+        let plain = Fractal { footprint: None, ..*f };
+        // SAFETY: only made inside the kernels, which have the instructions.
+        uniform.then(|| PerFootprint {
+            plain: unsafe { Octaves::new(L::N, |_| LaneSetup::of(&plain, 0)) },
+            base: octave_base(f.lacunarity[0]),
+        })
+    }
+
+    /// The set-up of the points with footprints `fp` (at most `N`).
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn lanes(&self, fp: &[L::R]) -> Octaves<L> {
+        let mut log = [L::R::ZERO; 16];
+        for (l, f) in log.iter_mut().zip(fp) {
+            *l = f.log2();
+        }
+        unsafe {
+            let c = |v: f64| L::splat(L::R::from_f64(v));
+            let r = |v: L::R| L::splat(v);
+            let (zero, one) = (c(0.0), c(1.0));
+            let clamp = |x: L, lo: L, hi: L| L::select(x.lt(lo), lo, L::select(x.gt(hi), hi, x));
+            let max = r(L::R::from_i32(self.plain.top));
+            // fbm_octave_count
+            let footprint = L::load(fp);
+            let n = c(-1.0).sub(L::load(&log[..fp.len()]).mul(c(0.5))).div(r(self.base));
+            let n = L::select(n.nan(), zero, clamp(n, zero, max));
+            let none = footprint.nan() | footprint.eq(c(f64::INFINITY));
+            let n = L::select(none, zero, L::select(footprint.le(zero), max, n));
+            // The whole octaves, and smoothstep(0.3, 0.7) of the rest.
+            let whole = n.floor();
+            let (e0, e1) = (L::R::from_f64(0.3), L::R::from_f64(0.7));
+            let t = clamp(n.sub(whole).sub(r(e0)).div(r(e1 - e0)), zero, one);
+            let fade_last = t.mul(t).mul(c(3.0).sub(c(2.0).mul(t)));
+            Octaves { fade_last, full: whole.to_i32(), live: tail(fp.len()), ..self.plain }
+        }
+    }
+}
+
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
 unsafe fn fractal3_slices<L: Lanes>(p: [&[L::R]; 3], f: &Fractal<'_, L::R>, out: &mut [L::R])
 where
@@ -609,13 +710,16 @@ where
             && f.gain.len() == 1
             && f.footprint.is_none_or(|s| s.len() == 1);
         let once = uniform.then(|| Octaves::<L>::new(L::N, |_| LaneSetup::of(f, 0)));
+        // Else, often, only the footprint varies.
+        let per_footprint = if uniform { None } else { PerFootprint::<L>::new(f) };
         for (j, o) in out.chunks_mut(L::N).enumerate() {
             let base = j * L::N;
             let r = base..base + o.len();
-            let q = [L::load(&p[0][r.clone()]), L::load(&p[1][r.clone()]), L::load(&p[2][r])];
-            let v = match &once {
-                Some(s) => fractal3(&k, q, s, f.turbulent),
-                None => fractal3(&k, q, &Octaves::new(o.len(), |i| LaneSetup::of(f, base + i)), f.turbulent),
+            let q = [L::load(&p[0][r.clone()]), L::load(&p[1][r.clone()]), L::load(&p[2][r.clone()])];
+            let v = match (&once, &per_footprint, f.footprint) {
+                (Some(s), _, _) => fractal3(&k, q, s, f.turbulent),
+                (None, Some(s), Some(fp)) => fractal3(&k, q, &s.lanes(&fp[r]), f.turbulent),
+                _ => fractal3(&k, q, &Octaves::new(o.len(), |i| LaneSetup::of(f, base + i)), f.turbulent),
             };
             v.store(o);
         }
