@@ -21,7 +21,7 @@ use std::hint::black_box;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use fastnoise_lite::{FastNoiseLite, FractalType, NoiseType};
 use noise::{Fbm, MultiFractal, NoiseFn, Perlin};
-use shade_eval::kernels::noise::{fbm3, noise3};
+use shade_eval::kernels::noise::{fbm3, fbm4, noise3, noise4};
 use shade_eval::kernels::noise_simd::{self, Fractal, Isa};
 
 const POINTS: usize = 4096;
@@ -141,5 +141,50 @@ fn bench_fbm(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_noise3, bench_fbm);
+/// 4-D noise and fBm (the point and a fourth coordinate, as `noise(vec4(P,
+/// time))`), ours against noise-rs's 4-D `Perlin` (fastnoise-lite has no
+/// 4-D noise).
+fn bench_4d(c: &mut Criterion) {
+    let p64: Vec<[f64; 4]> = points().iter().map(|&[x, y, z]| [x, y, z, 0.37 * x - 0.61 * y]).collect();
+    let p32: Vec<[f32; 4]> = p64.iter().map(|p| p.map(|v| v as f32)).collect();
+    let perlin = Perlin::new(0);
+    let cols = |p: &[[f32; 4]]| -> [Vec<f32>; 4] { std::array::from_fn(|c| p.iter().map(|q| q[c]).collect()) };
+    let cols64 = |p: &[[f64; 4]]| -> [Vec<f64>; 4] { std::array::from_fn(|c| p.iter().map(|q| q[c]).collect()) };
+    let (c32, c64) = (cols(&p32), cols64(&p64));
+    let (mut o32, mut o64) = (vec![0f32; POINTS], vec![0f64; POINTS]);
+    fn batch<R: shade_eval::kernels::Real>(isa: Isa, c: &[Vec<R>; 4], fbm: bool, out: &mut [R]) -> R {
+        let p = [c[0].as_slice(), c[1].as_slice(), c[2].as_slice(), c[3].as_slice()];
+        let (octaves, lacunarity, gain) = ([R::from_f64(6.0)], [R::TWO], [R::HALF]);
+        let f = Fractal { octaves: &octaves, lacunarity: &lacunarity, gain: &gain, footprint: None, turbulent: false };
+        let r = if fbm { noise_simd::fractal_with(isa, &p, &f, out) } else { noise_simd::noise_with(isa, &p, out) };
+        match r {
+            Ok(()) => out.iter().fold(R::ZERO, |s, &v| s + v),
+            Err(_) => R::ZERO,
+        }
+    }
+    let mut g = c.benchmark_group("noise4");
+    g.throughput(Throughput::Elements(POINTS as u64));
+    g.bench_function("shadec f32", |b| {
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z, w]| noise4(x, y, z, w)).sum::<f32>())
+    });
+    g.bench_function("shadec f64", |b| {
+        b.iter(|| black_box(&p64).iter().map(|&[x, y, z, w]| noise4(x, y, z, w)).sum::<f64>())
+    });
+    for (name, isa) in [("batch", Isa::detect()), ("batch avx2", Isa::Avx2)] {
+        g.bench_function(format!("shadec f32 {name}"), |b| b.iter(|| batch(isa, black_box(&c32), false, &mut o32)));
+        g.bench_function(format!("shadec f64 {name}"), |b| b.iter(|| batch(isa, black_box(&c64), false, &mut o64)));
+    }
+    g.bench_function("noise-rs Perlin f64", |b| b.iter(|| black_box(&p64).iter().map(|&p| perlin.get(p)).sum::<f64>()));
+    g.finish();
+    let mut g = c.benchmark_group("fbm4 6 octaves");
+    g.throughput(Throughput::Elements(POINTS as u64));
+    g.bench_function("shadec f32", |b| {
+        b.iter(|| black_box(&p32).iter().map(|&[x, y, z, w]| fbm4(x, y, z, w, 6, 2.0, 0.5, None)).sum::<f32>())
+    });
+    g.bench_function("shadec f32 batch", |b| b.iter(|| batch(Isa::detect(), black_box(&c32), true, &mut o32)));
+    g.bench_function("shadec f64 batch", |b| b.iter(|| batch(Isa::detect(), black_box(&c64), true, &mut o64)));
+    g.finish();
+}
+
+criterion_group!(benches, bench_noise3, bench_fbm, bench_4d);
 criterion_main!(benches);

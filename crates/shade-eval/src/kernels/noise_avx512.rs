@@ -27,7 +27,7 @@
 use std::arch::x86_64::*;
 
 use super::Real;
-use super::noise::{GRADIENTS_F32, GRADIENTS_F64, P, TURBULENCE_MEAN, octave_base};
+use super::noise::{GRADIENTS_F32, GRADIENTS_F64, NOISE4_SCALE, P, TURBULENCE_MEAN, octave_base};
 use super::noise_simd::{Fractal, LaneSetup};
 
 /// Perlin's permutation of 0..=255 in four registers of 64 bytes.
@@ -50,58 +50,72 @@ impl Perm {
         _mm512_mask_blend_epi8(_mm512_movepi8_mask(idx), lo, hi)
     }
 
-    /// The hashes of the 8 corners of 3-D cells, for cell indices
-    /// `xi`, `yi`, `zi` in the low byte of each 32-bit lane: corner `dx,
-    /// dy, dz` (`dz * 4 + dx * 2 + dy`) in the low byte of lane `i` of
-    /// result `k`, as the scalar code's `perm(aa)`, `perm(ab)`, `perm(ba)`,
-    /// `perm(bb)` (`dz = 0`) and `perm(aa + 1)` .. `perm(bb + 1)`.
+    /// The hashes of the 8 corners of 3-D cells, for cell indices `xi`,
+    /// `yi`, `zi` in the low byte of each 32-bit lane: byte `dx * 2 + dy`
+    /// of register `dz` holds the hash of corner `dx, dy, dz`, the scalar
+    /// code's `perm(aa)`, `perm(ab)`, `perm(ba)`, `perm(bb)` (`dz = 0`) and
+    /// `perm(aa + 1)` .. `perm(bb + 1)`.
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn corners32(&self, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8] {
-        // The low byte of each lane in all four of its bytes.
-        let spread = _mm512_set4_epi32(0x0c0c_0c0c, 0x0808_0808, 0x0404_0404, 0);
+    unsafe fn hash32(&self, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 2] {
         // Bytes 0, 0, 1, 1 of each lane.
         let pairs = _mm512_set4_epi32(0x0d0d_0c0c, 0x0909_0808, 0x0505_0404, 0x0101_0000);
-        let bytes = |v: __m512i, add: i32| _mm512_add_epi8(_mm512_shuffle_epi8(v, spread), _mm512_set1_epi32(add));
         unsafe {
             // [perm(xi), perm(xi + 1)] = [pa, pb]
-            let r1 = self.lookup(bytes(xi, 0x0000_0100));
+            let r1 = self.lookup(spread32(xi, 0x0000_0100));
             // [a, a + 1, b, b + 1] with a = pa + yi, b = pb + yi
-            let r2 = self.lookup(_mm512_add_epi8(_mm512_shuffle_epi8(r1, pairs), bytes(yi, 0x0100_0100)));
+            let r2 = self.lookup(_mm512_add_epi8(_mm512_shuffle_epi8(r1, pairs), spread32(yi, 0x0100_0100)));
             // [aa, ab, ba, bb]
-            let corner = _mm512_add_epi8(r2, bytes(zi, 0));
-            let h = [self.lookup(corner), self.lookup(_mm512_add_epi8(corner, _mm512_set1_epi32(0x0101_0101)))];
-            std::array::from_fn(|k| _mm512_srlv_epi32(h[k / 4], _mm512_set1_epi32(8 * (k % 4) as i32)))
+            let corner = _mm512_add_epi8(r2, spread32(zi, 0));
+            [self.lookup(corner), self.lookup(_mm512_add_epi8(corner, _mm512_set1_epi32(0x0101_0101)))]
         }
     }
 
-    /// [`Perm::corners32`] for cell indices in the low byte of each 64-bit
-    /// lane, the corner hashes in 64-bit lanes: the eight of a lane fit in
-    /// its bytes, so this takes three lookups.
+    /// [`Perm::hash32`] for cell indices in the low byte of each 64-bit
+    /// lane: the eight hashes of a lane fit in its bytes (byte `dz * 4 + dx
+    /// * 2 + dy`), so this takes three lookups.
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn corners64(&self, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8] {
-        // The same byte pattern in every lane: a shuffle picks bytes from
-        // its own 128 bits, where the odd lane's bytes are 8 to 15.
-        let per_lane = |p: i64| _mm512_set4_epi64(p + 0x0808_0808_0808_0808, p, p + 0x0808_0808_0808_0808, p);
-        // The low byte of each lane in all eight of its bytes.
-        let spread = per_lane(0);
+    unsafe fn hash64(&self, xi: __m512i, yi: __m512i, zi: __m512i) -> __m512i {
         // Bytes 0, 0, 1, 1 of each lane, then 2, 3, 2, 3 (unused).
-        let pairs = per_lane(0x0302_0302_0101_0000);
+        let pairs = per_lane64(0x0302_0302_0101_0000);
         // Bytes 0, 1, 2, 3, 0, 1, 2, 3.
-        let quads = per_lane(0x0302_0100_0302_0100);
-        let bytes = |v: __m512i, add: i64| _mm512_add_epi8(_mm512_shuffle_epi8(v, spread), _mm512_set1_epi64(add));
+        let quads = per_lane64(0x0302_0100_0302_0100);
         unsafe {
             // [pa, pb]
-            let r1 = self.lookup(bytes(xi, 0x0100));
+            let r1 = self.lookup(spread64(xi, 0x0100));
             // [a, a + 1, b, b + 1]
-            let r2 = self.lookup(_mm512_add_epi8(_mm512_shuffle_epi8(r1, pairs), bytes(yi, 0x0100_0100)));
+            let r2 = self.lookup(_mm512_add_epi8(_mm512_shuffle_epi8(r1, pairs), spread64(yi, 0x0100_0100)));
             // [aa, ab, ba, bb, aa + 1, ab + 1, ba + 1, bb + 1]
-            let corner = _mm512_add_epi8(_mm512_shuffle_epi8(r2, quads), bytes(zi, 0x0101_0101_0000_0000));
-            let h = self.lookup(corner);
-            std::array::from_fn(|k| _mm512_srlv_epi64(h, _mm512_set1_epi64(8 * k as i64)))
+            let corner = _mm512_add_epi8(_mm512_shuffle_epi8(r2, quads), spread64(zi, 0x0101_0101_0000_0000));
+            self.lookup(corner)
         }
     }
+}
+
+/// The low byte of each 32-bit lane of `v` in its four bytes, plus `add`'s
+/// bytes.
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+fn spread32(v: __m512i, add: i32) -> __m512i {
+    let spread = _mm512_set4_epi32(0x0c0c_0c0c, 0x0808_0808, 0x0404_0404, 0);
+    _mm512_add_epi8(_mm512_shuffle_epi8(v, spread), _mm512_set1_epi32(add))
+}
+
+/// The same byte-shuffle pattern for every 64-bit lane: a shuffle picks
+/// bytes from its own 128 bits, where the odd lane's bytes are 8 to 15.
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+fn per_lane64(p: i64) -> __m512i {
+    _mm512_set4_epi64(p + 0x0808_0808_0808_0808, p, p + 0x0808_0808_0808_0808, p)
+}
+
+/// The low byte of each 64-bit lane of `v` in its eight bytes, plus
+/// `add`'s bytes.
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+fn spread64(v: __m512i, add: i64) -> __m512i {
+    _mm512_add_epi8(_mm512_shuffle_epi8(v, per_lane64(0)), _mm512_set1_epi64(add))
 }
 
 /// A register of f32 or f64 lanes, with the operations the kernels use.
@@ -152,9 +166,18 @@ trait Lanes: Copy {
     /// Lanes in the `i32` range, truncated, in 32-bit lanes (lane `i` to
     /// lane `i`).
     unsafe fn to_i32(self) -> __m512i;
-    /// The 8 corner hashes of 3-D cells ([`Perm::corners32`]) in integer
-    /// lanes as wide as `Self`'s.
-    unsafe fn corners(perm: &Perm, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8];
+    /// The hashes of the corners of 3-D cells ([`Perm::hash32`]), corner
+    /// `dz * 4 + dx * 2 + dy` in the low byte of each lane of its register
+    /// (integer lanes as wide as `Self`'s).
+    unsafe fn corners(perm: &Perm, i: [__m512i; 3]) -> [__m512i; 8];
+    /// The same for 4-D cells, corner `dw * 8 + dz * 4 + dx * 2 + dy`: the
+    /// 3-D hashes, plus `wi` (and `wi + 1`) looked up once more.
+    unsafe fn corners4(perm: &Perm, i: [__m512i; 4]) -> [__m512i; 16];
+    /// A 32-entry table of one gradient factor.
+    type Table32: Copy;
+    unsafe fn table32(t: &[Self::R; 32]) -> Self::Table32;
+    /// The entry at the low five bits of each lane of `h`.
+    unsafe fn pick32(t: &Self::Table32, h: __m512i) -> Self;
 }
 
 impl Lanes for __m512 {
@@ -286,8 +309,33 @@ impl Lanes for __m512 {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn corners(perm: &Perm, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8] {
-        unsafe { perm.corners32(xi, yi, zi) }
+    unsafe fn corners(perm: &Perm, i: [__m512i; 3]) -> [__m512i; 8] {
+        let h = unsafe { perm.hash32(i[0], i[1], i[2]) };
+        std::array::from_fn(|k| _mm512_srlv_epi32(h[k / 4], _mm512_set1_epi32(8 * (k % 4) as i32)))
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn corners4(perm: &Perm, i: [__m512i; 4]) -> [__m512i; 16] {
+        unsafe {
+            let h = perm.hash32(i[0], i[1], i[2]);
+            let w = spread32(i[3], 0);
+            let w1 = _mm512_add_epi8(w, _mm512_set1_epi32(0x0101_0101));
+            let h4 = [h[0], h[1]].map(|r| [w, w1].map(|w| perm.lookup(_mm512_add_epi8(r, w))));
+            // Register dw * 2 + dz.
+            let h4 = [h4[0][0], h4[1][0], h4[0][1], h4[1][1]];
+            std::array::from_fn(|k| _mm512_srlv_epi32(h4[k / 4], _mm512_set1_epi32(8 * (k % 4) as i32)))
+        }
+    }
+    type Table32 = (__m512, __m512);
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn table32(t: &[f32; 32]) -> (__m512, __m512) {
+        unsafe { (_mm512_loadu_ps(t.as_ptr()), _mm512_loadu_ps(t.as_ptr().add(16))) }
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn pick32(t: &(__m512, __m512), h: __m512i) -> __m512 {
+        _mm512_permutex2var_ps(t.0, h, t.1)
     }
 }
 
@@ -420,8 +468,36 @@ impl Lanes for __m512d {
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn corners(perm: &Perm, xi: __m512i, yi: __m512i, zi: __m512i) -> [__m512i; 8] {
-        unsafe { perm.corners64(xi, yi, zi) }
+    unsafe fn corners(perm: &Perm, i: [__m512i; 3]) -> [__m512i; 8] {
+        let h = unsafe { perm.hash64(i[0], i[1], i[2]) };
+        std::array::from_fn(|k| _mm512_srlv_epi64(h, _mm512_set1_epi64(8 * k as i64)))
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn corners4(perm: &Perm, i: [__m512i; 4]) -> [__m512i; 16] {
+        unsafe {
+            let h = perm.hash64(i[0], i[1], i[2]);
+            let w = spread64(i[3], 0);
+            let h4 = [
+                perm.lookup(_mm512_add_epi8(h, w)),
+                perm.lookup(_mm512_add_epi8(h, _mm512_add_epi8(w, _mm512_set1_epi8(1)))),
+            ];
+            std::array::from_fn(|k| _mm512_srlv_epi64(h4[k / 8], _mm512_set1_epi64(8 * (k % 8) as i64)))
+        }
+    }
+    /// Entries 0..8, 8..16, 16..24, 24..32.
+    type Table32 = [__m512d; 4];
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn table32(t: &[f64; 32]) -> [__m512d; 4] {
+        unsafe { [0, 1, 2, 3].map(|k| _mm512_loadu_pd(t.as_ptr().add(8 * k))) }
+    }
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn pick32(t: &[__m512d; 4], h: __m512i) -> __m512d {
+        let lo = _mm512_permutex2var_pd(t[0], h, t[1]);
+        let hi = _mm512_permutex2var_pd(t[2], h, t[3]);
+        _mm512_mask_blend_pd(_mm512_test_epi64_mask(h, _mm512_set1_epi64(16)), lo, hi)
     }
 }
 
@@ -431,39 +507,38 @@ fn tail(n: usize) -> u16 {
     if n >= 16 { u16::MAX } else { (1u16 << n) - 1 }
 }
 
-/// The gradient factors of [`super::noise`]'s 3-D table, one table per axis.
-#[derive(Clone, Copy)]
-struct Grad3<L: Lanes>([L::Table; 3]);
-
-/// The per-axis columns of a gradient table whose rows are `[R; 4]`.
-fn columns<R: Real>(rows: &[[R; 4]; 16]) -> [[R; 16]; 3] {
+/// The per-axis columns of a gradient table with `N` rows of `[R; 4]`.
+fn columns<R: Real, const N: usize, const A: usize>(rows: &[[R; 4]; N]) -> [[R; N]; A] {
     std::array::from_fn(|axis| std::array::from_fn(|h| rows[h][axis]))
 }
 
 /// What a kernel of one precision needs: its lane type, and the tables.
 trait Precision: Real {
     type L: Lanes<R = Self>;
-    fn grad3_columns() -> [[Self; 16]; 3];
+    /// [`super::noise`]'s gradient tables, 3-D and 4-D.
+    fn gradients() -> &'static super::noise::Gradients<Self>;
 }
 
 impl Precision for f32 {
     type L = __m512;
-    fn grad3_columns() -> [[f32; 16]; 3] {
-        columns(&GRADIENTS_F32.g3)
+    fn gradients() -> &'static super::noise::Gradients<f32> {
+        &GRADIENTS_F32
     }
 }
 
 impl Precision for f64 {
     type L = __m512d;
-    fn grad3_columns() -> [[f64; 16]; 3] {
-        columns(&GRADIENTS_F64.g3)
+    fn gradients() -> &'static super::noise::Gradients<f64> {
+        &GRADIENTS_F64
     }
 }
 
-/// What every kernel call loads once.
+/// What every kernel call loads once: the permutation, and the gradient
+/// factors one table per axis.
 struct Consts<L: Lanes> {
     perm: Perm,
-    grad: Grad3<L>,
+    grad3: [L::Table; 3],
+    grad4: [L::Table32; 4],
 }
 
 impl<L: Lanes> Consts<L>
@@ -473,8 +548,16 @@ where
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn load() -> Self {
-        let cols = <L::R as Precision>::grad3_columns();
-        unsafe { Consts { perm: Perm::load(), grad: Grad3(cols.each_ref().map(|c| L::table(c))) } }
+        let g = <L::R as Precision>::gradients();
+        let c3: [[L::R; 16]; 3] = columns(&g.g3);
+        let c4: [[L::R; 32]; 4] = columns(&g.g4);
+        unsafe {
+            Consts {
+                perm: Perm::load(),
+                grad3: c3.each_ref().map(|c| L::table(c)),
+                grad4: c4.each_ref().map(|c| L::table32(c)),
+            }
+        }
     }
 }
 
@@ -507,46 +590,110 @@ unsafe fn cell<L: Lanes>(x: L) -> (__m512i, L) {
     }
 }
 
-/// `g0 x + g1 y + g2 z` for the gradient row at the low four bits of each
-/// lane of `h`.
+/// `g0 x + g1 y + g2 z` for the 3-D gradient row at the low four bits of
+/// each lane of `h`.
 #[inline]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-unsafe fn grad3<L: Lanes>(g: &Grad3<L>, h: __m512i, x: L, y: L, z: L) -> L {
-    unsafe { L::pick(&g.0[2], h).fma(z, L::pick(&g.0[1], h).fma(y, L::pick(&g.0[0], h).mul(x))) }
+unsafe fn grad3<L: Lanes>(k: &Consts<L>, h: __m512i, x: L, y: L, z: L) -> L {
+    let g = &k.grad3;
+    unsafe { L::pick(&g[2], h).fma(z, L::pick(&g[1], h).fma(y, L::pick(&g[0], h).mul(x))) }
+}
+
+/// `g0 x + g1 y + g2 z + g3 w` for the 4-D gradient row at the low five
+/// bits of each lane of `h`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+unsafe fn grad4<L: Lanes>(k: &Consts<L>, h: __m512i, x: L, y: L, z: L, w: L) -> L {
+    let g = &k.grad4;
+    unsafe {
+        let t = L::pick32(&g[1], h).fma(y, L::pick32(&g[0], h).mul(x));
+        L::pick32(&g[3], h).fma(w, L::pick32(&g[2], h).fma(z, t))
+    }
+}
+
+/// Non-finite points replaced by the origin, and the mask of them (whose
+/// results are 0).
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+unsafe fn finite_or_origin<L: Lanes, const D: usize>(p: [L; D]) -> (u16, [L; D]) {
+    unsafe {
+        let bad = p.iter().fold(0, |m, v| m | v.non_finite());
+        let zero = L::splat(L::R::ZERO);
+        (bad, p.map(|v| L::select(bad, zero, v)))
+    }
 }
 
 /// [`super::noise::noise3`] of each lane.
 #[inline]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-unsafe fn noise3<L: Lanes>(k: &Consts<L>, x: L, y: L, z: L) -> L {
+unsafe fn noise3<L: Lanes>(k: &Consts<L>, p: [L; 3]) -> L {
     unsafe {
-        let zero = L::splat(L::R::ZERO);
         let one = L::splat(L::R::ONE);
-        let bad = x.non_finite() | y.non_finite() | z.non_finite();
-        let (x, y, z) = (L::select(bad, zero, x), L::select(bad, zero, y), L::select(bad, zero, z));
-        let (xi, x) = cell(x);
-        let (yi, y) = cell(y);
-        let (zi, z) = cell(z);
+        let (bad, p) = finite_or_origin(p);
+        let [(xi, x), (yi, y), (zi, z)] = p.map(|v| cell(v));
         let (u, v, w) = (fade(x), fade(y), fade(z));
         let (x1, y1, z1) = (x.sub(one), y.sub(one), z.sub(one));
-        // Corner dz * 4 + dx * 2 + dy.
-        let h = L::corners(&k.perm, xi, yi, zi);
-        let g = &k.grad;
+        let h = L::corners(&k.perm, [xi, yi, zi]);
         let slice = |c: usize, z: L| {
             lerp(
                 v,
-                lerp(u, grad3(g, h[c], x, y, z), grad3(g, h[c + 2], x1, y, z)),
-                lerp(u, grad3(g, h[c + 1], x, y1, z), grad3(g, h[c + 3], x1, y1, z)),
+                lerp(u, grad3(k, h[c], x, y, z), grad3(k, h[c + 2], x1, y, z)),
+                lerp(u, grad3(k, h[c + 1], x, y1, z), grad3(k, h[c + 3], x1, y1, z)),
             )
         };
         let n = lerp(w, slice(0, z), slice(4, z1));
-        L::select(bad, zero, n.max(L::splat(-L::R::ONE)).min(one))
+        L::select(bad, L::splat(L::R::ZERO), n.max(L::splat(-L::R::ONE)).min(one))
     }
 }
 
-/// `out[i] = noise3(x[i], y[i], z[i])`; the slices have `out`'s length.
+/// [`super::noise::noise4`] of each lane.
+#[inline]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-unsafe fn noise3_slices<L: Lanes>(x: &[L::R], y: &[L::R], z: &[L::R], out: &mut [L::R])
+unsafe fn noise4<L: Lanes>(k: &Consts<L>, p: [L; 4]) -> L {
+    unsafe {
+        let one = L::splat(L::R::ONE);
+        let (bad, p) = finite_or_origin(p);
+        let [(xi, x), (yi, y), (zi, z), (wi, w)] = p.map(|v| cell(v));
+        let (fx, fy, fz, fw) = (fade(x), fade(y), fade(z), fade(w));
+        let (x1, y1, z1, w1) = (x.sub(one), y.sub(one), z.sub(one), w.sub(one));
+        let h = L::corners4(&k.perm, [xi, yi, zi, wi]);
+        // Corner dw * 8 + dz * 4 + dx * 2 + dy.
+        let slice = |c: usize, w: L| {
+            lerp(
+                fz,
+                lerp(
+                    fy,
+                    lerp(fx, grad4(k, h[c], x, y, z, w), grad4(k, h[c + 2], x1, y, z, w)),
+                    lerp(fx, grad4(k, h[c + 1], x, y1, z, w), grad4(k, h[c + 3], x1, y1, z, w)),
+                ),
+                lerp(
+                    fy,
+                    lerp(fx, grad4(k, h[c + 4], x, y, z1, w), grad4(k, h[c + 6], x1, y, z1, w)),
+                    lerp(fx, grad4(k, h[c + 5], x, y1, z1, w), grad4(k, h[c + 7], x1, y1, z1, w)),
+                ),
+            )
+        };
+        let n = lerp(fw, slice(0, w), slice(8, w1)).mul(L::splat(L::R::from_f64(NOISE4_SCALE)));
+        L::select(bad, L::splat(L::R::ZERO), n.max(L::splat(-L::R::ONE)).min(one))
+    }
+}
+
+/// The noise of dimension `D` (3 or 4) of each lane.
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+unsafe fn noise_d<L: Lanes, const D: usize>(k: &Consts<L>, p: [L; D]) -> L {
+    unsafe {
+        if D == 3 {
+            noise3(k, std::array::from_fn(|c| p[c]))
+        } else {
+            noise4(k, std::array::from_fn(|c| p[c.min(D - 1)]))
+        }
+    }
+}
+
+/// `out[i] = noiseD(p[0][i], ..)`; the slices have `out`'s length.
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+unsafe fn noise_slices<L: Lanes, const D: usize>(p: [&[L::R]; D], out: &mut [L::R])
 where
     L::R: Precision,
 {
@@ -554,16 +701,16 @@ where
         let k = Consts::<L>::load();
         for (j, o) in out.chunks_mut(L::N).enumerate() {
             let r = j * L::N..j * L::N + o.len();
-            noise3(&k, L::load(&x[r.clone()]), L::load(&y[r.clone()]), L::load(&z[r])).store(o);
+            noise_d::<L, D>(&k, p.map(|s| L::load(&s[r.clone()]))).store(o);
         }
     }
 }
 
-/// The fractal sum of 3-D noise over each lane, the scalar loop of
-/// [`super::noise`] with a mask per lane.
+/// The fractal sum of `D`-dimensional noise over each lane, the scalar
+/// loop of [`super::noise`] with a mask per lane.
 #[inline]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-unsafe fn fractal3<L: Lanes>(k: &Consts<L>, p: [L; 3], s: &Octaves<L>, turbulent: bool) -> L {
+unsafe fn fractal<L: Lanes, const D: usize>(k: &Consts<L>, p: [L; D], s: &Octaves<L>, turbulent: bool) -> L {
     unsafe {
         let zero = L::splat(L::R::ZERO);
         let one = L::splat(L::R::ONE);
@@ -583,12 +730,7 @@ unsafe fn fractal3<L: Lanes>(k: &Consts<L>, p: [L; 3], s: &Octaves<L>, turbulent
                 break;
             }
             live = on;
-            let v = if full | faded != 0 {
-                let f = frequency;
-                noise3(k, p[0].mul(f), p[1].mul(f), p[2].mul(f))
-            } else {
-                zero
-            };
+            let v = if full | faded != 0 { noise_d::<L, D>(k, p.map(|c| c.mul(frequency))) } else { zero };
             let shaped = if turbulent { v.abs() } else { v };
             let partial = if turbulent { lerp(s.fade_last, mean, shaped) } else { s.fade_last.mul(shaped) };
             let term = L::select(full, shaped, L::select(faded, partial, mean));
@@ -698,7 +840,7 @@ impl<L: Lanes> PerFootprint<L> {
 }
 
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-unsafe fn fractal3_slices<L: Lanes>(p: [&[L::R]; 3], f: &Fractal<'_, L::R>, out: &mut [L::R])
+unsafe fn fractal_slices<L: Lanes, const D: usize>(p: [&[L::R]; D], f: &Fractal<'_, L::R>, out: &mut [L::R])
 where
     L::R: Precision,
 {
@@ -715,11 +857,11 @@ where
         for (j, o) in out.chunks_mut(L::N).enumerate() {
             let base = j * L::N;
             let r = base..base + o.len();
-            let q = [L::load(&p[0][r.clone()]), L::load(&p[1][r.clone()]), L::load(&p[2][r.clone()])];
+            let q = p.map(|s| L::load(&s[r.clone()]));
             let v = match (&once, &per_footprint, f.footprint) {
-                (Some(s), _, _) => fractal3(&k, q, s, f.turbulent),
-                (None, Some(s), Some(fp)) => fractal3(&k, q, &s.lanes(&fp[r]), f.turbulent),
-                _ => fractal3(&k, q, &Octaves::new(o.len(), |i| LaneSetup::of(f, base + i)), f.turbulent),
+                (Some(s), _, _) => fractal(&k, q, s, f.turbulent),
+                (None, Some(s), Some(fp)) => fractal(&k, q, &s.lanes(&fp[r]), f.turbulent),
+                _ => fractal(&k, q, &Octaves::new(o.len(), |i| LaneSetup::of(f, base + i)), f.turbulent),
             };
             v.store(o);
         }
@@ -764,44 +906,44 @@ fn cast_fractal<'a, R: Real, T: Real>(f: &Fractal<'a, R>) -> Fractal<'a, T> {
     }
 }
 
-/// [`super::noise::noise3`] over slices of `out`'s length (or longer).
-/// False, with nothing written, where the CPU lacks the instructions
-/// ([`available`]).
-pub(super) fn noise3_batch<R: Real>(p: [&[R]; 3], out: &mut [R]) -> bool {
-    fn go<T: Precision>(p: [&[T]; 3], out: &mut [T]) {
+/// [`super::noise::noise3`] or [`super::noise::noise4`] (`D` = 3 or 4)
+/// over slices of `out`'s length (or longer). False, with nothing written,
+/// where the CPU lacks the instructions ([`available`]) or `D` is another.
+pub(super) fn noise_batch<R: Real, const D: usize>(p: [&[R]; D], out: &mut [R]) -> bool {
+    fn go<T: Precision, const D: usize>(p: [&[T]; D], out: &mut [T]) {
         let n = out.len();
         // SAFETY: the caller checked the instructions.
-        unsafe { noise3_slices::<T::L>(&p[0][..n], &p[1][..n], &p[2][..n], out) }
+        unsafe { noise_slices::<T::L, D>(p.map(|s| &s[..n]), out) }
     }
-    if !available() {
+    if !(D == 3 || D == 4) || !available() {
         return false;
     }
     if same::<R, f32>() {
-        go::<f32>(p.map(cast), cast_mut(out));
+        go::<f32, D>(p.map(cast), cast_mut(out));
     } else if same::<R, f64>() {
-        go::<f64>(p.map(cast), cast_mut(out));
+        go::<f64, D>(p.map(cast), cast_mut(out));
     } else {
         return false;
     }
     true
 }
 
-/// fBm or turbulence of [`super::noise::noise3`] over slices of `out`'s
-/// length, the parameters checked by the caller ([`super::noise_simd::fractal_with`]).
+/// fBm or turbulence of 3-D or 4-D noise over slices of `out`'s length,
+/// the parameters checked by the caller ([`super::noise_simd::fractal_with`]).
 /// False, with nothing written, where the CPU lacks the instructions.
-pub(super) fn fractal3_batch<R: Real>(p: [&[R]; 3], f: &Fractal<'_, R>, out: &mut [R]) -> bool {
-    fn go<T: Precision>(p: [&[T]; 3], f: &Fractal<'_, T>, out: &mut [T]) {
+pub(super) fn fractal_batch<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'_, R>, out: &mut [R]) -> bool {
+    fn go<T: Precision, const D: usize>(p: [&[T]; D], f: &Fractal<'_, T>, out: &mut [T]) {
         let n = out.len();
         // SAFETY: the caller checked the instructions.
-        unsafe { fractal3_slices::<T::L>(p.map(|s| &s[..n]), f, out) }
+        unsafe { fractal_slices::<T::L, D>(p.map(|s| &s[..n]), f, out) }
     }
-    if !available() {
+    if !(D == 3 || D == 4) || !available() {
         return false;
     }
     if same::<R, f32>() {
-        go::<f32>(p.map(cast), &cast_fractal(f), cast_mut(out));
+        go::<f32, D>(p.map(cast), &cast_fractal(f), cast_mut(out));
     } else if same::<R, f64>() {
-        go::<f64>(p.map(cast), &cast_fractal(f), cast_mut(out));
+        go::<f64, D>(p.map(cast), &cast_fractal(f), cast_mut(out));
     } else {
         return false;
     }

@@ -607,17 +607,27 @@ fn usable(isa: Isa) -> Isa {
     }
 }
 
-/// Runs a hand-written AVX-512 kernel where this target has them; false
-/// when it has none or the kernel did not run.
-#[inline(always)]
-fn hand_written(kernel: impl FnOnce() -> bool) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        kernel()
+/// Per dimension, whether the compiler-vectorised clones beat the per-point
+/// functions. In 4-D they are 4 times slower (160 against 40 ns a point
+/// with AVX2, 135 with AVX-512: the compiler keeps the 16 corners' hashes
+/// in memory), so 4-D batches without the hand-written kernels run the
+/// per-point functions.
+const COMPILED_PAYS: [bool; 5] = [true, true, true, true, false];
+
+/// The hand-written AVX-512 kernels (3-D and 4-D noise and fractal sums),
+/// which say false where they did not run; none on other targets.
+#[cfg(target_arch = "x86_64")]
+use super::noise_avx512 as hand;
+
+#[cfg(not(target_arch = "x86_64"))]
+mod hand {
+    use super::{Fractal, Real};
+
+    pub(super) fn noise_batch<R: Real, const D: usize>(_: [&[R]; D], _: &mut [R]) -> bool {
+        false
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let _ = kernel;
+
+    pub(super) fn fractal_batch<R: Real, const D: usize>(_: [&[R]; D], _: &Fractal<'_, R>, _: &mut [R]) -> bool {
         false
     }
 }
@@ -650,14 +660,14 @@ pub fn noise_with<R: Real>(isa: Isa, p: &[&[R]], out: &mut [R]) -> Result<(), Ba
             let q: [&[R]; $d] = std::array::from_fn(|c| p[c]);
             match usable(isa) {
                 Isa::Scalar => noise_points::<R, $d>(q, out),
+                Isa::Avx2 if !COMPILED_PAYS[$d] => noise_points::<R, $d>(q, out),
                 Isa::Avx2 => noise_impl::avx2::<R, $d>(q, out),
                 Isa::Avx512 => {
-                    if !($d == 3
-                        && hand_written(|| {
-                            super::noise_avx512::noise3_batch(std::array::from_fn(|c| q[c.min(q.len() - 1)]), out)
-                        }))
-                    {
+                    if hand::noise_batch::<R, $d>(q, out) {
+                    } else if COMPILED_PAYS[$d] {
                         noise_impl::avx512::<R, $d>(q, out)
+                    } else {
+                        noise_points::<R, $d>(q, out)
                     }
                 }
             }
@@ -699,14 +709,14 @@ pub fn fractal_with<R: Real>(isa: Isa, p: &[&[R]], f: &Fractal<'_, R>, out: &mut
             let q: [&[R]; $d] = std::array::from_fn(|c| p[c]);
             match usable(isa) {
                 Isa::Scalar => fractal_points::<R, $d>(q, f, out),
+                Isa::Avx2 if !COMPILED_PAYS[$d] => fractal_points::<R, $d>(q, f, out),
                 Isa::Avx2 => fractal_impl::avx2::<R, $d>(q, f, out),
                 Isa::Avx512 => {
-                    if !($d == 3
-                        && hand_written(|| {
-                            super::noise_avx512::fractal3_batch(std::array::from_fn(|c| q[c.min(q.len() - 1)]), f, out)
-                        }))
-                    {
+                    if hand::fractal_batch::<R, $d>(q, f, out) {
+                    } else if COMPILED_PAYS[$d] {
                         fractal_impl::avx512::<R, $d>(q, f, out)
+                    } else {
+                        fractal_points::<R, $d>(q, f, out)
                     }
                 }
             }
