@@ -20,11 +20,14 @@
 //! # Dispatch
 //! [`Isa::detect`] picks AVX-512 (F, BW, CD, DQ, VL, on a CPU with Ice
 //! Lake's AVX-512 extensions), else AVX2 with FMA, else the per-point
-//! scalar functions. The batched kernels are compiled once per target by
-//! `multiversion` from the plain code below and vectorised by the
-//! compiler: with AVX-512 the table lookups become gathers, with AVX2 (whose
-//! gathers the compiler's cost model avoids) the arithmetic is vectorised
-//! and the lookups stay scalar loads.
+//! scalar functions. With AVX-512, 3-D and 4-D noise and the fractal sums
+//! run the hand-written kernels of `noise_avx512.rs`. The others are
+//! compiled once per target by `multiversion` from the plain code below and
+//! vectorised by the compiler: with AVX-512 the table lookups become
+//! gathers, with AVX2 (whose gathers the compiler's cost model avoids) the
+//! arithmetic is vectorised and the lookups stay scalar loads. Where a
+//! compiled clone loses to the per-point functions (4-D,
+//! `COMPILED_PAYS`), those run instead.
 
 use multiversion::multiversion;
 
