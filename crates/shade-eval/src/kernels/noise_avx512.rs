@@ -1,28 +1,30 @@
-//! 3-D noise, fBm and turbulence written with AVX-512 intrinsics: the
-//! batched kernels of [`super::noise_simd`] on a CPU with AVX-512 VBMI,
+//! 3-D and 4-D noise, fBm and turbulence written with AVX-512 intrinsics:
+//! the batched kernels of [`super::noise_simd`] on a CPU with AVX-512 VBMI,
 //! bit for bit the values of the scalar functions of [`super::noise`].
 //!
 //! # Why by hand
 //! The compiler-vectorised kernels look Perlin's table up with gathers
-//! (seven per 16 points) and pick each gradient by compares and selects.
-//! Here the 256-byte table lives in four registers and a lookup is two
-//! `vpermi2b` and a blend, for 64 bytes at a time: each lane packs the four
-//! hashes of one level into the bytes of its 32-bit word (byte additions
-//! wrap at 256, which is the table's `& 255`), so the whole hash of 16
-//! points is four lookups. A gradient factor is one `vpermps`
-//! (`vpermi2pd` in f64) from a 16-entry register indexed by the hash's low
-//! four bits.
+//! (seven per 16 points in 3-D) and pick each gradient by compares and
+//! selects; in 4-D they spill and lose to the per-point functions. Here the
+//! 256-byte table lives in four registers and a lookup is two `vpermi2b`
+//! and a blend, for 64 bytes at a time: each lane packs the hashes of one
+//! level into the bytes of its word (byte additions wrap at 256, which is
+//! the table's `& 255`), so the corner hashes of 16 f32 points take four
+//! lookups (3-D) or eight (4-D), and those of 8 f64 points three or five. A
+//! gradient factor is one `vpermps` (`vpermi2pd` in f64) from a 16-entry
+//! register indexed by the hash's low four bits; 4-D's 32 entries take
+//! `vpermi2ps`, or two `vpermi2pd` and a blend.
 //!
 //! # Same bits
 //! Every value goes through the operations of the scalar code in its
-//! order: the lattice cell and fraction of [`super::noise_simd`]'s `cell`,
-//! the same fade and lerp (separate multiplies and adds, never fused),
-//! and the gradient sum `g0 x + g1 y + g2 z` of the scalar table's row. The
-//! sum is computed as `fma(g2, z, fma(g1, y, g0 x))`, which rounds the same:
-//! each product by a factor of ±1 or 0 is exact, so a fused add rounds
-//! what the separate add rounds, with the same sign rule for zeros. The
-//! tests of [`super::noise_simd`] compare every instruction set with the
-//! scalar functions, bit for bit.
+//! order: the same fade and lerp (separate multiplies and adds, never
+//! fused), and the gradient sum `g0 x + g1 y + g2 z (+ g3 w)` of the scalar
+//! table's row. The sum is computed as `fma(g2, z, fma(g1, y, g0 x))`,
+//! which rounds the same: each product by a factor of ±1 or 0 is exact, so
+//! a fused add rounds what the separate add rounds, with the same sign rule
+//! for zeros. The cell index is the low byte of the integer conversion of
+//! `floor(x)` ([`Lanes::index`]). The tests of [`super::noise_simd`]
+//! compare every instruction set with the scalar functions, bit for bit.
 
 use std::arch::x86_64::*;
 
