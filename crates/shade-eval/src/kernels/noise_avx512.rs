@@ -951,3 +951,35 @@ pub(super) fn fractal_batch<R: Real, const D: usize>(p: [&[R]; D], f: &Fractal<'
     }
     true
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::noise_simd::Isa;
+    use super::*;
+
+    /// Where the dispatch picks AVX-512, these kernels run (its feature
+    /// set includes theirs), for 3-D and 4-D and only those; their values
+    /// are pinned bit for bit by the tests of `noise_simd`.
+    #[test]
+    fn the_hand_written_kernels_run_where_avx512_is_picked() {
+        if Isa::Avx512.available() {
+            assert!(available());
+        }
+        let x: Vec<f32> = (0..37).map(|i| i as f32 * 0.37 - 5.0).collect();
+        let mut out = vec![7.0f32; x.len()];
+        assert_eq!(noise_batch::<f32, 3>([&x, &x, &x], &mut out), available());
+        assert_eq!(noise_batch::<f32, 4>([&x, &x, &x, &x], &mut out), available());
+        assert!(!noise_batch::<f32, 2>([&x, &x], &mut out));
+        let one = [1.0f64];
+        let f = Fractal { octaves: &one, lacunarity: &one, gain: &one, footprint: None, turbulent: false };
+        let x64: Vec<f64> = x.iter().map(|&v| f64::from(v)).collect();
+        let mut out64 = vec![7.0; x.len()];
+        assert_eq!(fractal_batch::<f64, 3>([&x64, &x64, &x64], &f, &mut out64), available());
+        if available() {
+            // One octave of gain 1 is the noise itself.
+            for (i, &v) in x64.iter().enumerate() {
+                assert_eq!(out64[i].to_bits(), super::super::noise::noise3(v, v, v).to_bits());
+            }
+        }
+    }
+}
