@@ -182,10 +182,123 @@ trait Lanes: Copy {
     unsafe fn pick32(t: &Self::Table32, h: __m512i) -> Self;
 }
 
+/// The arithmetic, comparisons and selects of a [`Lanes`] impl, from the
+/// intrinsics of its width (`$mask`: the mask type of its compares).
+macro_rules! arithmetic {
+    ($t:ty, $mask:ty, $add:ident, $sub:ident, $mul:ident, $div:ident, $fma:ident, $round:ident, $abs:ident,
+     $min:ident, $max:ident, $cmp:ident, $class:ident, $blend:ident) => {
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn add(self, b: $t) -> $t {
+            $add(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn sub(self, b: $t) -> $t {
+            $sub(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn mul(self, b: $t) -> $t {
+            $mul(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn div(self, b: $t) -> $t {
+            $div(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn fma(self, b: $t, c: $t) -> $t {
+            $fma(self, b, c)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn floor(self) -> $t {
+            $round::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn abs(self) -> $t {
+            $abs(self)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn min(self, b: $t) -> $t {
+            $min(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn max(self, b: $t) -> $t {
+            $max(self, b)
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn lt(self, b: $t) -> u16 {
+            u16::from($cmp::<_CMP_LT_OQ>(self, b))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn le(self, b: $t) -> u16 {
+            u16::from($cmp::<_CMP_LE_OQ>(self, b))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn gt(self, b: $t) -> u16 {
+            u16::from($cmp::<_CMP_GT_OQ>(self, b))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn ge(self, b: $t) -> u16 {
+            u16::from($cmp::<_CMP_GE_OQ>(self, b))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn eq(self, b: $t) -> u16 {
+            u16::from($cmp::<_CMP_EQ_OQ>(self, b))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn nan(self) -> u16 {
+            // Quiet and signalling NaN.
+            u16::from($class::<0x81>(self))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn non_finite(self) -> u16 {
+            // Quiet NaN, +inf, -inf, signalling NaN.
+            u16::from($class::<0x99>(self))
+        }
+        #[inline]
+        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+        unsafe fn select(m: u16, a: $t, b: $t) -> $t {
+            // The mask's bits past the lanes are ignored.
+            $blend(m as $mask, b, a)
+        }
+    };
+}
+
 impl Lanes for __m512 {
     type R = f32;
     const N: usize = 16;
     type Table = __m512;
+
+    arithmetic!(
+        __m512,
+        u16,
+        _mm512_add_ps,
+        _mm512_sub_ps,
+        _mm512_mul_ps,
+        _mm512_div_ps,
+        _mm512_fmadd_ps,
+        _mm512_roundscale_ps,
+        _mm512_abs_ps,
+        _mm512_min_ps,
+        _mm512_max_ps,
+        _mm512_cmp_ps_mask,
+        _mm512_fpclass_ps_mask,
+        _mm512_mask_blend_ps
+    );
 
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
@@ -211,93 +324,6 @@ impl Lanes for __m512 {
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn store(self, s: &mut [f32]) {
         unsafe { _mm512_mask_storeu_ps(s.as_mut_ptr(), tail(s.len()), self) }
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn add(self, b: __m512) -> __m512 {
-        _mm512_add_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn sub(self, b: __m512) -> __m512 {
-        _mm512_sub_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn mul(self, b: __m512) -> __m512 {
-        _mm512_mul_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn div(self, b: __m512) -> __m512 {
-        _mm512_div_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn fma(self, b: __m512, c: __m512) -> __m512 {
-        _mm512_fmadd_ps(self, b, c)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn floor(self) -> __m512 {
-        _mm512_roundscale_ps::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn abs(self) -> __m512 {
-        _mm512_abs_ps(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn min(self, b: __m512) -> __m512 {
-        _mm512_min_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn max(self, b: __m512) -> __m512 {
-        _mm512_max_ps(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn lt(self, b: __m512) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_LT_OQ>(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn le(self, b: __m512) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_LE_OQ>(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn gt(self, b: __m512) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_GT_OQ>(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn ge(self, b: __m512) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_GE_OQ>(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn eq(self, b: __m512) -> u16 {
-        _mm512_cmp_ps_mask::<_CMP_EQ_OQ>(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn nan(self) -> u16 {
-        // Quiet and signalling NaN.
-        _mm512_fpclass_ps_mask::<0x81>(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn non_finite(self) -> u16 {
-        // Quiet NaN, +inf, -inf, signalling NaN.
-        _mm512_fpclass_ps_mask::<0x99>(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn select(m: u16, a: __m512, b: __m512) -> __m512 {
-        _mm512_mask_blend_ps(m, b, a)
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
@@ -347,6 +373,23 @@ impl Lanes for __m512d {
     /// Entries 0..8 and 8..16.
     type Table = (__m512d, __m512d);
 
+    arithmetic!(
+        __m512d,
+        u8,
+        _mm512_add_pd,
+        _mm512_sub_pd,
+        _mm512_mul_pd,
+        _mm512_div_pd,
+        _mm512_fmadd_pd,
+        _mm512_roundscale_pd,
+        _mm512_abs_pd,
+        _mm512_min_pd,
+        _mm512_max_pd,
+        _mm512_cmp_pd_mask,
+        _mm512_fpclass_pd_mask,
+        _mm512_mask_blend_pd
+    );
+
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn table(t: &[f64; 16]) -> (__m512d, __m512d) {
@@ -371,92 +414,6 @@ impl Lanes for __m512d {
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
     unsafe fn store(self, s: &mut [f64]) {
         unsafe { _mm512_mask_storeu_pd(s.as_mut_ptr(), tail(s.len()) as u8, self) }
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn add(self, b: __m512d) -> __m512d {
-        _mm512_add_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn sub(self, b: __m512d) -> __m512d {
-        _mm512_sub_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn mul(self, b: __m512d) -> __m512d {
-        _mm512_mul_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn div(self, b: __m512d) -> __m512d {
-        _mm512_div_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn fma(self, b: __m512d, c: __m512d) -> __m512d {
-        _mm512_fmadd_pd(self, b, c)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn floor(self) -> __m512d {
-        _mm512_roundscale_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn abs(self) -> __m512d {
-        _mm512_abs_pd(self)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn min(self, b: __m512d) -> __m512d {
-        _mm512_min_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn max(self, b: __m512d) -> __m512d {
-        _mm512_max_pd(self, b)
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn lt(self, b: __m512d) -> u16 {
-        _mm512_cmp_pd_mask::<_CMP_LT_OQ>(self, b) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn le(self, b: __m512d) -> u16 {
-        _mm512_cmp_pd_mask::<_CMP_LE_OQ>(self, b) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn gt(self, b: __m512d) -> u16 {
-        _mm512_cmp_pd_mask::<_CMP_GT_OQ>(self, b) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn ge(self, b: __m512d) -> u16 {
-        _mm512_cmp_pd_mask::<_CMP_GE_OQ>(self, b) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn eq(self, b: __m512d) -> u16 {
-        _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self, b) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn nan(self) -> u16 {
-        // Quiet and signalling NaN.
-        _mm512_fpclass_pd_mask::<0x81>(self) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn non_finite(self) -> u16 {
-        _mm512_fpclass_pd_mask::<0x99>(self) as u16
-    }
-    #[inline]
-    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-    unsafe fn select(m: u16, a: __m512d, b: __m512d) -> __m512d {
-        _mm512_mask_blend_pd(m as u8, b, a)
     }
     #[inline]
     #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
