@@ -758,14 +758,16 @@ struct PerFootprint<L: Lanes> {
 }
 
 impl<L: Lanes> PerFootprint<L> {
-    fn new(f: &Fractal<'_, L::R>) -> Option<Self> {
-        let uniform = f.octaves.len() == 1 && f.lacunarity.len() == 1 && f.gain.len() == 1;
+    /// `None` unless the octave count, lacunarity and gain are uniform.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+    unsafe fn new(f: &Fractal<'_, L::R>) -> Option<Self> {
+        if !(f.octaves.len() == 1 && f.lacunarity.len() == 1 && f.gain.len() == 1) {
+            return None;
+        }
         let plain = Fractal { footprint: None, ..*f };
-        // SAFETY: only made inside the kernels, which have the instructions.
-        uniform.then(|| PerFootprint {
-            plain: unsafe { Octaves::new(L::N, |_| LaneSetup::of(&plain, 0)) },
-            base: octave_base(f.lacunarity[0]),
-        })
+        let plain = unsafe { Octaves::new(L::N, |_| LaneSetup::of(&plain, 0)) };
+        Some(PerFootprint { plain, base: octave_base(f.lacunarity[0]) })
     }
 
     /// The set-up of the points with footprints `fp` (at most `N`).

@@ -611,9 +611,10 @@ fn usable(isa: Isa) -> Isa {
 }
 
 /// Per dimension, whether the compiler-vectorised clones beat the per-point
-/// functions. In 4-D they are 4 times slower (160 against 40 ns a point
-/// with AVX2, 135 with AVX-512: the compiler keeps the 16 corners' hashes
-/// in memory), so 4-D batches without the hand-written kernels run the
+/// functions. In 4-D they are 3 to 4 times slower (noise: 160 against 40
+/// ns a point with AVX2, 135 with AVX-512; fBm with AVX-512: 0.9 against
+/// 0.25 to 0.3 µs), since the compiler keeps the 16 corners' hashes in
+/// memory, so 4-D batches without the hand-written kernels run the
 /// per-point functions.
 const COMPILED_PAYS: [bool; 5] = [true, true, true, true, false];
 
@@ -667,6 +668,7 @@ pub fn noise_with<R: Real>(isa: Isa, p: &[&[R]], out: &mut [R]) -> Result<(), Ba
                 Isa::Avx2 => noise_impl::avx2::<R, $d>(q, out),
                 Isa::Avx512 => {
                     if hand::noise_batch::<R, $d>(q, out) {
+                        // Done by the hand-written kernels.
                     } else if COMPILED_PAYS[$d] {
                         noise_impl::avx512::<R, $d>(q, out)
                     } else {
@@ -716,6 +718,7 @@ pub fn fractal_with<R: Real>(isa: Isa, p: &[&[R]], f: &Fractal<'_, R>, out: &mut
                 Isa::Avx2 => fractal_impl::avx2::<R, $d>(q, f, out),
                 Isa::Avx512 => {
                     if hand::fractal_batch::<R, $d>(q, f, out) {
+                        // Done by the hand-written kernels.
                     } else if COMPILED_PAYS[$d] {
                         fractal_impl::avx512::<R, $d>(q, f, out)
                     } else {
