@@ -5,7 +5,7 @@
 //! # Why by hand
 //! The compiler-vectorised kernels look Perlin's table up with gathers
 //! (seven per 16 points in 3-D) and pick each gradient by compares and
-//! selects; in 4-D they spill and lose to the per-point functions. Here the
+//! selects; in 4-D they lose to the per-point functions. Here the
 //! 256-byte table lives in four registers and a lookup is two `vpermi2b`
 //! and a blend, for 64 bytes at a time: each lane packs the hashes of one
 //! level into the bytes of its word (byte additions wrap at 256, which is
@@ -146,14 +146,9 @@ trait Lanes: Copy {
     unsafe fn fma(self, b: Self, c: Self) -> Self;
     unsafe fn floor(self) -> Self;
     unsafe fn abs(self) -> Self;
-    unsafe fn min(self, b: Self) -> Self;
-    unsafe fn max(self, b: Self) -> Self;
-    /// Ordered comparisons: false where either side is NaN.
-    unsafe fn lt(self, b: Self) -> u16;
-    unsafe fn le(self, b: Self) -> u16;
-    unsafe fn gt(self, b: Self) -> u16;
-    unsafe fn ge(self, b: Self) -> u16;
-    unsafe fn eq(self, b: Self) -> u16;
+    /// The comparison `P` (`_CMP_LT_OQ`, ...; the ordered ones are false
+    /// where either side is NaN).
+    unsafe fn cmp<const P: i32>(self, b: Self) -> u16;
     unsafe fn nan(self) -> u16;
     /// NaN or infinite lanes.
     unsafe fn non_finite(self) -> u16;
@@ -186,7 +181,7 @@ trait Lanes: Copy {
 /// intrinsics of its width (`$mask`: the mask type of its compares).
 macro_rules! arithmetic {
     ($t:ty, $mask:ty, $add:ident, $sub:ident, $mul:ident, $div:ident, $fma:ident, $round:ident, $abs:ident,
-     $min:ident, $max:ident, $cmp:ident, $class:ident, $blend:ident) => {
+     $cmp:ident, $class:ident, $blend:ident) => {
         #[inline]
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
         unsafe fn add(self, b: $t) -> $t {
@@ -224,38 +219,8 @@ macro_rules! arithmetic {
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn min(self, b: $t) -> $t {
-            $min(self, b)
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn max(self, b: $t) -> $t {
-            $max(self, b)
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn lt(self, b: $t) -> u16 {
-            u16::from($cmp::<_CMP_LT_OQ>(self, b))
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn le(self, b: $t) -> u16 {
-            u16::from($cmp::<_CMP_LE_OQ>(self, b))
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn gt(self, b: $t) -> u16 {
-            u16::from($cmp::<_CMP_GT_OQ>(self, b))
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn ge(self, b: $t) -> u16 {
-            u16::from($cmp::<_CMP_GE_OQ>(self, b))
-        }
-        #[inline]
-        #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
-        unsafe fn eq(self, b: $t) -> u16 {
-            u16::from($cmp::<_CMP_EQ_OQ>(self, b))
+        unsafe fn cmp<const P: i32>(self, b: $t) -> u16 {
+            u16::from($cmp::<P>(self, b))
         }
         #[inline]
         #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
@@ -293,8 +258,6 @@ impl Lanes for __m512 {
         _mm512_fmadd_ps,
         _mm512_roundscale_ps,
         _mm512_abs_ps,
-        _mm512_min_ps,
-        _mm512_max_ps,
         _mm512_cmp_ps_mask,
         _mm512_fpclass_ps_mask,
         _mm512_mask_blend_ps
@@ -383,8 +346,6 @@ impl Lanes for __m512d {
         _mm512_fmadd_pd,
         _mm512_roundscale_pd,
         _mm512_abs_pd,
-        _mm512_min_pd,
-        _mm512_max_pd,
         _mm512_cmp_pd_mask,
         _mm512_fpclass_pd_mask,
         _mm512_mask_blend_pd
@@ -520,6 +481,13 @@ where
     }
 }
 
+/// `x.clamp(lo, hi)` as Rust's `clamp` computes it (a NaN `x` stays NaN).
+#[inline]
+#[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
+unsafe fn clamp<L: Lanes>(x: L, lo: L, hi: L) -> L {
+    unsafe { L::select(x.cmp::<_CMP_LT_OQ>(lo), lo, L::select(x.cmp::<_CMP_GT_OQ>(hi), hi, x)) }
+}
+
 /// Perlin's fade, in the scalar order.
 #[inline]
 #[target_feature(enable = "avx512f,avx512bw,avx512dq,avx512vl,avx512vbmi,fma")]
@@ -601,7 +569,7 @@ unsafe fn noise3<L: Lanes>(k: &Consts<L>, p: [L; 3]) -> L {
             )
         };
         let n = lerp(w, slice(0, z), slice(4, z1));
-        L::select(bad, L::splat(L::R::ZERO), n.max(L::splat(-L::R::ONE)).min(one))
+        L::select(bad, L::splat(L::R::ZERO), clamp(n, L::splat(-L::R::ONE), one))
     }
 }
 
@@ -633,7 +601,7 @@ unsafe fn noise4<L: Lanes>(k: &Consts<L>, p: [L; 4]) -> L {
             )
         };
         let n = lerp(fw, slice(0, w), slice(8, w1)).mul(L::splat(L::R::from_f64(NOISE4_SCALE)));
-        L::select(bad, L::splat(L::R::ZERO), n.max(L::splat(-L::R::ONE)).min(one))
+        L::select(bad, L::splat(L::R::ZERO), clamp(n, L::splat(-L::R::ONE), one))
     }
 }
 
@@ -675,13 +643,14 @@ unsafe fn fractal<L: Lanes, const D: usize>(k: &Consts<L>, p: [L; D], s: &Octave
         let one = L::splat(L::R::ONE);
         let mean = L::splat(L::R::from_f64(TURBULENCE_MEAN));
         let (min_pos, max) = (L::splat(L::R::MIN_POSITIVE), L::splat(L::R::MAX));
-        let faded_any = s.fade_last.gt(zero);
+        let faded_any = s.fade_last.cmp::<_CMP_GT_OQ>(zero);
         let (mut sum, mut amplitude, mut frequency) = (zero, one, one);
         let mut live = s.live;
         for octave in 0..s.top {
             let a = amplitude.abs();
             let o = _mm512_set1_epi32(octave);
-            let keep = live & _mm512_cmplt_epi32_mask(o, s.max) & a.ge(min_pos) & a.le(max);
+            let keep =
+                live & _mm512_cmplt_epi32_mask(o, s.max) & a.cmp::<_CMP_GE_OQ>(min_pos) & a.cmp::<_CMP_LE_OQ>(max);
             let full = keep & _mm512_cmplt_epi32_mask(o, s.full);
             let faded = keep & !full & _mm512_cmpeq_epi32_mask(o, s.full) & faded_any;
             let on = if turbulent { keep } else { full | faded };
@@ -699,7 +668,7 @@ unsafe fn fractal<L: Lanes, const D: usize>(k: &Consts<L>, p: [L; D], s: &Octave
         }
         // `clamp(-MAX, MAX)`, NaN kept.
         let neg = L::splat(-L::R::MAX);
-        L::select(sum.lt(neg), neg, L::select(sum.gt(max), max, sum))
+        clamp(sum, neg, max)
     }
 }
 
@@ -782,14 +751,13 @@ impl<L: Lanes> PerFootprint<L> {
             let c = |v: f64| L::splat(L::R::from_f64(v));
             let r = |v: L::R| L::splat(v);
             let (zero, one) = (c(0.0), c(1.0));
-            let clamp = |x: L, lo: L, hi: L| L::select(x.lt(lo), lo, L::select(x.gt(hi), hi, x));
             let max = r(L::R::from_i32(self.plain.top));
             // fbm_octave_count
             let footprint = L::load(fp);
             let n = c(-1.0).sub(L::load(&log[..fp.len()]).mul(c(0.5))).div(r(self.base));
             let n = L::select(n.nan(), zero, clamp(n, zero, max));
-            let none = footprint.nan() | footprint.eq(c(f64::INFINITY));
-            let n = L::select(none, zero, L::select(footprint.le(zero), max, n));
+            let none = footprint.nan() | footprint.cmp::<_CMP_EQ_OQ>(c(f64::INFINITY));
+            let n = L::select(none, zero, L::select(footprint.cmp::<_CMP_LE_OQ>(zero), max, n));
             // The whole octaves, and smoothstep(0.3, 0.7) of the rest.
             let whole = n.floor();
             let (e0, e1) = (L::R::from_f64(0.3), L::R::from_f64(0.7));

@@ -613,9 +613,8 @@ fn usable(isa: Isa) -> Isa {
 /// Per dimension, whether the compiler-vectorised clones beat the per-point
 /// functions. In 4-D they are 3 to 4 times slower (noise: 160 against 40
 /// ns a point with AVX2, 135 with AVX-512; fBm with AVX-512: 0.9 against
-/// 0.25 to 0.3 µs), since the compiler keeps the 16 corners' hashes in
-/// memory, so 4-D batches without the hand-written kernels run the
-/// per-point functions.
+/// 0.25 to 0.3 µs; why was not looked into), so 4-D batches without the
+/// hand-written kernels run the per-point functions.
 const COMPILED_PAYS: [bool; 5] = [true, true, true, true, false];
 
 /// The hand-written AVX-512 kernels (3-D and 4-D noise and fractal sums),
