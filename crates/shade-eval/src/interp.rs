@@ -557,12 +557,21 @@ impl Surface {
             *u = false;
         }
         let out = &mut ws.cols[root];
-        set_len(out, width, false, len);
-        for i in 0..len {
-            program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i });
-            let v = ws.regs[root];
-            for (c, x) in v.iter().enumerate().take(width) {
-                out.data[c * len + i] = *x;
+        (out.width, out.uniform) = (width, false);
+        out.data.clear();
+        if len == 1 {
+            // The usual case here (`shade_point`, one point a batch): the
+            // root's components straight into the column.
+            program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i: 0 });
+            out.data.extend_from_slice(&ws.regs[root][..width]);
+        } else {
+            out.data.resize(width * len, R::ZERO);
+            for i in 0..len {
+                program.run_varying(&mut ws.regs, env, &self.tree, &BatchPoint { batch, i });
+                let v = ws.regs[root];
+                for (c, x) in v.iter().enumerate().take(width) {
+                    out.data[c * len + i] = *x;
+                }
             }
         }
         &ws.cols[root]

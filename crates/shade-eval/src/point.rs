@@ -140,7 +140,6 @@ impl<R> std::ops::Index<usize> for Regs<'_, R> {
     }
 }
 
-
 /// A surface's tree compiled for one point at a time, in precision `R`.
 #[derive(Clone)]
 pub(crate) struct Program<R> {

@@ -18,19 +18,9 @@ pub fn finite_or<R: Real>(x: R, fallback: R) -> R {
 /// Saturates to the largest finite f32 (the language's range in both
 /// precisions, so that the f64 reference and the GPU saturate at the same
 /// value); NaN becomes 0.
-///
-/// A value in range is returned as it is, past a branch that is almost
-/// always taken: the clamp is not on the path from `x` to the result.
-#[inline(always)]
 pub fn sat<R: Real>(x: R) -> R {
     let big = R::from_f64(f32::MAX as f64);
-    if x.abs() <= big {
-        x
-    } else if x.is_nan() {
-        R::ZERO
-    } else {
-        x.clamp(-big, big)
-    }
+    if x.is_nan() { R::ZERO } else { x.clamp(-big, big) }
 }
 
 pub fn add<R: Real>(x: R, y: R) -> R {
