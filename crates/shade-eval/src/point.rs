@@ -240,9 +240,9 @@ impl<R: Real> Program<R> {
     }
 }
 
-// Every step reads and writes whole registers (one 16- or 32-byte move):
-// a register written in parts and read whole, or the reverse, stalls the
-// load (a failed store forward), at every node.
+// Every step writes its register whole (`Regs::set`): a register written
+// in parts and read whole stalls the load (a failed store forward), at
+// every node.
 
 /// Node `k` as a step; `lit`: the registers of `P` and `I`, for `phong`.
 fn compile<R: Real>(tree: &ShadeTree, k: usize, node: &Node, lit: [usize; 2]) -> Step<R> {
