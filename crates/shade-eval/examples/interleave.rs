@@ -5,11 +5,13 @@
 //! ratio of the two is far steadier on a shared machine than criterion's
 //! one benchmark after the other.
 //!
-//!     cargo run --release -p shade-eval --example interleave -- [SURFACE ...] [--batch N] [--rounds R]
+//!     cargo run --release -p shade-eval --example interleave -- [SURFACE ...] [--batch N] [--rounds R] [--evaluator E]
 //!
-//! Defaults: marble, checkerboard and bricks; batch 1; 300 rounds. For each
-//! surface and precision it prints the fastest pass of each (ns a point),
-//! the ratio of the two fastest, and the quartiles of the per-round ratios.
+//! Defaults: marble, checkerboard and bricks; batch 1; 300 rounds; the
+//! evaluator `Surface::eval` picks (`--evaluator points` or `columns`
+//! forces one, to place `POINT_BELOW`). For each surface and precision it
+//! prints the fastest pass of each (ns a point), the ratio of the two
+//! fastest, and the quartiles of the per-round ratios.
 
 #[path = "../benches/native/mod.rs"]
 #[allow(dead_code)]
@@ -25,7 +27,7 @@ use shade_eval::{Env, Workspace};
 
 const GRID: usize = 1024;
 
-fn run<R: Real>(name: &str, precision: &str, batch: usize, rounds: usize) -> Result<(), String> {
+fn run<R: Real>(name: &str, precision: &str, batch: usize, rounds: usize, evaluator: &str) -> Result<(), String> {
     let examples = native::examples();
     let ex = examples.iter().find(|e| e.name() == name).ok_or(format!("no example surface `{name}`"))?;
     let natives = native::natives::<R>();
@@ -38,7 +40,11 @@ fn run<R: Real>(name: &str, precision: &str, batch: usize, rounds: usize) -> Res
     let mut interp = || {
         let t = Instant::now();
         for b in &batches {
-            black_box(ex.surface.eval(&env, black_box(b), &mut ws));
+            black_box(match evaluator {
+                "points" => ex.surface.eval_points(&env, black_box(b), &mut ws),
+                "columns" => ex.surface.eval_columns(&env, black_box(b), &mut ws),
+                _ => ex.surface.eval(&env, black_box(b), &mut ws),
+            });
         }
         t.elapsed().as_secs_f64()
     };
@@ -65,7 +71,7 @@ fn run<R: Real>(name: &str, precision: &str, batch: usize, rounds: usize) -> Res
     let q = |f: f64| ratios[((ratios.len() - 1) as f64 * f).round() as usize];
     let ns = |s: f64| s * 1e9 / GRID as f64;
     println!(
-        "{name:<13} {precision} batch {batch:<4} interp {:7.1} ns  native {:7.1} ns  ratio of fastest {:.3}  per round {:.3} / {:.3} / {:.3} (quartiles)",
+        "{name:<13} {precision} batch {batch:<4} {evaluator:<7} interp {:7.1} ns  native {:7.1} ns  ratio of fastest {:.3}  per round {:.3} / {:.3} / {:.3} (quartiles)",
         ns(best_i),
         ns(best_n),
         best_i / best_n,
@@ -78,7 +84,7 @@ fn run<R: Real>(name: &str, precision: &str, batch: usize, rounds: usize) -> Res
 
 fn main() {
     let mut names = Vec::new();
-    let (mut batch, mut rounds) = (1usize, 300usize);
+    let (mut batch, mut rounds, mut evaluator) = (1usize, 300usize, String::from("eval"));
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut number = |what: &str| -> usize {
@@ -93,6 +99,13 @@ fn main() {
         match a.as_str() {
             "--batch" => batch = number("--batch"),
             "--rounds" => rounds = number("--rounds"),
+            "--evaluator" => match args.next() {
+                Some(e) if ["eval", "points", "columns"].contains(&e.as_str()) => evaluator = e,
+                _ => {
+                    eprintln!("interleave: --evaluator takes eval, points or columns");
+                    std::process::exit(2);
+                }
+            },
             _ => names.push(a),
         }
     }
@@ -100,7 +113,9 @@ fn main() {
         names = ["marble", "checkerboard", "bricks"].map(String::from).to_vec();
     }
     for name in &names {
-        for result in [run::<f32>(name, "f32", batch, rounds), run::<f64>(name, "f64", batch, rounds)] {
+        for result in
+            [run::<f32>(name, "f32", batch, rounds, &evaluator), run::<f64>(name, "f64", batch, rounds, &evaluator)]
+        {
             if let Err(e) = result {
                 eprintln!("interleave: {e}");
                 std::process::exit(1);

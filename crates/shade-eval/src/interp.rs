@@ -22,8 +22,9 @@ use crate::point::{BatchPoint, Program};
 
 /// Batches of fewer points than this run the point program
 /// ([`Surface::eval_points`]); the crossover is measured by
-/// `benches/interp.rs` (group `crossover`).
-pub const POINT_BELOW: usize = 4;
+/// `examples/interleave.rs` (`--evaluator points|columns --batch N`) and
+/// `benches/interp.rs` (group `crossover`), docs/performance.md.
+pub const POINT_BELOW: usize = 6;
 
 /// Inputs of a batch of shading points, one array per global.
 #[derive(Clone, Debug, Default)]
