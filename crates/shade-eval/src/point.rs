@@ -462,21 +462,33 @@ fn map3<R: Real>(
 
 // The componentwise steps of cheap functions: `f` of all four components,
 // which the compiler turns into vector instructions, and the components
-// past the width `W` zeroed.
+// past the width `W` zeroed (`keep`), `W` a constant per step (`by_width!`).
+
+/// `$at::<R, W>(args...)` with `W` the width `$w` (1 to 4).
+macro_rules! by_width {
+    ($w:expr, $at:ident($($arg:expr),*)) => {
+        match $w {
+            1 => $at::<R, 1>($($arg),*),
+            2 => $at::<R, 2>($($arg),*),
+            3 => $at::<R, 3>($($arg),*),
+            _ => $at::<R, 4>($($arg),*),
+        }
+    };
+}
+
+/// `v` with the components past `W` zeroed.
+#[inline(always)]
+fn keep<R: Real, const W: usize>(v: Val<R>) -> Val<R> {
+    std::array::from_fn(|j| if j < W { v[j] } else { R::ZERO })
+}
 
 fn lanes1<R: Real>(out: usize, w: usize, a: usize, f: impl Fn(R) -> R + Copy + Send + Sync + 'static) -> Step<R> {
     fn at<R: Real, const W: usize>(out: usize, a: usize, f: impl Fn(R) -> R + Copy + Send + Sync + 'static) -> Step<R> {
         Box::new(move |r, _| {
-            let v = r[a].map(f);
-            r.set(out, std::array::from_fn(|j| if j < W { v[j] } else { R::ZERO }));
+            r.set(out, keep::<R, W>(r[a].map(f)));
         })
     }
-    match w {
-        1 => at::<R, 1>(out, a, f),
-        2 => at::<R, 2>(out, a, f),
-        3 => at::<R, 3>(out, a, f),
-        _ => at::<R, 4>(out, a, f),
-    }
+    by_width!(w, at(out, a, f))
 }
 
 fn lanes2<R: Real>(
@@ -494,16 +506,10 @@ fn lanes2<R: Real>(
     ) -> Step<R> {
         Box::new(move |r, _| {
             let (x, y) = (r[a], r[b]);
-            let v: Val<R> = std::array::from_fn(|j| f(x[j], y[j]));
-            r.set(out, std::array::from_fn(|j| if j < W { v[j] } else { R::ZERO }));
+            r.set(out, keep::<R, W>(std::array::from_fn(|j| f(x[j], y[j]))));
         })
     }
-    match w {
-        1 => at::<R, 1>(out, a, b, f),
-        2 => at::<R, 2>(out, a, b, f),
-        3 => at::<R, 3>(out, a, b, f),
-        _ => at::<R, 4>(out, a, b, f),
-    }
+    by_width!(w, at(out, a, b, f))
 }
 
 fn lanes3<R: Real>(
@@ -519,14 +525,8 @@ fn lanes3<R: Real>(
     ) -> Step<R> {
         Box::new(move |r, _| {
             let (x, y, u) = (r[a[0]], r[a[1]], r[a[2]]);
-            let v: Val<R> = std::array::from_fn(|j| f(x[j], y[j], u[j]));
-            r.set(out, std::array::from_fn(|j| if j < W { v[j] } else { R::ZERO }));
+            r.set(out, keep::<R, W>(std::array::from_fn(|j| f(x[j], y[j], u[j]))));
         })
     }
-    match w {
-        1 => at::<R, 1>(out, a, f),
-        2 => at::<R, 2>(out, a, f),
-        3 => at::<R, 3>(out, a, f),
-        _ => at::<R, 4>(out, a, f),
-    }
+    by_width!(w, at(out, a, f))
 }
